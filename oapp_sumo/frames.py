@@ -1,0 +1,464 @@
+"""Coordinate frames: the one place where SUMO's conventions are converted.
+
+Conventions
+-----------
+SUMO (what ``libsumo.vehicle.getPosition``/``getAngle`` report and ``moveToXY`` expects):
+
+* position = centre of the **front bumper**, world frame [m];
+* angle = navigation degrees: 0 = north (+y), clockwise, 90 = east (+x) [deg].
+
+This package:
+
+* heading (yaw) in radians, counter-clockwise from +x, wrapped to (-π, π] [rad];
+* the bicycle model's reference point is the **centre of gravity** (CoG);
+* obstacles (other SUMO vehicles) are boxes whose **centre** lies ``length/2`` behind the
+  front bumper along the heading.
+
+All conversions accept Python floats (returning floats, computed with :mod:`math`, which is
+fast for the few scalar calls made per simulation step) or numpy arrays (returning arrays,
+broadcast element-wise).
+
+:class:`Centerline` is pure geometry for a road reference line given as a polyline: the
+map between world (x, y) and Frenet (s, d) coordinates, d positive to the left.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+
+import numpy as np
+
+__all__ = [
+    "Centerline",
+    "centre_to_front_bumper",
+    "cog_to_front_bumper",
+    "front_bumper_to_centre",
+    "front_bumper_to_cog",
+    "sumo_angle_deg_to_yaw_rad",
+    "wrap_angle_rad",
+    "yaw_rad_to_sumo_angle_deg",
+]
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _is_scalar(value: object) -> bool:
+    """True for Python ints and floats (numpy float64 is a float subclass)."""
+    return isinstance(value, (int, float))
+
+
+def _rotate(vec: np.ndarray, angle_rad: float) -> np.ndarray:
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    return np.array([c * vec[0] - s * vec[1], s * vec[0] + c * vec[1]])
+
+
+def wrap_angle_rad(angle_rad):
+    """Wrap an angle [rad] to the interval (-π, π]."""
+    if _is_scalar(angle_rad):
+        wrapped = math.pi - (math.pi - angle_rad) % _TWO_PI
+        return wrapped + _TWO_PI if wrapped <= -math.pi else wrapped
+    a = np.asarray(angle_rad, dtype=float)
+    wrapped = math.pi - np.mod(math.pi - a, _TWO_PI)
+    return np.where(wrapped <= -math.pi, wrapped + _TWO_PI, wrapped)
+
+
+def sumo_angle_deg_to_yaw_rad(angle_deg):
+    """SUMO navigation angle [deg, 0 = north, clockwise] → yaw [rad, CCW from +x, (-π, π]].
+
+    Known values: 90° → 0, 0° → π/2, 180° → -π/2, 270° → π.
+    """
+    if _is_scalar(angle_deg):
+        return wrap_angle_rad(math.radians(90.0 - angle_deg))
+    return wrap_angle_rad(np.radians(90.0 - np.asarray(angle_deg, dtype=float)))
+
+
+def yaw_rad_to_sumo_angle_deg(yaw_rad):
+    """Yaw [rad, CCW from +x] → SUMO navigation angle [deg, 0 = north, clockwise] in [0, 360)."""
+    if _is_scalar(yaw_rad):
+        angle = (90.0 - math.degrees(yaw_rad)) % 360.0
+        return angle - 360.0 if angle >= 360.0 else angle
+    angle = np.mod(90.0 - np.degrees(np.asarray(yaw_rad, dtype=float)), 360.0)
+    return np.where(angle >= 360.0, angle - 360.0, angle)
+
+
+def _shift_along_heading(x_m, y_m, yaw_rad, dist_m):
+    """Move (x, y) by ``dist_m`` along the heading ``yaw_rad`` (negative: backwards)."""
+    if _is_scalar(x_m) and _is_scalar(y_m) and _is_scalar(yaw_rad) and _is_scalar(dist_m):
+        return x_m + dist_m * math.cos(yaw_rad), y_m + dist_m * math.sin(yaw_rad)
+    yaw = np.asarray(yaw_rad, dtype=float)
+    dist = np.asarray(dist_m, dtype=float)
+    return (
+        np.asarray(x_m, dtype=float) + dist * np.cos(yaw),
+        np.asarray(y_m, dtype=float) + dist * np.sin(yaw),
+    )
+
+
+def front_bumper_to_cog(x_fb_m, y_fb_m, yaw_rad, dist_cog_to_front_bumper_m):
+    """SUMO front-bumper centre [m] → centre of gravity [m] (world frame).
+
+    ``dist_cog_to_front_bumper_m`` is the distance from the CoG forward to the front bumper
+    (``BicycleParams.dist_cog_to_front_bumper_m``); ``yaw_rad`` is our heading, see
+    :func:`sumo_angle_deg_to_yaw_rad`.
+    """
+    neg = (
+        -dist_cog_to_front_bumper_m
+        if _is_scalar(dist_cog_to_front_bumper_m)
+        else -np.asarray(dist_cog_to_front_bumper_m, dtype=float)
+    )
+    return _shift_along_heading(x_fb_m, y_fb_m, yaw_rad, neg)
+
+
+def cog_to_front_bumper(x_cog_m, y_cog_m, yaw_rad, dist_cog_to_front_bumper_m):
+    """Centre of gravity [m] → SUMO front-bumper centre [m]; inverse of front_bumper_to_cog."""
+    return _shift_along_heading(x_cog_m, y_cog_m, yaw_rad, dist_cog_to_front_bumper_m)
+
+
+def front_bumper_to_centre(x_fb_m, y_fb_m, yaw_rad, length_m):
+    """SUMO front-bumper centre [m] → centre of the vehicle's box [m] (length/2 behind)."""
+    half = -0.5 * length_m if _is_scalar(length_m) else -0.5 * np.asarray(length_m, dtype=float)
+    return _shift_along_heading(x_fb_m, y_fb_m, yaw_rad, half)
+
+
+def centre_to_front_bumper(x_c_m, y_c_m, yaw_rad, length_m):
+    """Centre of the vehicle's box [m] → SUMO front-bumper centre [m] (length/2 ahead)."""
+    half = 0.5 * length_m if _is_scalar(length_m) else 0.5 * np.asarray(length_m, dtype=float)
+    return _shift_along_heading(x_c_m, y_c_m, yaw_rad, half)
+
+
+class Centerline:
+    """A road reference line given as a polyline, with Frenet coordinates (s, d).
+
+    ``s`` [m] is the arc length along the polyline from its first point, ``d`` [m] the
+    signed lateral offset, positive to the left of the direction of travel.
+
+    Geometry. Each vertex ``P_i`` carries a unit normal ``N_i``: inside, the bisector of the
+    two adjacent segments' left normals; at the two ends, the end segment's left normal
+    turned by half the neighbouring vertex's turn (as if the curvature went on). Along
+    segment i, at ``t ∈ [0, 1]``, the base point is ``B(t) = P_i + t (P_{i+1} − P_i)`` and
+    the normal is the linear blend ``N(t) = (1 − t) N_i + t N_{i+1}`` (normalised), so
+
+        to_world(s, d) = B(t) + d · N(t)/|N(t)|,   s = s_i + t · |P_{i+1} − P_i|.
+
+    ``to_frenet`` inverts this exactly: on each segment, ``p − B(t) ∥ N(t)`` is a quadratic
+    in t; the solution with t ∈ [0, 1] and the smallest |d| wins. Because the normals are
+    continuous at the vertices, s and d are continuous everywhere near the line, and the
+    round trip ``to_frenet(to_world(s, d))`` is exact to rounding.
+
+    Accuracy. A straight polyline gives exact Frenet coordinates. For a polyline sampled on
+    a circle of radius R, all blended normals pass through the circle's centre, so d is the
+    radial offset up to the chord's sagitta h²/(8R) (h = sample spacing: 1.25 mm for
+    h = 1 m, R = 100 m) and s is the arc length up to the chord/arc ratio (relative error
+    (h/R)²/24).
+
+    Beyond the ends the line is extended straight, perpendicular to the end normal.
+    The heading returned is the direction of ``N(t)`` turned by -90°.
+    ``curvature_at`` interpolates, linearly in s, the curvature of the circle through each
+    vertex and its two neighbours (exact for a sampled circle, 0 for a straight line);
+    the end vertices take their neighbour's value, and s outside [0, length] is clamped.
+
+    Parameters
+    ----------
+    points_xy:
+        (N, 2) array of world coordinates [m], N ≥ 2, consecutive points distinct, no
+        reversal (turn of ±180°) between consecutive segments.
+    """
+
+    def __init__(self, points_xy) -> None:
+        pts = np.array(points_xy, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
+            raise ValueError(f"points_xy must have shape (N, 2) with N >= 2, got {pts.shape}")
+        if not np.all(np.isfinite(pts)):
+            raise ValueError("points_xy must be finite")
+        seg = np.diff(pts, axis=0)
+        seg_len = np.hypot(seg[:, 0], seg[:, 1])
+        if np.any(seg_len <= 1e-9):
+            bad = int(np.argmax(seg_len <= 1e-9))
+            raise ValueError(
+                f"points_xy has a zero-length segment between points {bad} and {bad + 1}"
+            )
+        tangent = seg / seg_len[:, None]
+        seg_normal = np.column_stack((-tangent[:, 1], tangent[:, 0]))
+        # Signed turning angle at each interior vertex.
+        turn = np.arctan2(
+            tangent[:-1, 0] * tangent[1:, 1] - tangent[:-1, 1] * tangent[1:, 0],
+            np.sum(tangent[:-1] * tangent[1:], axis=1),
+        )
+        if np.any(np.abs(turn) > math.pi - 1e-6):
+            bad = int(np.argmax(np.abs(turn) > math.pi - 1e-6)) + 1
+            raise ValueError(f"points_xy reverses direction at point {bad}")
+        vtx_normal = np.empty_like(pts)
+        if pts.shape[0] > 2:
+            bis = seg_normal[:-1] + seg_normal[1:]
+            vtx_normal[1:-1] = bis / np.hypot(bis[:, 0], bis[:, 1])[:, None]
+            # End normals assume the curvature continues: rotate the end segment's normal
+            # by half the neighbouring turn (radial for a sampled circle, plain normal for
+            # a straight end).
+            vtx_normal[0] = _rotate(seg_normal[0], -0.5 * turn[0])
+            vtx_normal[-1] = _rotate(seg_normal[-1], 0.5 * turn[-1])
+        else:
+            vtx_normal[0] = seg_normal[0]
+            vtx_normal[-1] = seg_normal[-1]
+
+        s_vtx = np.concatenate(([0.0], np.cumsum(seg_len)))
+
+        # Menger curvature at interior vertices (curvature of the circle through a vertex
+        # and its neighbours): 2 sin(turn) / |P_{i+1} - P_{i-1}|, signed.
+        curv = np.zeros(pts.shape[0])
+        if pts.shape[0] > 2:
+            span = pts[2:] - pts[:-2]
+            curv[1:-1] = 2.0 * np.sin(turn) / np.hypot(span[:, 0], span[:, 1])
+            curv[0] = curv[1]
+            curv[-1] = curv[-2]
+
+        self._pts = pts
+        self._seg = seg
+        self._seg_len = seg_len
+        self._nrm0 = vtx_normal[:-1].copy()
+        self._dnrm = vtx_normal[1:] - vtx_normal[:-1]
+        self._s_vtx = s_vtx
+        self._curv = curv
+        self._length = float(s_vtx[-1])
+        # Coefficients of the per-segment quadratic that do not depend on the query point
+        # (see _solve_segments): A_i = -cross(e_i, dN_i), B0_i = -cross(e_i, N_i).
+        self._qa = -(seg[:, 0] * self._dnrm[:, 1] - seg[:, 1] * self._dnrm[:, 0])
+        self._qb0 = -(seg[:, 0] * self._nrm0[:, 1] - seg[:, 1] * self._nrm0[:, 0])
+        # e_i / |e_i|^2: projection onto a segment, for the scalar fast path.
+        self._proj = seg / (seg_len * seg_len)[:, None]
+        # End points, end normals and the tangents of the straight extensions.
+        self._ends = (
+            (float(pts[0, 0]), float(pts[0, 1]), float(vtx_normal[0, 0]), float(vtx_normal[0, 1])),
+            (
+                float(pts[-1, 0]),
+                float(pts[-1, 1]),
+                float(vtx_normal[-1, 0]),
+                float(vtx_normal[-1, 1]),
+            ),
+        )
+        self._end_heading = (
+            math.atan2(-vtx_normal[0, 0], vtx_normal[0, 1]),
+            math.atan2(-vtx_normal[-1, 0], vtx_normal[-1, 1]),
+        )
+        # Plain-Python copies for fast scalar calls.
+        self._s_list = s_vtx.tolist()
+        self._seg_rows = [
+            (
+                float(pts[i, 0]),
+                float(pts[i, 1]),
+                float(seg[i, 0]),
+                float(seg[i, 1]),
+                float(self._nrm0[i, 0]),
+                float(self._nrm0[i, 1]),
+                float(self._dnrm[i, 0]),
+                float(self._dnrm[i, 1]),
+                float(seg_len[i]),
+                float(self._qa[i]),
+                float(self._qb0[i]),
+            )
+            for i in range(seg.shape[0])
+        ]
+
+    @property
+    def points_xy(self) -> np.ndarray:
+        """The polyline's vertices, (N, 2) [m] (a copy)."""
+        return self._pts.copy()
+
+    @property
+    def length_m(self) -> float:
+        """Total arc length of the polyline [m]."""
+        return self._length
+
+    # ------------------------------------------------------------------ world -> Frenet
+    def _extensions(self, px, py):
+        """Frenet coordinates on the straight extensions (before start, after end).
+
+        Returns (s_start, d_start, s_end, d_end): s_start < 0 and s_end > length mean the
+        point lies beyond the respective end.
+        """
+        (x0, y0, n0x, n0y), (x1, y1, n1x, n1y) = self._ends
+        ax, ay = px - x0, py - y0
+        bx, by = px - x1, py - y1
+        # tangent = (ny, -nx); along = dot(r, tangent), left = dot(r, normal)
+        return (
+            ax * n0y - ay * n0x,
+            ax * n0x + ay * n0y,
+            self._length + bx * n1y - by * n1x,
+            bx * n1x + by * n1y,
+        )
+
+    def _solve_segment(self, i: int, px: float, py: float):
+        """(s, d, heading) of a point on segment i, or None outside the segment's fan."""
+        x0, y0, ex, ey, n0x, n0y, dnx, dny, seg_len, qa, qb0 = self._seg_rows[i]
+        wx, wy = px - x0, py - y0
+        qb = wx * dny - wy * dnx + qb0
+        qc = wx * n0y - wy * n0x
+        disc = qb * qb - 4.0 * qa * qc
+        denom = math.sqrt(disc if disc > 0.0 else 0.0) - qb
+        if denom <= 0.0:
+            return None
+        t = 2.0 * qc / denom
+        if t < -1e-12 or t > 1.0 + 1e-12:
+            return None
+        t = min(max(t, 0.0), 1.0)
+        nx, ny = n0x + t * dnx, n0y + t * dny
+        nlen = math.hypot(nx, ny)
+        nx, ny = nx / nlen, ny / nlen
+        d = (wx - t * ex) * nx + (wy - t * ey) * ny
+        return self._s_list[i] + t * seg_len, d, math.atan2(-nx, ny)
+
+    def _frenet_scalar(self, px: float, py: float):
+        """Frenet coordinates of one point.
+
+        |d| on segment i is at least the point's distance to that (closed) segment, so only
+        segments closer than the best |d| found so far need solving.
+        """
+        wx = px - self._pts[:-1, 0]
+        wy = py - self._pts[:-1, 1]
+        t = np.clip(wx * self._proj[:, 0] + wy * self._proj[:, 1], 0.0, 1.0)
+        rx = wx - t * self._seg[:, 0]
+        ry = wy - t * self._seg[:, 1]
+        dist2 = rx * rx + ry * ry
+        k = int(np.argmin(dist2))
+        best = None
+        best_abs = math.inf
+        s_start, d_start, s_end, d_end = self._extensions(px, py)
+        if s_start < 0.0:
+            best_abs = abs(d_start)
+            best = (s_start, d_start, self._end_heading[0])
+        if s_end > self._length and abs(d_end) < best_abs:
+            best_abs = abs(d_end)
+            best = (s_end, d_end, self._end_heading[1])
+        solved = set()
+        for i in (k, k - 1, k + 1):
+            if 0 <= i < len(self._seg_rows):
+                solved.add(i)
+                res = self._solve_segment(i, px, py)
+                if res is not None and abs(res[1]) < best_abs:
+                    best_abs = abs(res[1])
+                    best = res
+        bound = best_abs * best_abs * (1.0 + 1e-9) + 1e-18
+        cand = [i for i in np.flatnonzero(dist2 < bound).tolist() if i not in solved]
+        if len(cand) > 64:
+            s, d, h = self._frenet_chunk(np.array([px]), np.array([py]))
+            return float(s[0]), float(d[0]), float(h[0])
+        for i in cand:
+            res = self._solve_segment(i, px, py)
+            if res is not None and abs(res[1]) < best_abs:
+                best_abs = abs(res[1])
+                best = res
+        if best is None:  # no segment's fan holds the point (far beyond a sharp bend)
+            s, d, h = self._frenet_chunk(np.array([px]), np.array([py]))
+            return float(s[0]), float(d[0]), float(h[0])
+        return best
+
+    def _frenet_chunk(self, px: np.ndarray, py: np.ndarray):
+        """Frenet coordinates for 1-D arrays of points (broadcast over all segments)."""
+        wx = px[:, None] - self._pts[None, :-1, 0]
+        wy = py[:, None] - self._pts[None, :-1, 1]
+        n0x, n0y = self._nrm0[:, 0], self._nrm0[:, 1]
+        dnx, dny = self._dnrm[:, 0], self._dnrm[:, 1]
+        # cross(w - t e, N0 + t dN) = 0  <=>  A t^2 + B t + C = 0
+        qa = self._qa[None, :]
+        qb = (wx * dny - wy * dnx) + self._qb0[None, :]
+        qc = wx * n0y - wy * n0x
+        disc = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
+        # Stable root near -C/B (B ≈ -|e| < 0): t = 2C / (sqrt(disc) - B).
+        denom = disc - qb
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(denom > 0.0, 2.0 * qc / denom, np.inf)
+        valid = (t >= -1e-12) & (t <= 1.0 + 1e-12)
+        t = np.clip(np.where(valid, t, 0.0), 0.0, 1.0)
+        nx = n0x[None, :] + t * dnx[None, :]
+        ny = n0y[None, :] + t * dny[None, :]
+        nlen = np.hypot(nx, ny)
+        nx = nx / nlen
+        ny = ny / nlen
+        d = (wx - t * self._seg[None, :, 0]) * nx + (wy - t * self._seg[None, :, 1]) * ny
+        score = np.where(valid, np.abs(d), np.inf)
+        idx = np.argmin(score, axis=1)
+        rows = np.arange(px.shape[0])
+        best_abs = score[rows, idx]
+        s = self._s_vtx[idx] + t[rows, idx] * self._seg_len[idx]
+        d_best = d[rows, idx]
+        heading = np.arctan2(-nx[rows, idx], ny[rows, idx])
+
+        s_start, d_start, s_end, d_end = self._extensions(px, py)
+        use_start = (s_start < 0.0) & (np.abs(d_start) < best_abs)
+        best_abs = np.where(use_start, np.abs(d_start), best_abs)
+        use_end = (s_end > self._length) & (np.abs(d_end) < best_abs)
+        s = np.where(use_end, s_end, np.where(use_start, s_start, s))
+        d_best = np.where(use_end, d_end, np.where(use_start, d_start, d_best))
+        h0, h1 = self._end_heading
+        heading = np.where(use_end, h1, np.where(use_start, h0, heading))
+        return s, d_best, heading
+
+    def to_frenet(self, x_m, y_m):
+        """World (x, y) [m] → (s [m], d [m, left +], road heading [rad, CCW from +x]).
+
+        Scalars in, floats out; arrays in, arrays of the broadcast shape out. Points
+        before the start (after the end) get s < 0 (s > length) on the straight extension.
+        """
+        if _is_scalar(x_m) and _is_scalar(y_m):
+            return self._frenet_scalar(float(x_m), float(y_m))
+        px, py = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
+        shape = px.shape
+        px = px.ravel()
+        py = py.ravel()
+        chunk = max(1, 200_000 // self._seg_len.shape[0])
+        parts = [
+            self._frenet_chunk(px[i : i + chunk], py[i : i + chunk])
+            for i in range(0, max(px.shape[0], 1), chunk)
+        ]
+        s, d, h = (np.concatenate([p[j] for p in parts]).reshape(shape) for j in range(3))
+        return s, d, h
+
+    # ------------------------------------------------------------------ Frenet -> world
+    def _world_scalar(self, s: float, d: float):
+        if s < 0.0 or s > self._length:
+            end = 0 if s < 0.0 else 1
+            bx, by, nx, ny = self._ends[end]
+            ds = s if end == 0 else s - self._length
+            # along the extension's tangent (ny, -nx), then along the normal
+            return bx + ds * ny + d * nx, by - ds * nx + d * ny, math.atan2(-nx, ny)
+        i = min(bisect_right(self._s_list, s) - 1, len(self._seg_rows) - 1)
+        x0, y0, ex, ey, n0x, n0y, dnx, dny, seg_len, _, _ = self._seg_rows[i]
+        t = (s - self._s_list[i]) / seg_len
+        nx = n0x + t * dnx
+        ny = n0y + t * dny
+        nlen = math.hypot(nx, ny)
+        nx /= nlen
+        ny /= nlen
+        return x0 + t * ex + d * nx, y0 + t * ey + d * ny, math.atan2(-nx, ny)
+
+    def to_world(self, s_m, d_m):
+        """Frenet (s [m], d [m, left +]) → (x [m], y [m], road heading [rad]).
+
+        Scalars in, floats out; arrays in, arrays of the broadcast shape out. s outside
+        [0, length] lies on the straight extensions.
+        """
+        if _is_scalar(s_m) and _is_scalar(d_m):
+            return self._world_scalar(float(s_m), float(d_m))
+        s, d = np.broadcast_arrays(np.asarray(s_m, dtype=float), np.asarray(d_m, dtype=float))
+        n_seg = self._seg_len.shape[0]
+        i = np.clip(np.searchsorted(self._s_vtx, s, side="right") - 1, 0, n_seg - 1)
+        before = s < 0.0
+        after = s > self._length
+        t = np.where(before, 0.0, np.where(after, 1.0, (s - self._s_vtx[i]) / self._seg_len[i]))
+        ext = np.where(before, s, np.where(after, s - self._length, 0.0))
+        nx = self._nrm0[i, 0] + t * self._dnrm[i, 0]
+        ny = self._nrm0[i, 1] + t * self._dnrm[i, 1]
+        nlen = np.hypot(nx, ny)
+        nx = nx / nlen
+        ny = ny / nlen
+        bx = self._pts[i, 0] + t * self._seg[i, 0] + ext * ny
+        by = self._pts[i, 1] + t * self._seg[i, 1] - ext * nx
+        return bx + d * nx, by + d * ny, np.arctan2(-nx, ny)
+
+    def heading_at(self, s_m):
+        """Road heading [rad, CCW from +x] at arc length s [m]."""
+        return self.to_world(s_m, 0.0)[2]
+
+    def curvature_at(self, s_m):
+        """Signed curvature [1/m] at arc length s [m] (positive: turning left)."""
+        value = np.interp(s_m, self._s_vtx, self._curv)
+        return float(value) if _is_scalar(s_m) else value

@@ -1,0 +1,499 @@
+"""Potential field of the road and the obstacles (paper Eqs. 1-6, corrected forms).
+
+Everything here is pure numpy and works in the *road frame*: X is the longitudinal road
+coordinate (Frenet s) and Y the lateral one (Frenet d, positive to the left), both in metres.
+Potentials are dimensionless "field units"; their negative gradients are the virtual forces
+[field units per metre]. The printed equations and the forms implemented here are compared in
+``docs/equations.md``:
+
+* Eq. 1, attractive potential with a receding goal ``X_des = X + D_p``: ``F_AT = lambda * D_p``,
+  which is also the criterion force ``F_C`` of Eq. 9.
+* Eq. 2, one term per road edge on the clearances ``d_l = Y - Y_l - W/2`` and
+  ``d_u = Y_u - Y - W/2``; each clearance is clamped at ``d_min`` by a tangent (C1) extension so
+  that a discrete step never crosses the singularity; optionally cut off at ``d_0``.
+* Eq. 3, Gaussian lane-divider ridges of width ``s`` (not the paper's sigma).
+* Eq. 4, the RSS-based obstacle potential as an ellipse whose semi-axes come from the RSS safe
+  distances; zero outside the RSS-safe ellipse, never attractive.
+* Eqs. 5-6, net force, desired heading with atan2 (F_x floored, angle clipped) and a reported
+  local minimum when the net force collapses.
+
+All functions broadcast over the ego position (any shape) and vectorise over obstacles (last
+axis) without a Python loop per obstacle.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, fields
+from enum import Enum
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def _check_finite(owner: str, name: str, value: float) -> None:
+    if not math.isfinite(value):
+        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
+
+
+def _check_positive(owner: str, name: str, value: float) -> None:
+    _check_finite(owner, name, value)
+    if value <= 0.0:
+        raise ValueError(f"{owner}.{name} must be > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class FieldParams:
+    """Gains of the universal potential field (all in field units unless a unit is named).
+
+    Attributes:
+        attraction_gain: lambda of Eq. 1 [field units / m^2].
+        preview_distance_m: D_p, distance of the receding goal ahead of the ego [m].
+        edge_gain: xi of Eq. 2 [field units * m^2].
+        edge_min_clearance_m: d_min, clearance below which the edge term continues linearly [m].
+        edge_cutoff_m: d_0, clearance beyond which the edge term is zero [m]; None for no cut-off.
+        divider_amplitude: A_LD of Eq. 3 [field units].
+        divider_width_m: s of Eq. 3, the Gaussian width of a divider ridge [m].
+        edge_markings: also put a divider ridge on each road edge line, so that every lane
+            centre, not only the inner ones, is an equilibrium of the lateral field.
+        obstacle_amplitude: A_OB of Eq. 4 [field units].
+        epsilon: value of the unscaled Gaussian on the RSS boundary, in (0, 1).
+        sigma_min_m: floor of the RSS safe distances used as ellipse margins [m].
+        fx_floor: smallest F_x used in the heading of Eq. 6 [field units / m].
+        heading_max_rad: largest |desired heading| relative to the road [rad].
+        local_minimum_ratio: the net force counts as collapsed (a local minimum) when F_x is
+            below this fraction of the attractive force, i.e. the field no longer drives the ego
+            forward.
+    """
+
+    attraction_gain: float = 0.29
+    preview_distance_m: float = 30.0
+    edge_gain: float = 0.05
+    edge_min_clearance_m: float = 0.05
+    edge_cutoff_m: float | None = 0.8
+    divider_amplitude: float = 0.6
+    divider_width_m: float = 3.5 / 6.0
+    edge_markings: bool = True
+    obstacle_amplitude: float = 4.0
+    epsilon: float = 0.05
+    sigma_min_m: float = 0.1
+    fx_floor: float = 1e-3
+    heading_max_rad: float = math.radians(30.0)
+    local_minimum_ratio: float = 0.1
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if value is None or isinstance(value, bool):
+                continue
+            if f.name in ("edge_gain", "divider_amplitude"):
+                _check_finite(owner, f.name, value)
+                if value < 0.0:
+                    raise ValueError(f"{owner}.{f.name} must be >= 0, got {value!r}")
+            elif f.name == "epsilon":
+                _check_finite(owner, f.name, value)
+                if not 0.0 < value < 1.0:
+                    raise ValueError(f"{owner}.epsilon must be in (0, 1), got {value!r}")
+            elif f.name == "local_minimum_ratio":
+                _check_finite(owner, f.name, value)
+                if not 0.0 <= value < 1.0:
+                    raise ValueError(
+                        f"{owner}.local_minimum_ratio must be in [0, 1), got {value!r}"
+                    )
+            else:
+                _check_positive(owner, f.name, value)
+        if self.edge_cutoff_m is not None and self.edge_cutoff_m <= self.edge_min_clearance_m:
+            raise ValueError(
+                f"{owner}.edge_cutoff_m must exceed edge_min_clearance_m "
+                f"({self.edge_min_clearance_m!r}), got {self.edge_cutoff_m!r}"
+            )
+
+    @property
+    def attractive_force(self) -> float:
+        """F_AT = lambda * D_p [field units / m]; the criterion force F_C of Eq. 9."""
+        return self.attraction_gain * self.preview_distance_m
+
+
+@dataclass(frozen=True)
+class RoadGeometry:
+    """Cross-section of the road in the road frame (Y positive to the left).
+
+    Attributes:
+        y_lower_m: Y of the lower (right) road edge [m].
+        y_upper_m: Y of the upper (left) road edge [m].
+        lane_width_m: width of every lane [m].
+        speed_limit_mps: legal speed limit [m/s].
+        curvature_1pm: road curvature at the ego [1/m], positive for a left bend.
+    """
+
+    y_lower_m: float = -1.75
+    y_upper_m: float = 8.75
+    lane_width_m: float = 3.5
+    speed_limit_mps: float = 33.33
+    curvature_1pm: float = 0.0
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        _check_finite(owner, "y_lower_m", self.y_lower_m)
+        _check_finite(owner, "y_upper_m", self.y_upper_m)
+        _check_positive(owner, "lane_width_m", self.lane_width_m)
+        _check_positive(owner, "speed_limit_mps", self.speed_limit_mps)
+        _check_finite(owner, "curvature_1pm", self.curvature_1pm)
+        if self.y_upper_m - self.y_lower_m < self.lane_width_m - 1e-9:
+            raise ValueError(
+                f"{owner}.y_upper_m must be at least one lane width above y_lower_m, "
+                f"got {self.y_upper_m!r} and {self.y_lower_m!r}"
+            )
+
+    @property
+    def lane_count(self) -> int:
+        return round((self.y_upper_m - self.y_lower_m) / self.lane_width_m)
+
+    @property
+    def lane_centers_y_m(self) -> FloatArray:
+        """Y of each lane centre, lane 0 (rightmost) first [m]."""
+        return self.y_lower_m + self.lane_width_m * (np.arange(self.lane_count) + 0.5)
+
+    @property
+    def divider_y_m(self) -> FloatArray:
+        """Y of the lane dividers between the edges [m]."""
+        return self.y_lower_m + self.lane_width_m * np.arange(1, self.lane_count)
+
+    def marking_y_m(self, include_edges: bool) -> FloatArray:
+        """Y of the lane markings [m]: the dividers, and the two edge lines if asked."""
+        if include_edges:
+            return self.y_lower_m + self.lane_width_m * np.arange(self.lane_count + 1)
+        return self.divider_y_m
+
+    def lane_index(self, y_m: float) -> int:
+        """Index of the lane containing Y (clipped to the road), lane 0 rightmost."""
+        i = math.floor((y_m - self.y_lower_m) / self.lane_width_m)
+        return min(max(i, 0), self.lane_count - 1)
+
+
+class FieldState(Enum):
+    """Whether the net force still drives the ego forward."""
+
+    OK = "ok"
+    LOCAL_MINIMUM = "local_minimum"
+
+
+# --- Eq. 1 -----------------------------------------------------------------------------------
+def attractive_potential(x_m: ArrayLike, params: FieldParams) -> FloatArray:
+    """U_AT of Eq. 1 with the receding goal X_des = X + D_p: constant 0.5*lambda*D_p^2.
+
+    Its gradient is the constant (-lambda*D_p, 0): the field is evaluated with the goal placed
+    at the ego, so only the force, not the potential, matters for planning.
+    """
+    x = np.asarray(x_m, dtype=float)
+    return np.full(x.shape, 0.5 * params.attraction_gain * params.preview_distance_m**2)
+
+
+def attractive_gradient(x_m: ArrayLike, params: FieldParams) -> tuple[FloatArray, FloatArray]:
+    """(dU_AT/dX, dU_AT/dY) of Eq. 1 with the receding goal [field units / m]."""
+    x = np.asarray(x_m, dtype=float)
+    return np.full(x.shape, -params.attractive_force), np.zeros(x.shape)
+
+
+def fixed_goal_potential(x_m: ArrayLike, x_goal_m: float, params: FieldParams) -> FloatArray:
+    """U_AT of Eq. 1 exactly as printed, for a fixed goal X_des (used in field plots)."""
+    x = np.asarray(x_m, dtype=float)
+    return 0.5 * params.attraction_gain * (x - x_goal_m) ** 2
+
+
+# --- Eq. 2 -----------------------------------------------------------------------------------
+def _edge_scalar(d: float, params: FieldParams) -> tuple[float, float]:
+    """Potential and d(potential)/d(clearance) of one edge at clearance d [m] (scalar)."""
+    xi = params.edge_gain
+    d_min = params.edge_min_clearance_m
+    d_0 = params.edge_cutoff_m
+    if d_0 is not None and d >= d_0:
+        return 0.0, 0.0
+    inv0 = 0.0 if d_0 is None else 1.0 / d_0
+    dc = d if d > d_min else d_min
+    core = 1.0 / dc - inv0
+    u = 0.5 * xi * core * core
+    du = -xi * core / (dc * dc)
+    if d < d_min:  # tangent extension: the force stays at its value at d_min
+        u += du * (d - d_min)
+    return u, du
+
+
+def _edge_pair(
+    y: float, road: RoadGeometry, ego_width_m: float, params: FieldParams
+) -> tuple[float, float]:
+    """(U_RE, dU_RE/dY) at one lateral position Y [m]."""
+    u_l, du_l = _edge_scalar(y - road.y_lower_m - 0.5 * ego_width_m, params)
+    u_u, du_u = _edge_scalar(road.y_upper_m - y - 0.5 * ego_width_m, params)
+    return u_l + u_u, du_l - du_u
+
+
+def road_edge_potential(
+    y_m: ArrayLike, road: RoadGeometry, ego_width_m: float, params: FieldParams
+) -> FloatArray:
+    """U_RE of Eq. 2 (one term per edge): 0.5*xi*(1/d_l - 1/d_0)^2 + same for d_u."""
+    f = np.vectorize(lambda y: _edge_pair(y, road, ego_width_m, params)[0], otypes=[float])
+    return f(np.asarray(y_m, dtype=float))
+
+
+def road_edge_gradient(
+    y_m: ArrayLike, road: RoadGeometry, ego_width_m: float, params: FieldParams
+) -> FloatArray:
+    """dU_RE/dY of Eq. 2 [field units / m]; dU_RE/dX is zero."""
+    f = np.vectorize(lambda y: _edge_pair(y, road, ego_width_m, params)[1], otypes=[float])
+    return f(np.asarray(y_m, dtype=float))
+
+
+# --- Eq. 3 -----------------------------------------------------------------------------------
+def _divider_pair(
+    y: float, markings: tuple[float, ...], params: FieldParams
+) -> tuple[float, float]:
+    """(U_LD, dU_LD/dY) at one lateral position Y [m]."""
+    a = params.divider_amplitude
+    inv_2s2 = 0.5 / params.divider_width_m**2
+    u = du = 0.0
+    for m in markings:
+        dy = y - m
+        g = a * math.exp(-dy * dy * inv_2s2)
+        u += g
+        du -= 2.0 * inv_2s2 * dy * g
+    return u, du
+
+
+@functools.lru_cache(maxsize=64)
+def _marking_tuple(road: RoadGeometry, include_edges: bool) -> tuple[float, ...]:
+    return tuple(float(m) for m in road.marking_y_m(include_edges))
+
+
+def _markings(road: RoadGeometry, params: FieldParams) -> tuple[float, ...]:
+    return _marking_tuple(road, params.edge_markings)
+
+
+def lane_divider_potential(y_m: ArrayLike, road: RoadGeometry, params: FieldParams) -> FloatArray:
+    """U_LD of Eq. 3: sum_i A_LD * exp(-(Y - Y_i)^2 / (2 s^2)) over the lane markings."""
+    marks = _markings(road, params)
+    f = np.vectorize(lambda y: _divider_pair(y, marks, params)[0], otypes=[float])
+    return f(np.asarray(y_m, dtype=float))
+
+
+def lane_divider_gradient(y_m: ArrayLike, road: RoadGeometry, params: FieldParams) -> FloatArray:
+    """dU_LD/dY of Eq. 3 [field units / m]; dU_LD/dX is zero."""
+    marks = _markings(road, params)
+    f = np.vectorize(lambda y: _divider_pair(y, marks, params)[1], otypes=[float])
+    return f(np.asarray(y_m, dtype=float))
+
+
+# --- Eq. 4 -----------------------------------------------------------------------------------
+def ellipse_semi_axes(
+    sigma_x_m: ArrayLike,
+    sigma_y_m: ArrayLike,
+    ego_length_m: float,
+    ego_width_m: float,
+    ob_length_m: ArrayLike,
+    ob_width_m: ArrayLike,
+    params: FieldParams,
+) -> tuple[FloatArray, FloatArray]:
+    """Centre-to-centre semi-axes a_x, a_y [m] of the RSS zone (Eq. 4, corrected).
+
+    a_x = max(sigma_x, sigma_min) + (L_ego + L_ob)/2 and a_y likewise with widths: RSS safe
+    distances are gaps, the ellipse is centred on the obstacle's centre.
+    """
+    a_x = np.maximum(np.asarray(sigma_x_m, float), params.sigma_min_m) + 0.5 * (
+        ego_length_m + np.asarray(ob_length_m, float)
+    )
+    a_y = np.maximum(np.asarray(sigma_y_m, float), params.sigma_min_m) + 0.5 * (
+        ego_width_m + np.asarray(ob_width_m, float)
+    )
+    return a_x, a_y
+
+
+def _obstacle_terms(
+    x_m: ArrayLike,
+    y_m: ArrayLike,
+    ob_x_m: ArrayLike,
+    ob_y_m: ArrayLike,
+    a_x_m: ArrayLike,
+    a_y_m: ArrayLike,
+    params: FieldParams,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    x = np.asarray(x_m, dtype=float)[..., None]
+    y = np.asarray(y_m, dtype=float)[..., None]
+    a_x = np.asarray(a_x_m, dtype=float)
+    a_y = np.asarray(a_y_m, dtype=float)
+    dx = x - np.asarray(ob_x_m, dtype=float)
+    dy = y - np.asarray(ob_y_m, dtype=float)
+    eps = params.epsilon
+    k = -math.log(eps)
+    e = np.exp(-k * ((dx / a_x) ** 2 + (dy / a_y) ** 2))
+    scale = params.obstacle_amplitude / (1.0 - eps)
+    inside = e > eps
+    u = np.where(inside, scale * (e - eps), 0.0)
+    common = np.where(inside, -scale * e * k * 2.0, 0.0)
+    return u, common * dx / a_x**2, common * dy / a_y**2, e
+
+
+def obstacle_potential(
+    x_m: ArrayLike,
+    y_m: ArrayLike,
+    ob_x_m: ArrayLike,
+    ob_y_m: ArrayLike,
+    a_x_m: ArrayLike,
+    a_y_m: ArrayLike,
+    params: FieldParams,
+) -> FloatArray:
+    """U_OB^j of Eq. 4 (corrected), one value per obstacle on the last axis.
+
+    q = (dX/a_x)^2 + (dY/a_y)^2, e = exp(-ln(1/eps) q), U = A_OB * max(e - eps, 0) / (1 - eps):
+    A_OB at the obstacle's centre, 0 on and outside the RSS-safe ellipse.
+    """
+    return _obstacle_terms(x_m, y_m, ob_x_m, ob_y_m, a_x_m, a_y_m, params)[0]
+
+
+def obstacle_gradient(
+    x_m: ArrayLike,
+    y_m: ArrayLike,
+    ob_x_m: ArrayLike,
+    ob_y_m: ArrayLike,
+    a_x_m: ArrayLike,
+    a_y_m: ArrayLike,
+    params: FieldParams,
+) -> tuple[FloatArray, FloatArray]:
+    """(dU_OB^j/dX, dU_OB^j/dY) of Eq. 4 per obstacle [field units / m].
+
+    Inside the ellipse dU/dX = -A_OB * e * ln(1/eps) * 2 dX / (a_x^2 (1 - eps)), likewise for Y.
+    """
+    _, gx, gy, _ = _obstacle_terms(x_m, y_m, ob_x_m, ob_y_m, a_x_m, a_y_m, params)
+    return gx, gy
+
+
+# --- Eqs. 5-6 --------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Obstacles:
+    """Obstacles in the road frame at one instant, as arrays of shape (N,).
+
+    Attributes:
+        x_m, y_m: centre position [m].
+        a_x_m, a_y_m: semi-axes of the RSS ellipse, centre to centre [m] (see ellipse_semi_axes).
+        weight_x, weight_y: force weights (alpha1, alpha2 of Eqs. 7-8; 1 for no reweighting).
+    """
+
+    x_m: FloatArray
+    y_m: FloatArray
+    a_x_m: FloatArray
+    a_y_m: FloatArray
+    weight_x: FloatArray
+    weight_y: FloatArray
+
+    @staticmethod
+    def empty() -> Obstacles:
+        z = np.zeros(0)
+        return Obstacles(z, z, z, z, z, z)
+
+    def __len__(self) -> int:
+        return int(self.x_m.shape[0])
+
+
+def universal_potential(
+    x_m: ArrayLike,
+    y_m: ArrayLike,
+    road: RoadGeometry,
+    ego_width_m: float,
+    obstacles: Obstacles,
+    params: FieldParams,
+    x_goal_m: float | None = None,
+) -> FloatArray:
+    """U_N of Eq. 5: road edges + dividers + sum of obstacle potentials (+ Eq. 1).
+
+    With ``x_goal_m`` the printed fixed-goal attraction is added (for plots of the field, paper
+    Fig. 2); without it the receding-goal attraction, which is constant, is left out.
+    """
+    x = np.asarray(x_m, dtype=float)
+    y = np.asarray(y_m, dtype=float)
+    u = road_edge_potential(y, road, ego_width_m, params) + lane_divider_potential(y, road, params)
+    if len(obstacles):
+        u = u + np.sum(
+            obstacle_potential(
+                x, y, obstacles.x_m, obstacles.y_m, obstacles.a_x_m, obstacles.a_y_m, params
+            ),
+            axis=-1,
+        )
+    if x_goal_m is not None:
+        u = u + fixed_goal_potential(x, x_goal_m, params)
+    return np.broadcast_to(u, np.broadcast_shapes(x.shape, y.shape)).copy()
+
+
+_EMPTY = np.zeros(0)
+_EMPTY.setflags(write=False)
+
+
+@dataclass(frozen=True)
+class NetForce:
+    """Virtual forces on the ego at one point, decomposed (paper Eqs. 5, 7, 8).
+
+    All in field units per metre; ``obstacle_x``/``obstacle_y`` are per obstacle, after the
+    weights of Eqs. 7-8 have been applied.
+    """
+
+    fx: float
+    fy: float
+    attractive_x: float
+    edge_y: float
+    divider_y: float
+    obstacle_x: FloatArray
+    obstacle_y: FloatArray
+    heading_rad: float
+    state: FieldState
+
+
+def desired_heading(fx: float, fy: float, params: FieldParams) -> float:
+    """theta_des of Eq. 6 with atan2, F_x floored at fx_floor and the angle clipped [rad]."""
+    theta = math.atan2(fy, max(fx, params.fx_floor))
+    return min(max(theta, -params.heading_max_rad), params.heading_max_rad)
+
+
+def field_state(fx: float, params: FieldParams) -> FieldState:
+    """LOCAL_MINIMUM when F_x has collapsed below local_minimum_ratio * F_AT."""
+    if fx < params.local_minimum_ratio * params.attractive_force:
+        return FieldState.LOCAL_MINIMUM
+    return FieldState.OK
+
+
+def net_force(
+    x_m: float,
+    y_m: float,
+    road: RoadGeometry,
+    ego_width_m: float,
+    obstacles: Obstacles,
+    params: FieldParams,
+) -> NetForce:
+    """F_N = -grad U_N at the ego (Eq. 5) with obstacle weights (Eqs. 7-8) and heading (Eq. 6)."""
+    fa = params.attractive_force
+    f_edge = -_edge_pair(float(y_m), road, ego_width_m, params)[1]
+    f_div = -_divider_pair(float(y_m), _markings(road, params), params)[1]
+    if len(obstacles):
+        gx, gy = obstacle_gradient(
+            x_m, y_m, obstacles.x_m, obstacles.y_m, obstacles.a_x_m, obstacles.a_y_m, params
+        )
+        fox = -obstacles.weight_x * gx
+        foy = -obstacles.weight_y * gy
+        fx = fa + float(fox.sum())
+        fy = f_edge + f_div + float(foy.sum())
+    else:
+        fox = foy = _EMPTY
+        fx = fa
+        fy = f_edge + f_div
+    return NetForce(
+        fx=fx,
+        fy=fy,
+        attractive_x=fa,
+        edge_y=f_edge,
+        divider_y=f_div,
+        obstacle_x=fox,
+        obstacle_y=foy,
+        heading_rad=desired_heading(fx, fy, params),
+        state=field_state(fx, params),
+    )

@@ -1,0 +1,387 @@
+"""Tests for oapp_sumo.control: the LQR path tracker and the PI speed loop."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from oapp_sumo.control import (
+    ControllerParams,
+    TrackingController,
+    lateral_error_model,
+    lqr_gain,
+)
+from oapp_sumo.dynamics import BicycleInput, BicycleParams, BicycleState, step
+
+VEHICLE = BicycleParams()
+PARAMS = ControllerParams()
+DT = 0.05
+
+
+def _straight_path(state: BicycleState) -> tuple[np.ndarray, np.ndarray]:
+    xs = state.x_m + np.arange(-5.0, 95.0, 2.0)  # M = 50, as a local planner would give
+    return np.column_stack((xs, np.zeros_like(xs))), np.zeros_like(xs)
+
+
+def _lane_change_y(x: np.ndarray, x0: float = 60.0, length: float = 100.0, width: float = 3.5):
+    """Quintic lane change of ``width`` between x0 and x0 + length, and its slope."""
+    u = np.clip((x - x0) / length, 0.0, 1.0)
+    y = width * (10 * u**3 - 15 * u**4 + 6 * u**5)
+    dy = width * (30 * u**2 - 60 * u**3 + 30 * u**4) / length
+    return y, dy
+
+
+def _lane_change_path(state: BicycleState) -> tuple[np.ndarray, np.ndarray]:
+    xs = state.x_m + np.arange(-5.0, 95.0, 2.0)
+    y, dy = _lane_change_y(xs)
+    return np.column_stack((xs, y)), np.arctan(dy)
+
+
+def _closed_loop(start, path_fn, speed_ref, t_end, params=PARAMS, vehicle=VEHICLE, dt=DT):
+    ctl = TrackingController(params, vehicle)
+    s = start
+    log = []
+    for _ in range(round(t_end / dt)):
+        pxy, pyaw = path_fn(s)
+        u = ctl.command(s, pxy, pyaw, speed_ref, dt)
+        s = step(s, u, dt, vehicle)
+        log.append((s, u, ctl.diagnostics))
+    return log
+
+
+# ----------------------------------------------------------------------------- params
+CTRL_FIELDS = [f.name for f in dataclasses.fields(ControllerParams)]
+MAY_BE_ZERO = {
+    "lqr_q_cross_track_rate_s2pm2",
+    "lqr_q_heading_rate_s2prad2",
+    "preview_time_s",
+    "speed_ki_1ps2",
+}
+
+
+@pytest.mark.parametrize("name", CTRL_FIELDS)
+def test_invalid_controller_params_name_the_field(name: str) -> None:
+    for bad in (math.nan, math.inf, -1.0):
+        with pytest.raises(ValueError, match=name):
+            ControllerParams(**{name: bad})
+    if name not in MAY_BE_ZERO:
+        with pytest.raises(ValueError, match=name):
+            ControllerParams(**{name: 0.0})
+    else:
+        ControllerParams(**{name: 0.0})
+
+
+def test_cross_field_controller_checks() -> None:
+    with pytest.raises(ValueError, match="steer_max_rad"):
+        ControllerParams(steer_max_rad=2.0)
+    with pytest.raises(ValueError, match="schedule_max_speed_mps"):
+        ControllerParams(schedule_min_speed_mps=30.0, schedule_max_speed_mps=20.0)
+
+
+def test_defaults() -> None:
+    assert PARAMS.steer_max_rad == pytest.approx(math.radians(10.0))
+    assert PARAMS.steer_rate_max_rps == pytest.approx(math.radians(30.0))
+
+
+# ----------------------------------------------------------------------------- LQR
+def test_lqr_gain_double_integrator_known_solution() -> None:
+    a = np.array([[0.0, 1.0], [0.0, 0.0]])
+    b = np.array([[0.0], [1.0]])
+    k = lqr_gain(a, b, np.eye(2), np.array([[1.0]]))
+    np.testing.assert_allclose(k, [[1.0, math.sqrt(3.0)]], atol=1e-10)
+
+
+def _cost_matrix(a, b, q, r, k) -> np.ndarray:
+    """P with J = x0' P x0 for u = -K x: solves (A-BK)'P + P(A-BK) + Q + K'RK = 0."""
+    n = a.shape[0]
+    ac = a - b @ k
+    lhs = np.kron(np.eye(n), ac.T) + np.kron(ac.T, np.eye(n))
+    rhs = -(q + k.T @ r @ k).reshape(-1, order="F")
+    return np.linalg.solve(lhs, rhs).reshape((n, n), order="F")
+
+
+@pytest.mark.parametrize("vx", [2.0, 10.0, 30.0, 60.0])
+def test_lqr_gain_solves_riccati_and_stabilises(vx: float) -> None:
+    a, b1, b2 = lateral_error_model(VEHICLE, vx)
+    assert a.shape == (4, 4) and b1.shape == (4, 1) and b2.shape == (4, 1)
+    q = np.diag([0.1, 0.0, 30.0, 0.0])
+    r = np.array([[100.0]])
+    k = lqr_gain(a, b1, q, r)
+    closed = a - b1 @ k
+    assert np.all(np.linalg.eigvals(closed).real < 0.0)
+    p = _cost_matrix(a, b1, q, r, k)
+    # P of the LQR gain solves the Riccati equation, and K = R^-1 B^T P
+    residual = a.T @ p + p @ a - p @ b1 @ np.linalg.inv(r) @ b1.T @ p + q
+    assert np.max(np.abs(residual)) < 1e-8 * max(1.0, np.max(np.abs(p)))
+    np.testing.assert_allclose(np.linalg.inv(r) @ b1.T @ p, k, rtol=1e-6, atol=1e-12)
+    # and no nearby gain does better
+    rng = np.random.default_rng(int(vx))
+    for _ in range(10):
+        k2 = k * (1.0 + 0.05 * rng.standard_normal(k.shape))
+        if np.all(np.linalg.eigvals(a - b1 @ k2).real < 0.0):
+            assert np.trace(_cost_matrix(a, b1, q, r, k2)) >= np.trace(p) * (1 - 1e-9)
+    ctl = TrackingController(PARAMS, VEHICLE)
+    np.testing.assert_allclose(ctl.gain_at(vx), k[0], rtol=1e-9)
+
+
+def test_gain_schedule_interpolates_between_grid_speeds() -> None:
+    ctl = TrackingController(PARAMS, VEHICLE)
+    g_lo = np.array(ctl.gain_at(30.0))
+    g_hi = np.array(ctl.gain_at(30.5))
+    np.testing.assert_allclose(ctl.gain_at(30.25), 0.5 * (g_lo + g_hi), rtol=1e-12)
+    assert ctl.gain_at(0.0) == ctl.gain_at(PARAMS.schedule_min_speed_mps)
+    assert ctl.gain_at(100.0) == ctl.gain_at(PARAMS.schedule_max_speed_mps)
+
+
+# ----------------------------------------------------------------------------- limits
+@st.composite
+def _random_case(draw):
+    m = draw(st.integers(min_value=2, max_value=50))
+    x0 = draw(st.floats(min_value=-200.0, max_value=200.0))
+    y0 = draw(st.floats(min_value=-200.0, max_value=200.0))
+    h0 = draw(st.floats(min_value=-math.pi, max_value=math.pi))
+    turns = draw(st.lists(st.floats(-0.5, 0.5), min_size=m, max_size=m))
+    steps = draw(st.lists(st.floats(0.2, 10.0), min_size=m, max_size=m))
+    heading = h0 + np.cumsum(turns)
+    pts = np.column_stack(
+        (
+            x0 + np.concatenate(([0.0], np.cumsum(np.cos(heading[:-1]) * steps[:-1]))),
+            y0 + np.concatenate(([0.0], np.cumsum(np.sin(heading[:-1]) * steps[:-1]))),
+        )
+    )
+    state = BicycleState(
+        x0 + draw(st.floats(-30.0, 30.0)),
+        y0 + draw(st.floats(-30.0, 30.0)),
+        draw(st.floats(-4.0, 4.0)),
+        draw(st.floats(0.0, 45.0)),
+        draw(st.floats(-3.0, 3.0)),
+        draw(st.floats(-1.0, 1.0)),
+    )
+    return pts, heading, state
+
+
+@given(
+    case=_random_case(),
+    dt=st.floats(min_value=0.005, max_value=0.2),
+    prior=st.floats(min_value=-1.0, max_value=1.0),
+    speed_ref=st.floats(min_value=0.0, max_value=50.0),
+    calls=st.integers(min_value=1, max_value=5),
+)
+@settings(max_examples=200, deadline=None)
+def test_commands_respect_steering_and_rate_limits(case, dt, prior, speed_ref, calls) -> None:
+    pts, yaw, state = case
+    ctl = TrackingController(PARAMS, VEHICLE)
+    ctl.reset(prior * PARAMS.steer_max_rad)
+    last = ctl.steer_rad
+    for _ in range(calls):
+        u = ctl.command(state, pts, yaw, speed_ref, dt)
+        assert isinstance(u, BicycleInput)
+        assert abs(u.steer_rad) <= PARAMS.steer_max_rad + 1e-12
+        assert abs(u.steer_rad - last) <= PARAMS.steer_rate_max_rps * dt + 1e-12
+        assert -PARAMS.brake_max_mps2 <= u.accel_mps2 <= PARAMS.accel_max_mps2
+        d = ctl.diagnostics
+        assert d.steer_rad == u.steer_rad
+        if not d.steer_rate_limited:
+            assert d.steer_saturated == (abs(d.steer_request_rad) > PARAMS.steer_max_rad)
+        assert all(
+            math.isfinite(v)
+            for v in (d.cross_track_error_m, d.heading_error_rad, d.path_curvature_1pm)
+        )
+        last = u.steer_rad
+
+
+def test_rate_limit_and_saturation_flags() -> None:
+    ctl = TrackingController(PARAMS, VEHICLE)
+    s = BicycleState(0.0, -20.0, 0.0, 30.0)  # far right of the path: wants full left
+    pxy, pyaw = _straight_path(s)
+    u = ctl.command(s, pxy, pyaw, 30.0, DT)
+    assert u.steer_rad == pytest.approx(PARAMS.steer_rate_max_rps * DT)
+    assert ctl.diagnostics.steer_rate_limited
+    assert not ctl.diagnostics.steer_saturated
+    for _ in range(20):
+        u = ctl.command(s, pxy, pyaw, 30.0, DT)
+    assert u.steer_rad == pytest.approx(PARAMS.steer_max_rad)
+    assert ctl.diagnostics.steer_saturated
+    ctl.reset()
+    assert ctl.steer_rad == 0.0
+    assert ctl.diagnostics.steer_rad == 0.0
+
+
+def test_reset_and_command_validation() -> None:
+    ctl = TrackingController(PARAMS, VEHICLE)
+    with pytest.raises(ValueError, match="steer_rad"):
+        ctl.reset(math.radians(11.0))
+    with pytest.raises(ValueError, match="steer_rad"):
+        ctl.reset(math.nan)
+    s = BicycleState(0.0, 0.0, 0.0, 10.0)
+    pxy, pyaw = _straight_path(s)
+    with pytest.raises(ValueError, match="dt_s"):
+        ctl.command(s, pxy, pyaw, 10.0, 0.0)
+    with pytest.raises(ValueError, match="speed_ref_mps"):
+        ctl.command(s, pxy, pyaw, -1.0, DT)
+    with pytest.raises(ValueError, match="speed_ref_mps"):
+        ctl.command(s, pxy, pyaw, math.nan, DT)
+    with pytest.raises(ValueError, match="path_xy"):
+        ctl.command(s, pxy[:1], pyaw[:1], 10.0, DT)
+    with pytest.raises(ValueError, match="path_yaw_rad"):
+        ctl.command(s, pxy, pyaw[:-1], 10.0, DT)
+    bad = pxy.copy()
+    bad[3] = bad[2]
+    with pytest.raises(ValueError, match="distinct"):
+        ctl.command(s, bad, pyaw, 10.0, DT)
+    bad_yaw = pyaw.copy()
+    bad_yaw[7] = math.nan
+    with pytest.raises(ValueError, match="finite"):
+        ctl.command(s, pxy, bad_yaw, 10.0, DT)
+
+
+# ----------------------------------------------------------------------------- errors
+def test_error_signs() -> None:
+    ctl = TrackingController(PARAMS, VEHICLE)
+    s = BicycleState(10.0, 0.7, 0.05, 30.0)  # left of the path, pointing further left
+    pxy, pyaw = _straight_path(s)
+    u = ctl.command(s, pxy, pyaw, 30.0, DT)
+    d = ctl.diagnostics
+    assert d.cross_track_error_m == pytest.approx(0.7)
+    assert d.heading_error_rad == pytest.approx(0.05)
+    assert u.steer_rad < 0.0  # steers right, back to the path
+    assert 0 <= d.nearest_index < pxy.shape[0] - 1
+
+
+def test_projection_beyond_the_path_ends() -> None:
+    ctl = TrackingController(ControllerParams(preview_time_s=0.0), VEHICLE)
+    pxy = np.array([[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]])
+    pyaw = np.zeros(3)
+    for x in (-15.0, 35.0):
+        ctl.command(BicycleState(x, -1.2, 0.0, 10.0), pxy, pyaw, 10.0, DT)
+        assert ctl.diagnostics.cross_track_error_m == pytest.approx(-1.2)
+
+
+# ----------------------------------------------------------------------------- closed loop
+def test_on_a_straight_path_nothing_moves() -> None:
+    log = _closed_loop(BicycleState(0.0, 0.0, 0.0, 30.0), _straight_path, 30.0, 10.0)
+    assert all(u.steer_rad == 0.0 for _, u, _ in log)
+    s = log[-1][0]
+    assert s.y_m == 0.0 and s.yaw_rad == 0.0
+
+
+@pytest.mark.parametrize("tyres", ["linear", "saturated"])
+@pytest.mark.parametrize("dt", [0.02, 0.05, 0.1])
+def test_converges_from_1m_offset_at_30mps(tyres: str, dt: float) -> None:
+    vehicle = dataclasses.replace(VEHICLE, tyre_model=tyres)
+    log = _closed_loop(
+        BicycleState(0.0, 1.0, 0.0, 30.0), _straight_path, 30.0, 15.0, vehicle=vehicle, dt=dt
+    )
+    y = np.array([s.y_m for s, _, _ in log])
+    t = dt * np.arange(1, len(log) + 1)
+    steer = np.array([u.steer_rad for _, u, _ in log])
+    assert y.min() > -0.02  # overshoot below 2 cm
+    assert np.all(np.abs(y[t >= 4.0]) < 0.05)  # settled within 4 s
+    assert abs(y[-1]) < 1e-4  # no steady-state error
+    assert abs(log[-1][0].yaw_rad) < 1e-5
+    assert np.max(np.abs(steer)) < math.radians(3.0)
+    # no oscillation: the steering changes sign at most twice on the way back
+    signs = np.sign(steer[np.abs(steer) > 1e-6])
+    assert np.count_nonzero(np.diff(signs)) <= 2
+
+
+@pytest.mark.parametrize("tyres", ["linear", "saturated"])
+def test_follows_a_3p5m_lane_change_at_30mps(tyres: str) -> None:
+    vehicle = dataclasses.replace(VEHICLE, tyre_model=tyres)
+    log = _closed_loop(
+        BicycleState(0.0, 0.0, 0.0, 30.0), _lane_change_path, 30.0, 10.0, vehicle=vehicle
+    )
+    xs = np.array([s.x_m for s, _, _ in log])
+    ys = np.array([s.y_m for s, _, _ in log])
+    y_ref, _ = _lane_change_y(xs)
+    steer = np.array([u.steer_rad for _, u, _ in log])
+    assert np.max(np.abs(ys - y_ref)) < 0.1
+    assert np.max(np.abs(steer)) < PARAMS.steer_max_rad
+    assert not any(d.steer_saturated for _, _, d in log)
+    assert ys[-1] == pytest.approx(3.5, abs=0.01)
+    # the manoeuvre is carried out by the dynamics: the car yaws and slips sideways
+    assert max(abs(s.sideslip_rad) for s, _, _ in log) > math.radians(0.05)
+    assert max(abs(s.yaw_rate_rps) for s, _, _ in log) > 0.02
+
+
+def test_swerve_is_not_filtered_away() -> None:
+    # a sharp 1.5 m jog over 30 m at 30 m/s: the car must follow most of it, with real
+    # steering, yaw and sideslip, rather than smoothing it out.
+    def jog(state):
+        xs = state.x_m + np.arange(-5.0, 95.0, 1.0)
+        y, dy = _lane_change_y(xs, x0=80.0, length=30.0, width=1.5)
+        return np.column_stack((xs, y)), np.arctan(dy)
+
+    log = _closed_loop(BicycleState(0.0, 0.0, 0.0, 30.0), jog, 30.0, 6.0)
+    ys = np.array([s.y_m for s, _, _ in log])
+    xs = np.array([s.x_m for s, _, _ in log])
+    y_ref, _ = _lane_change_y(xs, x0=80.0, length=30.0, width=1.5)
+    assert np.max(np.abs(ys - y_ref)) < 0.3
+    assert max(abs(u.steer_rad) for _, u, _ in log) > math.radians(1.0)
+    assert max(abs(s.sideslip_rad) for s, _, _ in log) > math.radians(0.5)
+
+
+def test_tracks_a_circle_with_zero_steady_state_error() -> None:
+    radius = 300.0
+    vehicle = dataclasses.replace(VEHICLE, tyre_model="linear")
+
+    def circle(state):
+        ang0 = math.atan2(state.x_m, radius - state.y_m)
+        ang = ang0 + np.arange(-5.0, 95.0, 2.0) / radius
+        pts = np.column_stack((radius * np.sin(ang), radius - radius * np.cos(ang)))
+        return pts, ang
+
+    log = _closed_loop(BicycleState(0.0, 0.0, 0.0, 25.0), circle, 25.0, 20.0, vehicle=vehicle)
+    e1 = [d.cross_track_error_m for _, _, d in log]
+    assert abs(e1[-1]) < 0.02
+    assert max(abs(e) for e in e1) < 0.1
+
+
+# ----------------------------------------------------------------------------- speed
+@pytest.mark.parametrize(("v0", "v_ref"), [(20.0, 30.0), (30.0, 10.0), (0.0, 5.0), (5.0, 0.0)])
+def test_speed_tracking_within_limits(v0: float, v_ref: float) -> None:
+    log = _closed_loop(BicycleState(0.0, 0.0, 0.0, v0), _straight_path, v_ref, 20.0)
+    acc = np.array([u.accel_mps2 for _, u, _ in log])
+    v = np.array([s.vx_mps for s, _, _ in log])
+    assert np.all(acc <= PARAMS.accel_max_mps2 + 1e-12)
+    assert np.all(acc >= -PARAMS.brake_max_mps2 - 1e-12)
+    assert abs(v[-1] - v_ref) < 0.01
+    # anti-windup: saturation early on does not cause a large overshoot
+    if v_ref > v0:
+        assert v.max() < v_ref + 0.3
+    else:
+        assert v.min() > v_ref - 0.3
+    # the limits are actually used when the error is large
+    if abs(v_ref - v0) >= 10.0:
+        assert np.max(np.abs(acc)) == pytest.approx(
+            PARAMS.accel_max_mps2 if v_ref > v0 else PARAMS.brake_max_mps2
+        )
+
+
+def test_speed_loop_holds_speed_in_a_turn() -> None:
+    # cornering drag (F_yf sin δ) slows the car; the integrator must make up for it
+    radius = 150.0
+
+    def circle(state):
+        ang0 = math.atan2(state.x_m, radius - state.y_m)
+        ang = ang0 + np.arange(-5.0, 95.0, 2.0) / radius
+        return np.column_stack((radius * np.sin(ang), radius - radius * np.cos(ang))), ang
+
+    log = _closed_loop(BicycleState(0.0, 0.0, 0.0, 20.0), circle, 20.0, 30.0)
+    assert log[-1][0].vx_mps == pytest.approx(20.0, abs=0.01)
+
+
+def test_accel_feedforward_is_added_before_limits() -> None:
+    ctl = TrackingController(PARAMS, VEHICLE)
+    s = BicycleState(0.0, 0.0, 0.0, 20.0)
+    pxy, pyaw = _straight_path(s)
+    assert ctl.command(s, pxy, pyaw, 20.0, DT, accel_ff_mps2=1.5).accel_mps2 == pytest.approx(1.5)
+    assert ctl.command(s, pxy, pyaw, 20.0, DT, accel_ff_mps2=-50.0).accel_mps2 == pytest.approx(
+        -PARAMS.brake_max_mps2
+    )
+    assert ctl.diagnostics.accel_saturated

@@ -1,0 +1,301 @@
+"""Tests for oapp_sumo.dynamics: the dynamic bicycle model and its RK4 integration."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from oapp_sumo.dynamics import (
+    GRAVITY_MPS2,
+    BicycleInput,
+    BicycleParams,
+    BicycleState,
+    derivatives,
+    step,
+)
+
+DT = 0.05
+LINEAR = BicycleParams(tyre_model="linear")
+SATURATED = BicycleParams(tyre_model="saturated")
+
+
+def _simulate(state: BicycleState, steer_of_t, accel: float, t_end: float, params) -> BicycleState:
+    n = round(t_end / DT)
+    for k in range(n):
+        state = step(state, BicycleInput(steer_of_t(k * DT), accel), DT, params)
+    return state
+
+
+def _finite(s: BicycleState) -> bool:
+    return all(
+        math.isfinite(v) for v in (s.x_m, s.y_m, s.yaw_rad, s.vx_mps, s.vy_mps, s.yaw_rate_rps)
+    )
+
+
+# ----------------------------------------------------------------------------- parameters
+def test_default_params_are_a_consistent_understeering_car() -> None:
+    p = BicycleParams()
+    assert p.wheelbase_m == pytest.approx(2.8)
+    k = p.understeer_gradient_rad_per_mps2
+    assert k > 0.0
+    deg_per_g = math.degrees(k) * GRAVITY_MPS2
+    assert 1.0 < deg_per_g < 4.0
+    fzf, fzr = p.axle_loads_n
+    assert fzf + fzr == pytest.approx(p.mass_kg * GRAVITY_MPS2)
+    assert p.dist_cog_to_front_bumper_m > p.lf_m
+    assert p.length_m - p.dist_cog_to_front_bumper_m > p.lr_m  # rear overhang > 0
+
+
+POSITIVE_FIELDS = [
+    f.name for f in dataclasses.fields(BicycleParams) if f.name not in ("tyre_model",)
+]
+
+
+@pytest.mark.parametrize("name", POSITIVE_FIELDS)
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 0.0, -1.0])
+def test_invalid_params_name_the_field(name: str, bad: float) -> None:
+    with pytest.raises(ValueError, match=name):
+        BicycleParams(**{name: bad})
+
+
+def test_invalid_tyre_model_and_cross_field_checks() -> None:
+    with pytest.raises(ValueError, match="tyre_model"):
+        BicycleParams(tyre_model="pacejka")
+    with pytest.raises(ValueError, match="dist_cog_to_front_bumper_m"):
+        BicycleParams(dist_cog_to_front_bumper_m=1.0)  # behind the front axle
+    with pytest.raises(ValueError, match="dist_cog_to_front_bumper_m"):
+        BicycleParams(dist_cog_to_front_bumper_m=5.0)  # beyond the car's length
+    with pytest.raises(ValueError, match="substep_s"):
+        BicycleParams(substep_s=0.05)  # RK4 unstable at the low-speed time constants
+    with pytest.raises(ValueError, match="mass_kg"):
+        BicycleParams(mass_kg="heavy")  # type: ignore[arg-type]
+
+
+def test_invalid_state_and_input_name_the_field() -> None:
+    with pytest.raises(ValueError, match="vx_mps"):
+        BicycleState(0.0, 0.0, 0.0, -0.1)
+    with pytest.raises(ValueError, match="yaw_rate_rps"):
+        BicycleState(0.0, 0.0, 0.0, 1.0, 0.0, math.nan)
+    with pytest.raises(ValueError, match="x_m"):
+        BicycleState(math.inf, 0.0, 0.0, 1.0)
+    with pytest.raises(ValueError, match="steer_rad"):
+        BicycleInput(math.nan, 0.0)
+    with pytest.raises(ValueError, match="steer_rad"):
+        BicycleInput(2.0, 0.0)
+    with pytest.raises(ValueError, match="accel_mps2"):
+        BicycleInput(0.0, math.inf)
+    with pytest.raises(ValueError, match="dt_s"):
+        step(BicycleState(0.0, 0.0, 0.0, 1.0), BicycleInput(), -0.1, LINEAR)
+    with pytest.raises(ValueError, match="dt_s"):
+        step(BicycleState(0.0, 0.0, 0.0, 1.0), BicycleInput(), math.nan, LINEAR)
+
+
+def test_dataclasses_are_frozen() -> None:
+    s = BicycleState(0.0, 0.0, 0.0, 1.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.x_m = 1.0  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        LINEAR.mass_kg = 1.0  # type: ignore[misc]
+
+
+@given(
+    st.floats(min_value=0.0, max_value=60.0),
+    st.floats(min_value=-10.0, max_value=10.0),
+)
+def test_sideslip_and_speed(vx: float, vy: float) -> None:
+    s = BicycleState(0.0, 0.0, 0.0, vx, vy, 0.0)
+    assert s.sideslip_rad == math.atan2(vy, vx)
+    assert s.speed_mps == pytest.approx(math.hypot(vx, vy))
+
+
+# ----------------------------------------------------------------------------- behaviour
+@pytest.mark.parametrize("params", [LINEAR, SATURATED])
+def test_zero_steering_keeps_a_straight_line(params: BicycleParams) -> None:
+    s = _simulate(BicycleState(0.0, 0.0, 0.0, 30.0), lambda t: 0.0, 0.0, 10.0, params)
+    assert s.x_m == pytest.approx(300.0, abs=1e-9)
+    assert abs(s.y_m) < 1e-9
+    assert abs(s.yaw_rad) < 1e-9
+    assert abs(s.vy_mps) < 1e-9
+    assert abs(s.yaw_rate_rps) < 1e-9
+    assert s.vx_mps == pytest.approx(30.0, abs=1e-12)
+
+
+def test_straight_line_at_any_heading() -> None:
+    yaw = 2.5
+    s = _simulate(BicycleState(5.0, -3.0, yaw, 25.0), lambda t: 0.0, 1.0, 4.0, LINEAR)
+    dist = 25.0 * 4.0 + 0.5 * 1.0 * 4.0**2
+    assert s.x_m == pytest.approx(5.0 + dist * math.cos(yaw), abs=1e-9)
+    assert s.y_m == pytest.approx(-3.0 + dist * math.sin(yaw), abs=1e-9)
+    assert s.yaw_rad == pytest.approx(yaw, abs=1e-12)
+    assert s.vx_mps == pytest.approx(29.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("vx", [10.0, 20.0, 30.0])
+@pytest.mark.parametrize("steer", [0.004, -0.008])
+def test_steady_state_yaw_rate_gain_matches_linear_bicycle(vx: float, steer: float) -> None:
+    s = _simulate(BicycleState(0.0, 0.0, 0.0, vx), lambda t: steer, 0.0, 8.0, LINEAR)
+    expected = s.vx_mps / (
+        LINEAR.wheelbase_m + LINEAR.understeer_gradient_rad_per_mps2 * s.vx_mps**2
+    )
+    assert expected == pytest.approx(LINEAR.steady_state_yaw_rate_gain(s.vx_mps))
+    assert s.yaw_rate_rps / steer == pytest.approx(expected, rel=0.02)
+    # and the transient has settled: yaw acceleration ~ 0
+    assert abs(derivatives(s, BicycleInput(steer, 0.0), LINEAR)[5]) < 1e-4
+
+
+def test_understeer_reduces_yaw_gain_below_kinematic() -> None:
+    s = _simulate(BicycleState(0.0, 0.0, 0.0, 30.0), lambda t: 0.005, 0.0, 6.0, LINEAR)
+    assert s.yaw_rate_rps < s.vx_mps * 0.005 / LINEAR.wheelbase_m
+    # high-speed steady turn: the rear slides out less than the path turns, sideslip < 0
+    assert s.sideslip_rad < 0.0
+
+
+@pytest.mark.parametrize("params", [LINEAR, SATURATED])
+def test_halving_substep_changes_sine_manoeuvre_by_less_than_1cm(params: BicycleParams) -> None:
+    def steer(t: float) -> float:
+        return math.radians(2.0) * math.sin(2.0 * math.pi * 0.5 * t)
+
+    start = BicycleState(0.0, 0.0, 0.0, 25.0)
+    a = _simulate(start, steer, 0.3, 5.0, params)
+    b = _simulate(start, steer, 0.3, 5.0, dataclasses.replace(params, substep_s=0.0025))
+    assert math.hypot(a.x_m - b.x_m, a.y_m - b.y_m) < 0.01
+    assert abs(a.yaw_rad - b.yaw_rad) < 1e-4
+    assert abs(a.y_m) > 0.5  # the manoeuvre did something
+
+
+def test_outer_step_need_not_be_a_multiple_of_the_substep() -> None:
+    start = BicycleState(0.0, 0.0, 0.0, 20.0, 0.1, 0.05)
+    u = BicycleInput(0.02, 0.5)
+    coarse = step(start, u, 0.0123, LINEAR)
+    fine = step(start, u, 0.0123, dataclasses.replace(LINEAR, substep_s=1e-4))
+    for name in ("x_m", "y_m", "yaw_rad", "vx_mps", "vy_mps", "yaw_rate_rps"):
+        assert getattr(coarse, name) == pytest.approx(getattr(fine, name), abs=1e-9)
+    # two half steps equal one whole step when both are multiples of the sub-step
+    two = step(step(start, u, 0.05, LINEAR), u, 0.05, LINEAR)
+    one = step(start, u, 0.1, LINEAR)
+    assert two.x_m == pytest.approx(one.x_m, abs=1e-9)
+    assert two.yaw_rate_rps == pytest.approx(one.yaw_rate_rps, abs=1e-9)
+    assert step(start, u, 0.0, LINEAR) == start
+
+
+def test_step_is_pure() -> None:
+    start = BicycleState(1.0, 2.0, 0.3, 15.0, 0.2, 0.1)
+    u = BicycleInput(0.05, -1.0)
+    assert step(start, u, DT, SATURATED) == step(start, u, DT, SATURATED)
+    assert start == BicycleState(1.0, 2.0, 0.3, 15.0, 0.2, 0.1)
+
+
+def test_saturated_tyres_limit_lateral_acceleration() -> None:
+    steer = math.radians(8.0)
+    s = BicycleState(0.0, 0.0, 0.0, 30.0)
+    peak = 0.0
+    for _ in range(round(1.5 / DT)):
+        u = BicycleInput(steer, 0.0)
+        s = step(s, u, DT, SATURATED)
+        ay = derivatives(s, u, SATURATED)[4] + s.vx_mps * s.yaw_rate_rps
+        peak = max(peak, abs(ay))
+    assert peak <= SATURATED.friction_mu * GRAVITY_MPS2 * 1.01
+    # the linear model would ask for far more than the road can give
+    lin = LINEAR.steady_state_yaw_rate_gain(30.0) * steer * 30.0
+    assert lin > 2.0 * GRAVITY_MPS2
+
+
+# ----------------------------------------------------------------------------- low speed
+def test_brake_to_standstill_straight_stops_at_the_exact_distance() -> None:
+    s = BicycleState(0.0, 0.0, 0.0, 5.0)
+    for _ in range(40):
+        s = step(s, BicycleInput(0.0, -4.0), DT, SATURATED)
+    assert s.vx_mps == 0.0
+    assert s.x_m == pytest.approx(5.0**2 / (2 * 4.0), abs=1e-9)
+    again = step(s, BicycleInput(0.2, -4.0), 1.0, SATURATED)
+    assert again == s  # at rest and braking: stays put
+
+
+@given(
+    v0=st.floats(min_value=0.0, max_value=5.0),
+    steer=st.floats(min_value=-0.6, max_value=0.6),
+    decel=st.floats(min_value=0.3, max_value=10.0),
+    vy0=st.floats(min_value=-0.5, max_value=0.5),
+    r0=st.floats(min_value=-0.5, max_value=0.5),
+    tyres=st.sampled_from(["linear", "saturated"]),
+)
+@settings(max_examples=60, deadline=None)
+def test_braking_to_standstill_with_steering_never_blows_up(
+    v0: float, steer: float, decel: float, vy0: float, r0: float, tyres: str
+) -> None:
+    params = LINEAR if tyres == "linear" else SATURATED
+    s = BicycleState(0.0, 0.0, 0.0, v0, vy0 if v0 > 0 else 0.0, r0 if v0 > 0 else 0.0)
+    u = BicycleInput(steer, -decel)
+    t_stop = v0 / decel
+    for _ in range(round((t_stop + 0.5) / DT)):
+        s = step(s, u, DT, params)
+        assert _finite(s)
+        assert s.vx_mps >= 0.0
+        assert abs(s.sideslip_rad) < math.pi / 2
+    assert s.vx_mps == 0.0
+    assert s.vy_mps == 0.0
+    assert s.yaw_rate_rps == 0.0
+    # distance travelled: the body-x speed brakes to 0, the CoG's speed exceeds it by the
+    # sideslip factor (kinematic β = atan(l_r tan δ / L) at low speed)
+    slip = math.hypot(1.0, params.lr_m * math.tan(abs(steer)) / params.wheelbase_m)
+    assert math.hypot(s.x_m, s.y_m) <= 1.05 * slip * v0**2 / (2 * decel) + 0.05
+
+
+@given(
+    v0=st.floats(min_value=0.0, max_value=4.0),
+    steer=st.floats(min_value=-0.6, max_value=0.6),
+    accel=st.floats(min_value=-8.0, max_value=4.0),
+    steer2=st.floats(min_value=-0.6, max_value=0.6),
+)
+@settings(max_examples=60, deadline=None)
+def test_low_speed_inputs_stay_finite(v0: float, steer: float, accel: float, steer2: float) -> None:
+    s = BicycleState(0.0, 0.0, 0.0, v0)
+    for k in range(60):
+        u = BicycleInput(steer if k % 20 < 10 else steer2, accel if k < 30 else -accel)
+        s = step(s, u, DT, SATURATED)
+        assert _finite(s)
+        assert s.vx_mps >= 0.0
+
+
+def test_kinematic_fallback_matches_kinematic_bicycle() -> None:
+    p = SATURATED
+    steer = 0.3
+    vx = 0.5 * p.kinematic_below_mps * 0.9  # purely kinematic
+    s = _simulate(BicycleState(0.0, 0.0, 0.0, vx), lambda t: steer, 0.0, 2.0, p)
+    assert s.vx_mps == pytest.approx(vx, abs=1e-12)
+    assert s.yaw_rate_rps == pytest.approx(vx * math.tan(steer) / p.wheelbase_m, rel=1e-6)
+    assert s.sideslip_rad == pytest.approx(
+        math.atan(p.lr_m * math.tan(steer) / p.wheelbase_m), rel=1e-6
+    )
+    # a full circle closes on itself: radius L / (tan δ cos β) around the CoG
+    beta = s.sideslip_rad
+    radius = p.wheelbase_m / (math.tan(steer) * math.cos(beta))
+    period = 2 * math.pi / s.yaw_rate_rps
+    t_end = round(period / DT) * DT
+    s0 = BicycleState(0.0, 0.0, 0.0, s.vx_mps, s.vy_mps, s.yaw_rate_rps)
+    end = _simulate(s0, lambda t: steer, 0.0, t_end, p)
+    drift = math.hypot(end.x_m, end.y_m)
+    assert drift < 0.01 * radius + s.speed_mps * DT
+
+
+def test_starting_from_standstill() -> None:
+    s = _simulate(BicycleState(0.0, 0.0, 0.0, 0.0), lambda t: 0.1, 2.0, 3.0, SATURATED)
+    assert s.vx_mps == pytest.approx(6.0, abs=0.1)  # cornering drag takes a little
+    assert s.x_m > 5.0
+    assert s.y_m > 0.0  # turned left
+
+
+def test_blend_is_continuous_across_the_band() -> None:
+    p = SATURATED
+    u = BicycleInput(0.1, 0.5)
+    for v in (0.5 * p.kinematic_below_mps, p.kinematic_below_mps):
+        vy = v * p.lr_m * math.tan(0.1) / p.wheelbase_m
+        r = v * math.tan(0.1) / p.wheelbase_m
+        lo = derivatives(BicycleState(0.0, 0.0, 0.0, v - 1e-7, vy, r), u, p)
+        hi = derivatives(BicycleState(0.0, 0.0, 0.0, v + 1e-7, vy, r), u, p)
+        for a, b in zip(lo, hi, strict=True):
+            assert a == pytest.approx(b, abs=1e-4)

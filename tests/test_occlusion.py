@@ -1,0 +1,569 @@
+"""Tests of oapp_sumo.occlusion against an independent brute-force ray caster.
+
+The reference below shares no code with the module: it builds box outlines itself, casts
+rays from the sensor and intersects each ray with every box edge; a target is visible if the
+first hit along at least one ray belongs to it. Rays are cast uniformly over the target's
+angular extent and, in addition, just beside every silhouette ray (of the target and of all
+other boxes) that falls inside that extent, so every visible gap wider than REF_EPS_RAD is
+sampled.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from oapp_sumo.occlusion import (
+    OcclusionResult,
+    SensorParams,
+    box_corners,
+    compute_occlusion,
+    contains_point,
+    in_sensor_range,
+    occluded,
+    two_line_occluded,
+    visible_fraction,
+)
+
+REF_EPS_RAD = 1e-7  # offset of the reference's extra rays from each silhouette ray
+TANGENT_TOL_RAD = 1e-5  # two critical rays closer than this make a scene near-tangent
+N_UNIFORM_RAYS = 64
+
+
+# ------------------------------------------------------------------ independent reference
+def ref_outline(box) -> np.ndarray:
+    """Four corners of one box, written out independently of the module."""
+    x, y, length, width, heading = (float(v) for v in box)
+    fwd = np.array([math.cos(heading), math.sin(heading)]) * length / 2
+    left = np.array([-math.sin(heading), math.cos(heading)]) * width / 2
+    c = np.array([x, y])
+    return np.array([c + fwd + left, c - fwd + left, c - fwd - left, c + fwd - left])
+
+
+def ref_extent(sensor, box) -> tuple[float, float, float]:
+    """(centre direction, lowest, highest corner angle relative to it) [rad]."""
+    rel = ref_outline(box) - sensor
+    centre = np.asarray(box[:2], float) - sensor
+    base = math.atan2(centre[1], centre[0])
+    z = (rel[:, 0] + 1j * rel[:, 1]) * complex(math.cos(-base), math.sin(-base))
+    ang = np.angle(z)
+    return base, float(ang.min()), float(ang.max())
+
+
+def wrap(a):
+    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
+
+
+def first_hit_owner(sensor, angles, edges_a, edges_b, owners) -> np.ndarray:
+    """For each ray angle, the index of the box whose edge the ray meets first (-1: none)."""
+    u = np.stack([np.cos(angles), np.sin(angles)], axis=1)[:, None, :]  # (R, 1, 2)
+    a = (edges_a - sensor)[None, :, :]  # (1, E, 2)
+    ab = (edges_b - edges_a)[None, :, :]
+
+    def cross(p, q):
+        return p[..., 0] * q[..., 1] - p[..., 1] * q[..., 0]
+
+    denom = cross(u, ab)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = cross(a, ab) / denom
+        lam = cross(a, u) / denom
+    hit = (np.abs(denom) > 1e-15) & (t > 0) & (lam >= 0) & (lam <= 1)
+    t = np.where(hit, t, np.inf)
+    k = np.argmin(t, axis=1)
+    return np.where(np.isfinite(t[np.arange(len(angles)), k]), owners[k], -1)
+
+
+def ref_scene(sensor, boxes):
+    """Reference visibility of every box.
+
+    Returns (visible, share, n_inside): whether any ray sees the box first, the share of the
+    uniform rays that do, and how many silhouette rays of other boxes cut its extent.
+    """
+    n = len(boxes)
+    outlines = [ref_outline(b) for b in boxes]
+    edges_a = np.concatenate([o for o in outlines])
+    edges_b = np.concatenate([np.roll(o, -1, axis=0) for o in outlines])
+    owners = np.repeat(np.arange(n), 4)
+    ext = [ref_extent(sensor, b) for b in boxes]
+    sil = np.array([[base + lo, base + hi] for base, lo, hi in ext])  # absolute angles
+    visible = np.zeros(n, bool)
+    share = np.zeros(n)
+    n_inside = np.zeros(n, int)
+    for t_idx in range(n):
+        base, lo, hi = ext[t_idx]
+        uniform = np.linspace(lo, hi, N_UNIFORM_RAYS + 2)[1:-1]
+        rel = wrap(sil.ravel() - base)
+        inside = rel[(rel > lo) & (rel < hi)]
+        n_inside[t_idx] = len(inside)
+        extra = np.concatenate([[lo + REF_EPS_RAD, hi - REF_EPS_RAD], inside - REF_EPS_RAD])
+        extra = np.concatenate([extra, inside + REF_EPS_RAD])
+        extra = extra[(extra > lo) & (extra < hi)]
+        owner_u = first_hit_owner(sensor, base + uniform, edges_a, edges_b, owners)
+        owner_x = first_hit_owner(sensor, base + extra, edges_a, edges_b, owners)
+        visible[t_idx] = np.any(owner_u == t_idx) or np.any(owner_x == t_idx)
+        share[t_idx] = np.mean(owner_u == t_idx)
+    return visible, share, n_inside
+
+
+def tangent_margin(sensor, boxes, t_idx) -> float:
+    """Smallest angular gap [rad] between a silhouette ray of another box and a silhouette
+    ray of the target or of a third box, among rays inside (or at) the target's extent."""
+    base, lo, hi = ref_extent(sensor, boxes[t_idx])
+    own = [lo, hi]
+    others = []
+    for k, b in enumerate(boxes):
+        if k == t_idx:
+            continue
+        b_base, b_lo, b_hi = ref_extent(sensor, b)
+        for a in (b_base + b_lo, b_base + b_hi):
+            r = float(wrap(a - base))
+            if lo - TANGENT_TOL_RAD <= r <= hi + TANGENT_TOL_RAD:
+                others.append(r)
+    best = math.inf
+    for i, r in enumerate(others):
+        for q in own + others[i + 1 :]:
+            best = min(best, abs(r - q))
+    return best
+
+
+# --------------------------------------------------------------------- scene generation
+def ref_overlap(b1, b2, gap: float) -> bool:
+    """Separating-axis test on the outlines, each box grown by gap/2 on every side."""
+    grow = np.array([0, 0, gap, gap, 0])
+    p1 = ref_outline(np.asarray(b1) + grow)
+    p2 = ref_outline(np.asarray(b2) + grow)
+    for poly in (p1, p2):
+        for k in range(2):
+            edge = poly[k + 1] - poly[k]
+            axis = np.array([-edge[1], edge[0]])
+            a = p1 @ axis
+            b = p2 @ axis
+            if a.max() < b.min() or b.max() < a.min():
+                return False
+    return True
+
+
+def random_scene(rng: np.random.Generator, n: int, kind: str):
+    sensor = np.zeros(2)
+    boxes: list[np.ndarray] = []
+    tries = 0
+    while len(boxes) < n and tries < 5000:
+        tries += 1
+        truck = rng.uniform() < 0.2
+        length = rng.uniform(10, 16) if truck else rng.uniform(3.5, 5.5)
+        width = rng.uniform(2.3, 2.6) if truck else rng.uniform(1.6, 2.0)
+        if kind == "highway":
+            lane = rng.integers(-2, 3)
+            xy = (rng.uniform(-120, 120), 3.5 * lane + rng.normal(0, 0.3))
+            heading = rng.normal(0, 0.05) + (math.pi if rng.uniform() < 0.1 else 0.0)
+        elif kind == "cluster":
+            r = rng.uniform(4, 35)
+            a = rng.uniform(-math.pi, math.pi)
+            xy = (r * math.cos(a), r * math.sin(a))
+            heading = rng.uniform(-math.pi, math.pi)
+        else:
+            xy = tuple(rng.uniform(-70, 70, 2))
+            heading = rng.uniform(-math.pi, math.pi)
+        box = np.array([xy[0], xy[1], length, width, heading])
+        if ref_overlap(box, [0, 0, 0.5, 0.5, 0], 0.5):  # keep clear of the sensor
+            continue
+        if any(ref_overlap(box, other, 0.05) for other in boxes):
+            continue
+        boxes.append(box)
+    return sensor, np.array(boxes).reshape(-1, 5)
+
+
+# ----------------------------------------------------------------- reference agreement
+def test_occluded_agrees_with_brute_force_ray_casting():
+    rng = np.random.default_rng(20240601)
+    total = agree = n_occluded = n_union_only = 0
+    for scene in range(300):
+        kind = ("area", "highway", "cluster")[scene % 3]
+        sensor, boxes = random_scene(rng, int(rng.integers(2, 51)), kind)
+        got = compute_occlusion(sensor, boxes)
+        vis_ref, share_ref, n_inside = ref_scene(sensor, boxes)
+        assert np.all((got.visible_fraction >= 0) & (got.visible_fraction <= 1))
+        for t in range(len(boxes)):
+            total += 1
+            n_occluded += bool(got.occluded[t])
+            if got.occluded[t] == (not vis_ref[t]):
+                agree += 1
+            else:
+                margin = tangent_margin(sensor, boxes, t)
+                assert margin < TANGENT_TOL_RAD, (scene, t, margin)
+        # The share of uniform rays that see the target approximates its visible angular
+        # fraction; each visibility boundary inside the extent shifts the count by at most
+        # one ray.
+        err = np.abs(got.visible_fraction - share_ref)
+        assert np.all(err <= (n_inside + 2) / N_UNIFORM_RAYS + 1e-9)
+        # Count targets that only several occluders together hide (no single one does).
+        if scene % 10 == 0:
+            for t in np.flatnonzero(got.occluded):
+                singles = [occluded(sensor, boxes[[k, t]])[1] for k in range(len(boxes)) if k != t]
+                n_union_only += not any(singles)
+    assert total > 5000
+    assert n_occluded > 0.15 * total  # the scenes do exercise occlusion...
+    assert n_union_only >= 10  # ...including occlusion by several boxes together
+    assert agree / total >= 0.995, (agree, total)
+
+
+def test_visible_fraction_matches_dense_rays_on_simple_scenes():
+    """One occluder: the uncovered share of dense rays tracks the visible fraction."""
+    rng = np.random.default_rng(7)
+    for _ in range(40):
+        sensor, boxes = random_scene(rng, 2, "cluster")
+        got = visible_fraction(sensor, boxes)
+        for t in range(2):
+            base, lo, hi = ref_extent(sensor, boxes[t])
+            angles = base + np.linspace(lo, hi, 2002)[1:-1]
+            outlines = [ref_outline(b) for b in boxes]
+            ea = np.concatenate(outlines)
+            eb = np.concatenate([np.roll(o, -1, axis=0) for o in outlines])
+            owner = first_hit_owner(sensor, angles, ea, eb, np.repeat(np.arange(2), 4))
+            assert got[t] == pytest.approx(np.mean(owner == t), abs=2e-3)
+
+
+# ---------------------------------------------------------------------- hand-made cases
+CAR = (4.5, 1.8)
+
+
+def car(x, y, heading=0.0, length=CAR[0], width=CAR[1]):
+    return [x, y, length, width, heading]
+
+
+def test_box_corners_order_and_shape():
+    c = box_corners(np.array([car(1.0, 2.0, math.pi / 2, 4.0, 2.0)]))
+    assert c.shape == (1, 4, 2)
+    # heading +y: front-right is (x + w/2, y + l/2), counter-clockwise after that
+    np.testing.assert_allclose(c[0], [[2.0, 4.0], [0.0, 4.0], [0.0, 0.0], [2.0, 0.0]], atol=1e-12)
+    area = 0.5 * abs(
+        np.sum(c[0, :, 0] * np.roll(c[0, :, 1], -1) - np.roll(c[0, :, 0], -1) * c[0, :, 1])
+    )
+    assert area == pytest.approx(8.0)
+    assert box_corners(np.zeros((0, 5))).shape == (0, 4, 2)
+
+
+def test_car_fully_behind_another():
+    boxes = np.array([car(10, 0), car(20, 0)])
+    assert occluded((0, 0), boxes).tolist() == [False, True]
+    vf = visible_fraction((0, 0), boxes)
+    assert vf.tolist() == [1.0, 0.0]
+
+
+def test_partially_hidden_car():
+    boxes = np.array([car(10, 0), car(20, 1.5)])
+    assert occluded((0, 0), boxes).tolist() == [False, False]
+    vf = visible_fraction((0, 0), boxes)
+    assert vf[0] == 1.0
+    assert 0.0 < vf[1] < 1.0
+
+
+def test_hidden_only_by_two_occluders_together():
+    a = car(10, 0.8, 0.0, 4.0, 1.8)  # covers the upper part of the target's extent
+    b = car(16, -0.8, 0.0, 4.0, 1.8)  # covers the lower part
+    target = car(30, 0)
+    boxes = np.array([a, b, target])
+    assert occluded((0, 0), boxes).tolist() == [False, False, True]
+    assert not occluded((0, 0), np.array([a, target]))[1]
+    assert not occluded((0, 0), np.array([b, target]))[1]
+    assert not two_line_occluded((0, 0), a, target)
+    assert not two_line_occluded((0, 0), b, target)
+
+
+def test_gap_between_two_occluders_keeps_target_visible():
+    # Side by side with a 0.1 m corridor between them: a thin wedge of the target shows.
+    a = car(10, 0.95, 0.0, 4.0, 1.8)
+    b = car(10, -0.95, 0.0, 4.0, 1.8)
+    target = car(30, 0)
+    res = compute_occlusion((0, 0), np.array([a, b, target]))
+    assert not res.occluded[2]
+    expected = 2 * math.atan(0.05 / 12) / (2 * math.atan(0.9 / 27.75))
+    assert res.visible_fraction[2] == pytest.approx(expected, rel=1e-9)
+
+
+def test_nothing_behind_the_sensor_hides_anything_in_front():
+    behind = [car(-10, 0), car(-6, 2), car(-30, -1, 0.3, 12, 2.5)]
+    front = [car(20, 0), car(40, 3.5), car(15, -3.5)]
+    boxes = np.array(behind + front)
+    res = compute_occlusion((0, 0), boxes)
+    assert not res.occluded[3:].any()
+    np.testing.assert_array_equal(res.visible_fraction[[3, 5]], [1.0, 1.0])
+    # and what is in front hides nothing behind
+    res = compute_occlusion((0, 0), np.array([car(10, 0), car(-20, 0)]))
+    assert res.occluded.tolist() == [False, False]
+    assert res.visible_fraction.tolist() == [1.0, 1.0]
+
+
+def test_unobstructed_box_has_visible_fraction_one():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        box = np.array(
+            [[*rng.uniform(-50, 50, 2), rng.uniform(1, 15), rng.uniform(1, 3), rng.uniform(-4, 4)]]
+        )
+        if contains_point((0, 0), box)[0]:
+            continue
+        assert visible_fraction((0, 0), box).tolist() == [1.0]
+        assert occluded((0, 0), box).tolist() == [False]
+
+
+def test_box_containing_the_sensor_is_ignored():
+    ego = car(0, 0)
+    boxes = np.array([ego, car(10, 0), car(20, 0)])
+    res = compute_occlusion((1.0, 0.2), boxes)
+    assert res.contains_sensor.tolist() == [True, False, False]
+    assert res.occluded.tolist() == [False, False, True]
+    assert res.visible_fraction[:2].tolist() == [1.0, 1.0]
+    # a huge box around the sensor does not hide anything
+    res = compute_occlusion((0, 0), np.array([[0, 0, 100, 100, 0.3], car(20, 0)]))
+    assert res.occluded.tolist() == [False, False]
+
+
+def test_sensor_on_a_box_boundary_counts_as_inside():
+    boxes = np.array([car(2.25, 0), car(10, 0)])
+    assert compute_occlusion((0, 0), boxes).contains_sensor.tolist() == [True, False]
+
+
+def test_empty_and_single():
+    res = compute_occlusion((0, 0), np.zeros((0, 5)))
+    assert isinstance(res, OcclusionResult)
+    assert res.occluded.shape == (0,) and res.visible_fraction.shape == (0,)
+    assert occluded((0, 0), []).shape == (0,)
+    assert occluded((0, 0), np.array([car(5, 5)])).tolist() == [False]
+
+
+def test_result_does_not_depend_on_box_order():
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        sensor, boxes = random_scene(rng, 30, "cluster")
+        perm = rng.permutation(len(boxes))
+        a = compute_occlusion(sensor, boxes)
+        b = compute_occlusion(sensor, boxes[perm])
+        np.testing.assert_array_equal(a.occluded[perm], b.occluded)
+        np.testing.assert_allclose(a.visible_fraction[perm], b.visible_fraction, atol=1e-9)
+
+
+def test_result_is_invariant_under_rigid_motion():
+    rng = np.random.default_rng(12)
+    for _ in range(30):
+        sensor, boxes = random_scene(rng, 30, "area")
+        ang = rng.uniform(-math.pi, math.pi)
+        shift = rng.uniform(-1e3, 1e3, 2)
+        rot = np.array([[math.cos(ang), -math.sin(ang)], [math.sin(ang), math.cos(ang)]])
+        moved = boxes.copy()
+        moved[:, :2] = boxes[:, :2] @ rot.T + shift
+        moved[:, 4] = boxes[:, 4] + ang
+        a = compute_occlusion(sensor, boxes)
+        b = compute_occlusion(rot @ sensor + shift, moved)
+        np.testing.assert_allclose(a.visible_fraction, b.visible_fraction, atol=1e-7)
+        for t in np.flatnonzero(a.occluded != b.occluded):
+            assert tangent_margin(sensor, boxes, t) < TANGENT_TOL_RAD
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(-60, 60),
+            st.floats(-60, 60),
+            st.floats(0.5, 15),
+            st.floats(0.5, 3),
+            st.floats(-7, 7),
+        ),
+        min_size=1,
+        max_size=25,
+    ),
+    st.tuples(st.floats(-20, 20), st.floats(-20, 20)),
+)
+def test_visible_fraction_is_a_fraction_even_for_overlapping_boxes(rows, sensor):
+    boxes = np.array(rows, dtype=float)
+    res = compute_occlusion(sensor, boxes)
+    vf = res.visible_fraction
+    assert vf.shape == (len(rows),)
+    assert np.all(np.isfinite(vf)) and np.all((vf >= 0) & (vf <= 1))
+    np.testing.assert_array_equal(res.occluded, (vf == 0) & ~res.contains_sensor)
+    assert not np.any(res.occluded & res.contains_sensor)
+
+
+# ----------------------------------------------------------------- the paper's two lines
+def test_two_line_check_agrees_with_occluded_for_single_occluders():
+    rng = np.random.default_rng(99)
+    compared = hidden = 0
+    for _ in range(600):
+        sensor, pair = random_scene(rng, 2, ("cluster", "highway", "area")[compared % 3])
+        if len(pair) < 2:
+            continue
+        if tangent_margin(sensor, pair, 1) < 1e-4:
+            continue
+        occluder, target = pair
+        expected = bool(occluded(sensor, pair)[1])
+        assert two_line_occluded(sensor, occluder, target) == expected
+        compared += 1
+        hidden += expected
+    # behind-the-occluder targets from a generator biased towards them
+    for _ in range(300):
+        r = rng.uniform(5, 40)
+        a = rng.uniform(-math.pi, math.pi)
+        occluder = np.array(
+            [r * math.cos(a), r * math.sin(a), rng.uniform(4, 15), 2.5, rng.uniform(-4, 4)]
+        )
+        k = rng.uniform(1.4, 3.0)
+        target = np.array(
+            [k * occluder[0], k * occluder[1], rng.uniform(3, 5), 1.8, rng.uniform(-4, 4)]
+        )
+        pair = np.array([occluder, target])
+        if ref_overlap(occluder, target, 0.05) or tangent_margin((0, 0), pair, 1) < 1e-4:
+            continue
+        expected = bool(occluded((0, 0), pair)[1])
+        assert two_line_occluded((0.0, 0.0), occluder, target) == expected
+        compared += 1
+        hidden += expected
+    assert compared > 500
+    assert hidden > 100
+
+
+def test_two_line_check_hand_made():
+    assert two_line_occluded((0, 0), car(10, 0), car(20, 0))
+    assert not two_line_occluded((0, 0), car(20, 0), car(10, 0))  # target in front
+    assert not two_line_occluded((0, 0), car(10, 0), car(20, 1.5))  # partly outside
+    assert not two_line_occluded((0, 0), car(10, 0), car(-20, 0))  # opposite side
+    assert not two_line_occluded((0, 0), car(0, 0), car(20, 0))  # sensor in the occluder
+    # a layout like the paper's Fig. 3: the occluder one lane over, the target farther
+    # ahead and farther over, in line with the occluder as seen from the ego
+    assert two_line_occluded((10, 0), car(80, 3.5), car(115, 5.25))
+    assert not two_line_occluded((10, 0), car(80, 3.5), car(115, 7.0))
+
+
+# ------------------------------------------------------------------------- range / FOV
+def test_in_sensor_range_distance():
+    p = SensorParams(range_m=50.0)
+    boxes = np.array([car(40, 0), car(53, 0), car(70, 0), car(0, 51.0), [0, 0, 4, 2, 0]])
+    # near end of the second car is at 50.75 m: out; 0,51 -> nearest point 50.1 m: out
+    assert in_sensor_range((0, 0), 0.0, boxes, p).tolist() == [True, False, False, False, True]
+    long_truck = np.array([[60.0, 0.0, 24.0, 2.5, 0.0]])  # centre out, rear end at 48 m
+    assert in_sensor_range((0, 0), 0.0, long_truck, p).tolist() == [True]
+
+
+def test_in_sensor_range_field_of_view():
+    p = SensorParams(range_m=100.0, fov_rad=math.pi / 2)  # +-45 deg around the heading
+    boxes = np.array(
+        [
+            car(20, 0),  # ahead
+            car(-20, 0),  # behind
+            car(20, 22),  # centre at 47.7 deg, front-right corner at 43.5 deg: in
+            car(10, 30),  # well outside the cone
+            [30.0, 30.8, 2.0, 2.0, 0.0],  # nearest point outside the cone, corner inside
+        ]
+    )
+    assert in_sensor_range((0, 0), 0.0, boxes, p).tolist() == [True, False, True, False, True]
+    # heading matters; a box reached only through the cone boundary beyond range is out
+    assert in_sensor_range((0, 0), math.pi, boxes, p).tolist()[:2] == [False, True]
+    far_edge = np.array([[80.0, 80.0, 2.0, 2.0, 0.0]])  # on the 45 deg ray at ~113 m
+    assert not in_sensor_range((0, 0), 0.0, far_edge, p)[0]
+    wide = SensorParams(range_m=100.0, fov_rad=1.5 * math.pi)  # non-convex cone
+    assert in_sensor_range((0, 0), 0.0, boxes, wide).tolist() == [True, False, True, True, True]
+
+
+def _any_in_sector(r, off, params, extra_m):
+    """Any sample point (range r, angle off the heading) in the sector grown by extra_m."""
+    slack = extra_m / np.maximum(r, 1e-9)
+    return bool(np.any((r <= params.range_m + extra_m) & (off <= params.fov_rad / 2 + slack)))
+
+
+def test_in_sensor_range_matches_dense_point_sampling():
+    rng = np.random.default_rng(5)
+    spacing = 0.05
+    for _ in range(200):
+        params = SensorParams(range_m=rng.uniform(5, 60), fov_rad=rng.uniform(0.2, 2 * math.pi))
+        heading = rng.uniform(-4, 4)
+        box = np.array(
+            [*rng.uniform(-60, 60, 2), rng.uniform(1, 14), rng.uniform(1, 3), rng.uniform(-4, 4)]
+        )
+        got = bool(in_sensor_range((0, 0), heading, box[None, :], params)[0])
+        u, v = np.meshgrid(np.linspace(-0.5, 0.5, 281), np.linspace(-0.5, 0.5, 61))
+        ch, sh = math.cos(box[4]), math.sin(box[4])
+        lu, lv = u.ravel() * box[2], v.ravel() * box[3]
+        x = box[0] + ch * lu - sh * lv
+        y = box[1] + sh * lu + ch * lv
+        r = np.hypot(x, y)
+        off = np.abs(wrap(np.arctan2(y, x) - heading))
+        grid = max(box[2] / 280, box[3] / 60) + spacing
+        if _any_in_sector(r, off, params, 0.0):
+            assert got
+        if got:
+            assert _any_in_sector(r, off, params, grid)
+
+
+def test_in_sensor_range_all_round_and_infinite_range():
+    boxes = np.array([car(1e5, 0), car(-1e5, 3)])
+    assert in_sensor_range((0, 0), 0.0, boxes, SensorParams(range_m=math.inf)).all()
+    narrow = SensorParams(range_m=math.inf, fov_rad=0.1)
+    assert in_sensor_range((0, 0), 0.0, boxes, narrow).tolist() == [True, False]
+    # axis-parallel boundary rays (heading 0, fov pi: rays along +-y) against aligned boxes
+    half = SensorParams(range_m=50.0, fov_rad=math.pi)
+    side = np.array([[-1.0, 20.0, 1.0, 2.0, 0.0], [-0.4, 20.0, 1.0, 2.0, 0.0]])
+    assert in_sensor_range((0, 0), 0.0, side, half).tolist() == [False, True]
+    assert in_sensor_range((0, 0), 0.0, np.zeros((0, 5)), half).shape == (0,)
+
+
+# --------------------------------------------------------------------------- validation
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"range_m": 0.0}, "range_m"),
+        ({"range_m": -5.0}, "range_m"),
+        ({"range_m": math.nan}, "range_m"),
+        ({"range_m": "far"}, "range_m"),
+        ({"fov_rad": 0.0}, "fov_rad"),
+        ({"fov_rad": -1.0}, "fov_rad"),
+        ({"fov_rad": 2 * math.pi + 1e-9}, "fov_rad"),
+        ({"fov_rad": math.nan}, "fov_rad"),
+        ({"fov_rad": math.inf}, "fov_rad"),
+    ],
+)
+def test_sensor_params_validation(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        SensorParams(**kwargs)
+
+
+def test_sensor_params_defaults_and_frozen():
+    p = SensorParams()
+    assert p.range_m == 200.0 and p.fov_rad == pytest.approx(2 * math.pi)
+    with pytest.raises(AttributeError):
+        p.range_m = 10.0  # type: ignore[misc]
+
+
+@pytest.mark.parametrize(
+    "boxes",
+    [
+        np.zeros((3, 4)),
+        np.zeros(5),
+        np.array([[0, 0, 4, 2, math.nan]]),
+        np.array([[0, 0, math.inf, 2, 0]]),
+        np.array([[0, 0, 0.0, 2, 0]]),
+        np.array([[0, 0, 4, -2, 0]]),
+    ],
+)
+def test_invalid_boxes_are_rejected(boxes):
+    with pytest.raises(ValueError, match="boxes"):
+        compute_occlusion((0, 0), boxes)
+    with pytest.raises(ValueError, match="boxes"):
+        in_sensor_range((0, 0), 0.0, boxes, SensorParams())
+
+
+def test_invalid_sensor_and_tolerance_are_rejected():
+    boxes = np.array([car(10, 0)])
+    for bad in [(math.nan, 0.0), (0.0,), "xy", (0, 0, 0)]:
+        with pytest.raises(ValueError, match="sensor_xy"):
+            occluded(bad, boxes)
+    with pytest.raises(ValueError, match="angle_tol_rad"):
+        occluded((0, 0), boxes, angle_tol_rad=-1.0)
+    with pytest.raises(ValueError, match="sensor_heading_rad"):
+        in_sensor_range((0, 0), math.nan, boxes, SensorParams())
+    with pytest.raises(ValueError, match="params"):
+        in_sensor_range((0, 0), 0.0, boxes, {"range_m": 5})
+    with pytest.raises(ValueError, match="target_box"):
+        two_line_occluded((0, 0), car(10, 0), [1, 2, 3])

@@ -1,0 +1,336 @@
+"""Tests of the perception labels and their history (oapp_sumo.perception)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from oapp_sumo.occlusion import SensorParams
+from oapp_sumo.perception import (
+    TIME_TOL_S,
+    EmergenceEvent,
+    Label,
+    Perception,
+    PerceptionFrame,
+    PerceptionParams,
+)
+
+VIS, OCC, EMG, OUT = Label.VISIBLE, Label.OCCLUDED, Label.EMERGED, Label.OUT_OF_RANGE
+DT = 0.1
+SENSOR = (0.0, 0.0)
+OCCLUDER = [10.0, 0.0, 4.5, 1.8, 0.0]
+
+
+def car(x: float, y: float) -> list[float]:
+    return [x, y, 4.5, 1.8, 0.0]
+
+
+def step(p: Perception, t: float, vehicles: dict[str, list[float]], safe=None, heading=0.0):
+    ids = list(vehicles)
+    boxes = np.array([vehicles[i] for i in ids]).reshape(-1, 5)
+    rss = None if safe is None else np.array([safe.get(i, False) for i in ids], dtype=bool)
+    return p.update(t, SENSOR, heading, ids, boxes, rss)
+
+
+def target_y(k: int, hidden_steps: int) -> float:
+    """Behind the occluder for hidden_steps steps, then beside it (visible)."""
+    return 0.0 if k < hidden_steps else 3.0
+
+
+# ------------------------------------------------------------------------------ emergence
+def test_target_moving_out_of_the_blind_area_emerges_once():
+    p = Perception(SensorParams(), PerceptionParams(min_occluded_s=0.1))
+    labels, emerged_now = [], []
+    for k in range(12):
+        t = k * DT
+        f = step(p, t, {"occ": OCCLUDER, "tgt": car(20.0, target_y(k, 5))})
+        assert f.label_of("occ") == VIS
+        labels.append(f.label_of("tgt"))
+        emerged_now.append(f.emerged_now)
+    assert labels == [OCC] * 5 + [EMG] * 7  # rss_safe None: the label is not cleared
+    assert emerged_now == [()] * 5 + [("tgt",)] + [()] * 6
+    assert p.events == [EmergenceEvent(5 * DT, "tgt")]
+    assert p.events[0] == (5 * DT, "tgt")  # a plain (time_s, id) pair as well
+
+
+def test_frame_contents_at_emergence():
+    p = Perception()
+    step(p, 0.0, {"occ": OCCLUDER, "tgt": car(20, 0)})
+    f0 = step(p, 0.5, {"occ": OCCLUDER, "tgt": car(20, 0)})
+    assert f0.occluded_count == 1 and f0.emerged_count == 0
+    assert f0.perceived_mask.tolist() == [True, False]
+    assert f0.visible_fraction.tolist() == [1.0, 0.0]
+    f = step(p, 1.0, {"occ": OCCLUDER, "tgt": car(20, 1.5)})  # partly visible now
+    assert isinstance(f, PerceptionFrame)
+    assert f.ids == ("occ", "tgt")
+    assert f.labels.dtype == np.int8
+    assert f.labels.tolist() == [VIS, EMG]
+    assert f.perceived_mask.tolist() == [True, True]
+    assert f.emerged_mask.tolist() == [False, True]
+    assert f.occluded_count == 0 and f.emerged_count == 1
+    assert f.emerged_now == ("tgt",)
+    assert f.time_s == 1.0
+    assert 0.0 < f.visible_fraction[1] < 1.0
+    with pytest.raises(ValueError):
+        f.labels[0] = 3  # read-only
+    with pytest.raises(KeyError):
+        f.label_of("nobody")
+
+
+def test_short_occlusion_is_not_an_emergence():
+    p = Perception(params=PerceptionParams(min_occluded_s=0.25))
+    labels = [
+        step(p, k * DT, {"occ": OCCLUDER, "tgt": car(20, target_y(k, 2))}).label_of("tgt")
+        for k in range(5)
+    ]
+    # occluded from t = 0.0, visible at t = 0.2: 0.2 s < 0.25 s
+    assert labels == [OCC, OCC, VIS, VIS, VIS]
+    assert p.events == []
+
+
+def test_minimum_occluded_duration_is_inclusive_with_float_slack():
+    p = Perception(params=PerceptionParams(min_occluded_s=0.1))
+    assert 0.3 - 0.2 < 0.1  # the float difference the slack is for
+    step(p, 0.2, {"occ": OCCLUDER, "tgt": car(20, 0)})
+    f = step(p, 0.3, {"occ": OCCLUDER, "tgt": car(20, 3)})
+    assert f.label_of("tgt") == EMG
+    assert TIME_TOL_S < 1e-6
+
+
+def test_first_seen_occluded_then_visible_counts_as_emergence():
+    p = Perception()
+    step(p, 0.0, {"occ": OCCLUDER})
+    step(p, 0.1, {"occ": OCCLUDER, "tgt": car(20, 0)})  # enters the simulation hidden
+    step(p, 0.2, {"occ": OCCLUDER, "tgt": car(20, 0)})
+    f = step(p, 0.3, {"occ": OCCLUDER, "tgt": car(20, 3)})
+    assert f.label_of("tgt") == EMG
+    assert p.events == [(0.3, "tgt")]
+
+
+def test_first_seen_visible_is_visible():
+    p = Perception()
+    f = step(p, 0.0, {"occ": OCCLUDER, "tgt": car(20, 3)})
+    assert f.labels.tolist() == [VIS, VIS]
+    assert f.emerged_now == ()
+
+
+# ------------------------------------------------------------------ range and field of view
+def test_entering_the_range_is_visible_not_emerged():
+    p = Perception(SensorParams(range_m=50.0))
+    labels = []
+    for k in range(8):
+        x = 60.0 - 2.0 * k  # near end crosses 50 m between k = 3 and k = 4
+        f = step(p, k * DT, {"tgt": car(x, 0)})
+        labels.append(f.label_of("tgt"))
+        if labels[-1] == OUT:
+            assert f.visible_fraction.tolist() == [0.0]
+            assert f.perceived_mask.tolist() == [False]
+    assert labels == [OUT] * 4 + [VIS] * 4
+    assert p.events == []
+
+
+def test_entering_the_field_of_view_is_visible_not_emerged():
+    p = Perception(SensorParams(range_m=100.0, fov_rad=math.pi / 2))
+    labels = []
+    for k in range(6):
+        heading = math.radians(90 - 15 * k)  # sensor turns towards the car at (30, 0)
+        labels.append(step(p, k * DT, {"tgt": car(30, 0)}, heading=heading).label_of("tgt"))
+    assert labels == [OUT, OUT, OUT, VIS, VIS, VIS]  # the near corner is 1.9 deg off the centre
+    assert p.events == []
+
+
+def test_occluded_then_out_of_range_then_visible_is_not_an_emergence():
+    p = Perception(SensorParams(range_m=50.0))
+    seq = [
+        ({"occ": OCCLUDER, "tgt": car(40, 0)}, OCC),
+        ({"occ": OCCLUDER, "tgt": car(40, 0)}, OCC),
+        ({"occ": OCCLUDER, "tgt": car(60, 0)}, OUT),  # leaves the range while hidden
+        ({"occ": OCCLUDER, "tgt": car(45, 7)}, VIS),  # comes back visible
+    ]
+    for k, (vehicles, expected) in enumerate(seq):
+        assert step(p, k * DT, vehicles).label_of("tgt") == expected
+    assert p.events == []
+
+
+def test_out_of_range_overrides_occlusion():
+    p = Perception(SensorParams(range_m=15.0))
+    f = step(p, 0.0, {"occ": OCCLUDER, "tgt": car(20, 0)})
+    assert f.labels.tolist() == [VIS, OUT]
+
+
+def test_emerged_vehicle_leaving_the_range_loses_the_label():
+    p = Perception(SensorParams(range_m=50.0))
+    step(p, 0.0, {"occ": OCCLUDER, "tgt": car(40, 0)})
+    assert step(p, 0.5, {"occ": OCCLUDER, "tgt": car(40, 7)}).label_of("tgt") == EMG
+    assert step(p, 0.6, {"occ": OCCLUDER, "tgt": car(60, 7)}).label_of("tgt") == OUT
+    assert step(p, 0.7, {"occ": OCCLUDER, "tgt": car(45, 7)}).label_of("tgt") == VIS
+    assert len(p.events) == 1
+
+
+# --------------------------------------------------------------------------- clearing
+def emerge_at(p: Perception, t_emerge: float) -> None:
+    step(p, t_emerge - 0.5, {"occ": OCCLUDER, "tgt": car(20, 0)})
+    f = step(p, t_emerge, {"occ": OCCLUDER, "tgt": car(20, 3)}, safe={"tgt": True})
+    assert f.label_of("tgt") == EMG
+
+
+def test_emerged_clears_after_continuous_rss_safety():
+    p = Perception(params=PerceptionParams(emerged_clear_after_s=1.0))
+    emerge_at(p, 2.0)  # the safe run starts at the emergence update
+    labels = []
+    for k in range(1, 15):
+        t = 2.0 + k * DT
+        f = step(p, t, {"occ": OCCLUDER, "tgt": car(20, 3)}, safe={"tgt": True})
+        labels.append(f.label_of("tgt"))
+    assert labels == [EMG] * 9 + [VIS] * 5  # VISIBLE from t = 3.0 on
+
+
+def test_unsafe_update_restarts_the_clearing_run():
+    p = Perception(params=PerceptionParams(emerged_clear_after_s=0.5))
+    emerge_at(p, 1.0)
+    safe_seq = [True, True, False, True, True, True, True, True, True]
+    labels = []
+    for k, ok in enumerate(safe_seq, start=1):
+        t = 1.0 + k * DT
+        f = step(p, t, {"occ": OCCLUDER, "tgt": car(20, 3)}, safe={"tgt": ok})
+        labels.append(f.label_of("tgt"))
+    # the run restarts at t = 1.4 and reaches 0.5 s at t = 1.9
+    assert labels == [EMG, EMG, EMG, EMG, EMG, EMG, EMG, EMG, VIS]
+
+
+def test_rss_safe_none_never_clears():
+    p = Perception(params=PerceptionParams(emerged_clear_after_s=0.2))
+    emerge_at(p, 1.0)
+    for k in range(1, 30):
+        assert step(p, 1.0 + k * DT, {"occ": OCCLUDER, "tgt": car(20, 3)}).label_of("tgt") == EMG
+
+
+def test_zero_clear_time_still_reports_the_emergence():
+    p = Perception(params=PerceptionParams(emerged_clear_after_s=0.0))
+    emerge_at(p, 1.0)  # asserts EMERGED in the emergence frame
+    f = step(p, 1.1, {"occ": OCCLUDER, "tgt": car(20, 3)}, safe={"tgt": True})
+    assert f.label_of("tgt") == VIS
+
+
+def test_cleared_vehicle_can_emerge_again_after_new_occlusion():
+    p = Perception(params=PerceptionParams(emerged_clear_after_s=0.2, min_occluded_s=0.1))
+    emerge_at(p, 1.0)
+    step(p, 1.1, {"occ": OCCLUDER, "tgt": car(20, 3)}, safe={"tgt": True})
+    assert step(p, 1.2, {"occ": OCCLUDER, "tgt": car(20, 3)}, {"tgt": True}).label_of("tgt") == VIS
+    assert step(p, 1.3, {"occ": OCCLUDER, "tgt": car(20, 0)}).label_of("tgt") == OCC
+    assert step(p, 1.4, {"occ": OCCLUDER, "tgt": car(20, 0)}).label_of("tgt") == OCC
+    assert step(p, 1.5, {"occ": OCCLUDER, "tgt": car(20, 3)}).label_of("tgt") == EMG
+    assert [e.time_s for e in p.events] == [1.0, 1.5]
+
+
+# ----------------------------------------------------------------------- re-occlusion
+def test_emerged_vehicle_occluded_again():
+    p = Perception(params=PerceptionParams(min_occluded_s=0.25))
+    emerge_at(p, 1.0)
+    ys = [0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 3.0]
+    labels = [
+        step(p, 1.0 + k * DT, {"occ": OCCLUDER, "tgt": car(20, y)}).label_of("tgt")
+        for k, y in enumerate(ys, start=1)
+    ]
+    # Hidden again at 1.1: EMERGED is cleared, so the short 0.2 s occlusion that ends at
+    # 1.3 gives VISIBLE; the 0.3 s one from 1.4 to 1.7 is a new emergence.
+    assert labels == [OCC, OCC, VIS, OCC, OCC, OCC, EMG]
+    assert [e.time_s for e in p.events] == pytest.approx([1.0, 1.7])
+
+
+def test_two_occluders_together_and_several_targets():
+    p = Perception()
+    a = [10.0, 0.8, 4.0, 1.8, 0.0]
+    b = [16.0, -0.8, 4.0, 1.8, 0.0]
+    vehicles = {"a": a, "b": b, "t1": car(30, 0), "t2": car(30, 7)}
+    f = step(p, 0.0, vehicles)
+    assert f.labels.tolist() == [VIS, VIS, OCC, VIS]
+    vehicles["b"] = [16.0, -4.0, 4.0, 1.8, 0.0]  # b pulls away: t1 shows below a
+    f = step(p, 0.5, vehicles)
+    assert f.labels.tolist() == [VIS, VIS, EMG, VIS]
+    assert f.emerged_now == ("t1",)
+
+
+# -------------------------------------------------------------------- history and events
+def test_disappearing_vehicle_drops_its_history():
+    p = Perception()
+    step(p, 0.0, {"occ": OCCLUDER, "tgt": car(20, 0)})
+    step(p, 0.5, {"occ": OCCLUDER, "tgt": car(20, 0)})
+    assert p.tracked_ids == {"occ", "tgt"}
+    f = step(p, 0.6, {"occ": OCCLUDER})  # tgt left the simulation
+    assert p.tracked_ids == {"occ"}
+    assert f.ids == ("occ",)
+    f = step(p, 0.7, {"occ": OCCLUDER, "tgt": car(20, 3)})  # same id comes back: new vehicle
+    assert f.label_of("tgt") == VIS
+    assert p.events == []
+
+
+def test_order_of_ids_does_not_matter_between_updates():
+    p = Perception()
+    step(p, 0.0, {"occ": OCCLUDER, "tgt": car(20, 0), "x": car(-30, 5)})
+    f = step(p, 0.5, {"x": car(-30, 5), "tgt": car(20, 3), "occ": OCCLUDER})
+    assert f.ids == ("x", "tgt", "occ")
+    assert f.labels.tolist() == [VIS, EMG, VIS]
+
+
+def test_empty_updates_and_reset():
+    p = Perception()
+    f = step(p, 0.0, {})
+    assert f.ids == () and f.labels.shape == (0,) and f.occluded_count == 0
+    emerge_at(p, 1.0)
+    assert len(p.events) == 1
+    events = p.events
+    events.clear()  # a copy
+    assert len(p.events) == 1
+    p.reset()
+    assert p.events == [] and p.tracked_ids == frozenset()
+    step(p, 0.0, {"tgt": car(20, 0)})  # time may restart after a reset
+
+
+# --------------------------------------------------------------------------- validation
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"emerged_clear_after_s": -1.0}, "emerged_clear_after_s"),
+        ({"emerged_clear_after_s": math.nan}, "emerged_clear_after_s"),
+        ({"emerged_clear_after_s": math.inf}, "emerged_clear_after_s"),
+        ({"min_occluded_s": -0.1}, "min_occluded_s"),
+        ({"min_occluded_s": math.nan}, "min_occluded_s"),
+        ({"min_occluded_s": "0.1"}, "min_occluded_s"),
+        ({"occlusion_angle_tol_rad": -1e-3}, "occlusion_angle_tol_rad"),
+    ],
+)
+def test_perception_params_validation(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        PerceptionParams(**kwargs)
+
+
+def test_perception_params_defaults():
+    p = PerceptionParams()
+    assert p.emerged_clear_after_s == 1.0 and p.min_occluded_s == 0.1
+
+
+def test_update_validation():
+    p = Perception()
+    step(p, 1.0, {"tgt": car(20, 0)})
+    with pytest.raises(ValueError, match="time_s"):
+        step(p, 0.9, {"tgt": car(20, 0)})
+    with pytest.raises(ValueError, match="time_s"):
+        step(p, math.nan, {"tgt": car(20, 0)})
+    with pytest.raises(ValueError, match="unique"):
+        p.update(2.0, SENSOR, 0.0, ["a", "a"], np.array([car(20, 0), car(30, 0)]))
+    with pytest.raises(ValueError, match="boxes"):
+        p.update(2.0, SENSOR, 0.0, ["a", "b"], np.array([car(20, 0)]))
+    with pytest.raises(ValueError, match="rss_safe"):
+        p.update(2.0, SENSOR, 0.0, ["a"], np.array([car(20, 0)]), np.array([1.0]))
+    with pytest.raises(ValueError, match="rss_safe"):
+        p.update(2.0, SENSOR, 0.0, ["a"], np.array([car(20, 0)]), np.array([True, False]))
+    with pytest.raises(ValueError, match="sensor_params"):
+        Perception(sensor_params=PerceptionParams())
+    with pytest.raises(ValueError, match="params"):
+        Perception(params=SensorParams())
+    # a rejected update leaves the history untouched
+    f = step(p, 1.0, {"tgt": car(20, 0)})
+    assert f.label_of("tgt") == VIS

@@ -1,0 +1,140 @@
+"""The planner interface and PF-CS / PF-SP / PF-OAPP behaviour on hand-made snapshots."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from oapp_sumo import planner as pl
+from oapp_sumo.perception import Label
+from oapp_sumo.potential import RoadGeometry
+
+ROAD = RoadGeometry()
+
+
+def _obstacles(x: float, y: float, vx: float, vy: float, label: Label) -> pl.PerceivedObstacles:
+    return pl.PerceivedObstacles(
+        ids=("hidden",),
+        x_m=np.array([x]),
+        y_m=np.array([y]),
+        vx_mps=np.array([vx]),
+        vy_mps=np.array([vy]),
+        length_m=np.array([4.5]),
+        width_m=np.array([1.8]),
+        labels=np.array([label], np.int8),
+    )
+
+
+def _input(obstacles: pl.PerceivedObstacles, t: float = 0.0) -> pl.PlannerInput:
+    ego = pl.EgoState(x_m=0.0, y_m=0.0, yaw_rad=0.0, speed_mps=30.0)
+    return pl.PlannerInput(time_s=t, ego=ego, obstacles=obstacles, road=ROAD)
+
+
+@pytest.mark.parametrize("make", [pl.pf_cs, pl.pf_sp, pl.pf_oapp])
+def test_free_road_goes_straight_at_constant_speed(make) -> None:
+    out = make().plan(_input(pl.PerceivedObstacles.empty()))
+    assert out.speed_ref_mps == pytest.approx(30.0)
+    assert np.allclose(out.path.y_m, 0.0, atol=1e-9)
+    assert np.all(np.diff(out.path.x_m) > 0)
+    assert out.path.x_m[-1] == pytest.approx(30.0 * 2.0)
+    assert out.diagnostics.fx == pytest.approx(8.7)
+    assert out.diagnostics.fy == pytest.approx(0.0, abs=1e-9)
+    assert not out.diagnostics.local_minimum
+    assert (out.diagnostics.alpha1, out.diagnostics.alpha2) == (1.0, 1.0)
+
+
+def test_speed_planning_brakes_for_an_obstacle_inside_the_rss_zone() -> None:
+    ob = _obstacles(60.0, 2.0, 27.0, -2.5, Label.VISIBLE)
+    cs = pl.pf_cs().plan(_input(ob))
+    sp = pl.pf_sp().plan(_input(ob))
+    assert cs.speed_ref_mps == pytest.approx(30.0)
+    assert sp.speed_ref_mps < 30.0
+    assert sp.diagnostics.fx < 8.7
+    # Obstacle on the left: the field pushes the ego to the right.
+    assert sp.diagnostics.force_obstacles_y < 0
+    assert bool(sp.diagnostics.rss.violation[0])
+
+
+def test_oapp_reweights_only_emerged_obstacles() -> None:
+    visible = _obstacles(60.0, 2.0, 27.0, -2.5, Label.VISIBLE)
+    emerged = _obstacles(60.0, 2.0, 27.0, -2.5, Label.EMERGED)
+    sp = pl.pf_sp().plan(_input(emerged))
+    oapp_visible = pl.pf_oapp().plan(_input(visible))
+    oapp_emerged = pl.pf_oapp().plan(_input(emerged))
+    assert oapp_visible.diagnostics.fx == pytest.approx(sp.diagnostics.fx)
+    d = oapp_emerged.diagnostics
+    assert d.alpha1 > 1.0
+    assert d.alpha2 < 1.0
+    assert d.force_obstacles_x == pytest.approx(d.alpha1 * sp.diagnostics.force_obstacles_x)
+    assert d.force_obstacles_y == pytest.approx(d.alpha2 * sp.diagnostics.force_obstacles_y)
+    assert oapp_emerged.speed_ref_mps < sp.speed_ref_mps
+    assert abs(d.fy) < abs(sp.diagnostics.fy)
+
+
+def test_local_path_predicts_obstacles_at_constant_velocity() -> None:
+    # A car crossing to the right ahead: each waypoint's heading is the field's heading there,
+    # with the obstacle moved to where constant velocity puts it at that waypoint's time.
+    from oapp_sumo import potential
+
+    planner = pl.pf_cs()
+    ob = _obstacles(40.0, 3.5, 27.0, -3.0, Label.VISIBLE)
+    out = planner.plan(_input(ob))
+    path = out.path
+    cfg = planner.config
+    d = out.diagnostics
+    a_x, a_y = potential.ellipse_semi_axes(
+        d.rss.sigma_x_m, d.rss.sigma_y_m, 4.5, 1.8, ob.length_m, ob.width_m, cfg.field
+    )
+    for k in (3, 10, 20):
+        moved = potential.Obstacles(
+            ob.x_m + ob.vx_mps * path.t_s[k],
+            ob.y_m + ob.vy_mps * path.t_s[k],
+            np.asarray(a_x),
+            np.asarray(a_y),
+            np.ones(1),
+            np.ones(1),
+        )
+        f = potential.net_force(path.x_m[k], path.y_m[k], ROAD, 1.8, moved, cfg.field)
+        assert path.yaw_rad[k] == pytest.approx(f.heading_rad, abs=1e-12)
+        step = np.hypot(path.x_m[k] - path.x_m[k - 1], path.y_m[k] - path.y_m[k - 1])
+        assert step == pytest.approx(30.0 * cfg.path_dt_s)
+    assert np.all(np.isfinite(path.y_m))
+
+
+def test_user_planner_through_the_interface() -> None:
+    class Stop(pl.Planner):
+        name = "stop"
+
+        def plan(self, inp: pl.PlannerInput) -> pl.PlannerOutput:
+            t = np.array([0.0, 1.0])
+            path = pl.LocalPath(t, inp.ego.x_m + t, np.full(2, inp.ego.y_m), np.zeros(2))
+            return pl.PlannerOutput(path, 0.0, pl.PlannerDiagnostics(0, 0, 1, 1, False))
+
+    p: pl.Planner = Stop()
+    p.reset()
+    assert p.plan(_input(pl.PerceivedObstacles.empty())).speed_ref_mps == 0.0
+    with pytest.raises(TypeError):
+        pl.Planner()  # type: ignore[abstract]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"speed_mode": "fast"}, "speed_mode"),
+        ({"horizon_s": 0.0}, "horizon_s"),
+        ({"path_dt_s": math.nan}, "path_dt_s"),
+        ({"cruise_speed_mps": -1.0}, "cruise_speed_mps"),
+    ],
+)
+def test_invalid_planner_config(kwargs: dict, name: str) -> None:
+    with pytest.raises(ValueError, match=name):
+        pl.PFPlannerConfig(**kwargs)
+
+
+def test_criterion_force_must_match_attraction() -> None:
+    from oapp_sumo.oapp import SpeedRefParams
+
+    with pytest.raises(ValueError, match="criterion_force"):
+        pl.PFPlannerConfig(speed=SpeedRefParams(virtual_mass=1.0, criterion_force=5.0))
