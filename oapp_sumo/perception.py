@@ -259,7 +259,10 @@ class Perception:
         Returns:
             The :class:`PerceptionFrame` of this update.
         """
-        t = float(time_s)
+        try:
+            t = float(time_s)
+        except (TypeError, ValueError):
+            raise ValueError(f"time_s must be a number, got {time_s!r}") from None
         if not math.isfinite(t):
             raise ValueError(f"time_s must be finite, got {time_s!r}")
         if self._time is not None and t < self._time:

@@ -1,0 +1,177 @@
+"""Strict loading of YAML files into frozen dataclasses.
+
+Every user-facing file (scenario, planner/controller set, study) goes through
+:func:`build_dataclass`, which rejects unknown keys, wrong types and values that the
+dataclass's own validation refuses, always with a one-line :class:`UserError` naming the file,
+the key, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, TypeVar, Union, get_args, get_origin, get_type_hints
+
+import yaml
+
+T = TypeVar("T")
+
+
+class UserError(Exception):
+    """Bad input from the user: reported as one line, exit status 2, no traceback."""
+
+
+def load_yaml(path: Path) -> dict[str, Any]:
+    """Read a YAML mapping from ``path``, raising UserError for a missing or malformed file."""
+    if not path.is_file():
+        raise UserError(f"{path}: file not found")
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark is not None else ""
+        raise UserError(f"{path}: not valid YAML{where}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise UserError(f"{path}: top level must be a mapping, got {type(data).__name__}")
+    return data
+
+
+def _type_name(tp: Any) -> str:
+    origin = get_origin(tp)
+    if origin in (Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in get_args(tp))
+    if origin is typing.Literal:
+        return "one of " + ", ".join(repr(a) for a in get_args(tp))
+    if origin in (list, tuple):
+        args = [a for a in get_args(tp) if a is not Ellipsis]
+        return f"a list of {_type_name(args[0])}" if args else "a list"
+    if tp is type(None):
+        return "null"
+    if dataclasses.is_dataclass(tp):
+        return "a mapping"
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
+    origin = get_origin(tp)
+    if origin in (Union, types.UnionType):
+        errors = []
+        for arg in get_args(tp):
+            try:
+                return _convert(value, arg, key, source)
+            except UserError as exc:
+                errors.append(exc)
+        raise _bad(source, key, value, _type_name(tp))
+    if origin is typing.Literal:
+        if value in get_args(tp):
+            return value
+        raise _bad(source, key, value, _type_name(tp))
+    if tp is type(None):
+        if value is None:
+            return None
+        raise _bad(source, key, value, "null")
+    if tp is Any:
+        return value
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+        raise _bad(source, key, value, "true or false")
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise _bad(source, key, value, "a number")
+        if not math.isfinite(float(value)):
+            raise _bad(source, key, value, "a finite number")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _bad(source, key, value, "an integer")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise _bad(source, key, value, "a string")
+        return value
+    if origin in (list, tuple):
+        if not isinstance(value, list | tuple):
+            raise _bad(source, key, value, _type_name(tp))
+        args = [a for a in get_args(tp) if a is not Ellipsis] or [Any]
+        return tuple(_convert(v, args[0], f"{key}[{i}]", source) for i, v in enumerate(value))
+    if origin is dict or tp is dict:
+        if not isinstance(value, Mapping):
+            raise _bad(source, key, value, "a mapping")
+        return dict(value)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, Mapping):
+            raise _bad(source, key, value, "a mapping")
+        return build_dataclass(tp, value, source, prefix=f"{key}.")
+    raise TypeError(f"unsupported field type {tp!r} for {key}")  # a bug, not a user error
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _bad(source: str, key: str, value: Any, allowed: str) -> UserError:
+    return UserError(
+        f"{source}: key '{key}': value {_short(value)} is not allowed; expected {allowed}"
+    )
+
+
+def build_dataclass(cls: type[T], data: Mapping[str, Any], source: str, prefix: str = "") -> T:
+    """Build the frozen dataclass ``cls`` from a mapping, strictly.
+
+    Unknown keys, wrong types and values rejected by the dataclass's ``__post_init__`` raise
+    :class:`UserError` naming ``source`` (the file), the dotted key and the allowed values.
+    """
+    hints = get_type_hints(cls)
+    known = {f.name: f for f in dataclasses.fields(cls) if f.init}  # type: ignore[arg-type]
+    for key in data:
+        if key not in known:
+            allowed = ", ".join(sorted(known))
+            raise UserError(f"{source}: unknown key '{prefix}{key}'; allowed keys: {allowed}")
+    kwargs = {
+        name: _convert(data[name], hints[name], prefix + name, source)
+        for name in known
+        if name in data
+    }
+    try:
+        return cls(**kwargs)
+    except ValueError as exc:
+        msg = str(exc)
+        # Dataclass checks name the field as "Class.field"; map it back to the YAML key.
+        field_name = next((n for n in known if f".{n} " in msg or f".{n}:" in msg), None)
+        key = prefix + field_name if field_name else prefix.rstrip(".") or "(top level)"
+        value = data.get(field_name) if field_name else None
+        raise UserError(f"{source}: key '{key}': value {_short(value)} rejected: {msg}") from None
+    except TypeError as exc:
+        missing = [
+            n
+            for n, f in known.items()
+            if n not in data
+            and f.default is dataclasses.MISSING
+            and f.default_factory is dataclasses.MISSING
+        ]
+        if missing:
+            raise UserError(f"{source}: missing required key '{prefix}{missing[0]}'") from None
+        raise UserError(f"{source}: {exc}") from None
+
+
+def to_plain(obj: Any) -> Any:
+    """A dataclass tree as plain YAML-able data (tuples to lists, Paths to strings)."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, list | tuple):
+        return [to_plain(v) for v in obj]
+    if isinstance(obj, dict):
+        return {str(k): to_plain(v) for k, v in obj.items()}
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, float | int | str | bool) or obj is None:
+        return obj
+    return str(obj)

@@ -1,0 +1,120 @@
+"""The command line: bad input gives exit status 2 and one line, never a traceback."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "oapp_sumo.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=cwd,
+    )
+
+
+def _scenario(tmp_path: Path, body: str) -> Path:
+    path = tmp_path / "bad.yaml"
+    path.write_text(
+        f"network: {ROOT / 'networks/straight/straight.net.xml'}\n"
+        f"additional: [{ROOT / 'routes/vtypes.add.xml'}]\n"
+        f"routes: [{ROOT / 'routes/paper-occlusion.rou.xml'}]\n" + body
+    )
+    return path
+
+
+def _assert_user_error(proc: subprocess.CompletedProcess[str], *words: str) -> None:
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    _assert_user_error(_cli("run", str(tmp_path / "nope.yaml")), "nope.yaml", "not found")
+
+
+def test_unknown_key(tmp_path: Path) -> None:
+    p = _scenario(tmp_path, "step_lenght_s: 0.05\n")
+    _assert_user_error(_cli("run", str(p)), "bad.yaml", "step_lenght_s", "allowed keys")
+
+
+def test_wrong_type(tmp_path: Path) -> None:
+    p = _scenario(tmp_path, "duration_s: fast\n")
+    _assert_user_error(_cli("run", str(p)), "bad.yaml", "duration_s", "'fast'", "a number")
+
+
+def test_negative_step_length(tmp_path: Path) -> None:
+    p = _scenario(tmp_path, "step_length_s: -0.05\n")
+    _assert_user_error(_cli("run", str(p)), "bad.yaml", "step_length_s", "-0.05")
+
+
+def test_nested_out_of_range(tmp_path: Path) -> None:
+    p = _scenario(tmp_path, "sensor: {fov_deg: 400}\n")
+    _assert_user_error(_cli("run", str(p)), "bad.yaml", "sensor.fov_deg", "400")
+
+
+def test_unknown_planner(tmp_path: Path) -> None:
+    p = _scenario(tmp_path, "")
+    _assert_user_error(_cli("run", str(p), "--planner", "pf-magic"), "pf-magic", "pf-oapp")
+
+
+def test_bad_planner_file(tmp_path: Path) -> None:
+    planner = tmp_path / "p.yaml"
+    planner.write_text(f"extends: {ROOT / 'controllers/pf-oapp.yaml'}\nfield: {{epsilon: 2}}\n")
+    p = _scenario(tmp_path, "")
+    _assert_user_error(_cli("run", str(p), "--planner", str(planner)), "field.epsilon", "2")
+
+
+def test_ego_absent_from_routes(tmp_path: Path) -> None:
+    p = _scenario(tmp_path, "ego: {id: ghost}\nduration_s: 5\n")
+    _assert_user_error(_cli("run", str(p), "--out", str(tmp_path / "o")), "ghost", "ego.id")
+
+
+def test_bad_fcd_extension(tmp_path: Path) -> None:
+    p = _scenario(tmp_path, "")
+    _assert_user_error(_cli("run", str(p), "--fcd", str(tmp_path / "f.txt")), "--fcd", ".parquet")
+
+
+def test_sumocfg_needs_ego(tmp_path: Path) -> None:
+    cfg = tmp_path / "x.sumocfg"
+    cfg.write_text("<configuration/>")
+    _assert_user_error(_cli("run", str(cfg)), "--ego")
+
+
+def test_usage_error_is_exit_2() -> None:
+    proc = _cli("run", "--no-such-option")
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.sumo
+def test_run_writes_outputs(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    proc = _cli(
+        "run",
+        str(ROOT / "scenarios/paper-occlusion.yaml"),
+        "--planner",
+        "pf-oapp",
+        "--out",
+        str(out),
+        "--end",
+        "4",
+        "--seed",
+        "3",
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "pf-oapp" in proc.stdout
+    for name in ("summary.json", "trace.csv", "config.yaml"):
+        assert (out / name).is_file()
+    assert "seed: 3" in (out / "config.yaml").read_text()

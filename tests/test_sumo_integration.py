@@ -1,0 +1,305 @@
+"""Co-simulation with real headless libsumo (never sumo-gui).
+
+Each test runs whole simulations through the runner; libsumo allows one simulation per
+process at a time, which the runner respects by closing SUMO at the end of every run.
+"""
+
+from __future__ import annotations
+
+import csv
+import gzip
+import json
+import math
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from oapp_sumo.runner import RunCallback, RunJob, StepRecord, run_isolated
+from oapp_sumo.scenario import Event, EventTrigger, load_scenario
+
+pytestmark = pytest.mark.sumo
+
+
+class Watch(RunCallback):
+    """Collects what the tests look at, from the loop and from SUMO itself."""
+
+    def __init__(self, vehicle: str = "hidden") -> None:
+        self.vehicle = vehicle
+        self.lat: list[float] = []
+        self.labels: list[int] = []
+        self.sumo_view: list[tuple[str, int, float]] = []
+        self.sumo_pose: list[tuple[float, float, float, float]] = []
+        self.our_speed: list[float] = []
+        self.follower: list[tuple[float, float]] = []
+        self.run = None
+
+    def on_start(self, run) -> None:
+        self.run = run
+
+    def on_step(self, r: StepRecord) -> None:
+        if self.vehicle in r.around.ids:
+            i = r.around.ids.index(self.vehicle)
+            self.lat.append(float(r.around.y_m[i]))
+            self.labels.append(int(r.perception.labels[i]))
+        self.sumo_view.append(self.run.sumo.lane_view("ego"))
+        self.sumo_pose.append(self.run.sumo.ego_pose("ego"))
+        self.our_speed.append(r.ego.vx_mps)
+        if "follower" in r.around.ids:
+            i = r.around.ids.index("follower")
+            self.follower.append((r.ego.vx_mps, float(r.around.speed_mps[i])))
+
+    def result(self) -> Watch:
+        self.run = None
+        return self
+
+
+def _run(scenario_path: Path, planner: str, out: Path, **kw) -> tuple[dict, Watch]:
+    sc = kw.pop("scenario", None) or load_scenario(scenario_path)
+    summary, (watch,) = run_isolated(RunJob(sc, planner, out, callbacks=(Watch,), **kw))
+    return summary, watch
+
+
+@pytest.mark.parametrize("planner", ["pf-cs", "pf-sp", "pf-oapp"])
+def test_paper_scenario_runs_with_each_planner(paper_scenario, tmp_path, planner) -> None:
+    summary, watch = _run(paper_scenario, planner, tmp_path)
+    assert summary["end_reason"] == "end_time"
+    assert summary["steps"] == 500
+    assert summary["planner"] == planner
+    # The hidden car is occluded at first, then emerges exactly once.
+    assert summary["emergence_vehicles"] == ["hidden"]
+    labels = np.array(watch.labels)
+    first_occluded = int(np.argmax(labels == 1))
+    assert labels[first_occluded] == 1
+    emerged_at = int(np.argmax(labels == 2))
+    assert emerged_at > first_occluded
+    # Human lane changes are continuous: at most lateral speed x step per step.
+    steps = np.abs(np.diff(watch.lat))
+    assert steps.max() <= 2.5 * 0.05 + 1e-6
+    assert max(watch.lat) - min(watch.lat) == pytest.approx(7.0, abs=0.05)
+    for name in ("summary.json", "trace.csv", "config.yaml"):
+        assert (tmp_path / name).is_file()
+    rows = list(csv.DictReader((tmp_path / "trace.csv").open()))
+    assert len(rows) == 500
+    for col in (
+        "time_s",
+        "x_m",
+        "y_m",
+        "yaw_deg",
+        "sideslip_deg",
+        "yaw_rate_dps",
+        "steer_deg",
+        "speed_mps",
+        "speed_ref_mps",
+        "accel_mps2",
+        "fx",
+        "fy",
+        "alpha1",
+        "alpha2",
+        "occluded_count",
+        "emerged_count",
+        "lane_index",
+    ):
+        assert col in rows[0]
+    assert all(math.isfinite(float(r["fx"])) for r in rows)
+    required = {
+        "planner",
+        "scenario",
+        "seed",
+        "steps",
+        "sim_time_s",
+        "wall_time_s",
+        "sumo_version",
+        "collisions",
+        "max_lateral_deviation_m",
+        "max_abs_yaw_deg",
+        "max_abs_sideslip_deg",
+        "max_abs_steer_deg",
+        "steer_saturated_s",
+        "min_speed_mps",
+        "min_ttc_s",
+        "emergence_times_s",
+        "local_minimum",
+        "rss_violation_s",
+        "end_reason",
+    }
+    assert required <= set(json.loads((tmp_path / "summary.json").read_text()))
+
+
+def test_straight_ego_stays_in_its_lane_in_sumos_view(paper_scenario, tmp_path) -> None:
+    sc = replace(load_scenario(paper_scenario), events=(), duration_s=10.0)
+    summary, watch = _run(paper_scenario, "pf-cs", tmp_path, scenario=sc)
+    assert summary["max_lateral_deviation_m"] < 1e-6
+    # SUMO sees the ego where we put it: lane 0, centred, heading east (90 deg).
+    for lane_id, index, lat in watch.sumo_view:
+        assert (lane_id, index) == ("road_0", 0)
+        assert abs(lat) < 1e-3
+    for _, _, yaw, _ in watch.sumo_pose:
+        assert abs(yaw) < 1e-6
+
+
+def test_sumo_sees_the_true_ego_speed(paper_scenario, tmp_path) -> None:
+    # PF-SP brakes for the merged car; SUMO must report the ego's speed as we drive it.
+    _, watch = _run(paper_scenario, "pf-sp", tmp_path)
+    sumo_speed = np.array([p[3] for p in watch.sumo_pose[1:]])
+    ours = np.array(watch.our_speed[1:])
+    assert np.min(ours) < 29.9  # it did brake
+    assert np.max(np.abs(sumo_speed - ours)) < 0.02
+
+
+def test_a_follower_reacts_to_the_ego(tmp_path, root) -> None:
+    # The ego holds 20 m/s; SUMO's driver behind it (who keeps its lane) wants 30 m/s and
+    # must slow down for it.
+    routes = tmp_path / "follow.rou.xml"
+    routes.write_text(
+        """<routes>
+  <route id="road" edges="road"/>
+  <vehicle id="ego" type="ego" route="road" depart="0" departLane="0" departPos="80"
+           departSpeed="20"/>
+  <vehicle id="follower" type="scripted_car" route="road" depart="0" departLane="0"
+           departPos="30" departSpeed="30" speedFactor="0.9"/>
+</routes>
+"""
+    )
+    sc_file = tmp_path / "follow.yaml"
+    sc_file.write_text(
+        f"""name: follow
+network: {root / "networks/straight/straight.net.xml"}
+additional: [{root / "routes/vtypes.add.xml"}]
+routes: [{routes}]
+duration_s: 40.0
+"""
+    )
+    planner = tmp_path / "slow.yaml"
+    planner.write_text(
+        f"extends: {root / 'controllers/pf-cs.yaml'}\nplanner: {{cruise_speed_mps: 20.0}}\n"
+    )
+    summary, watch = _run(sc_file, str(planner), tmp_path / "out")
+    ego, follower = np.array(watch.follower).T
+    assert np.allclose(ego, 20.0, atol=0.5)
+    assert follower[0] > 29.0
+    assert abs(follower[-1] - 20.0) < 1.0  # it settled behind the ego at the ego's speed
+    assert summary["collisions"] == 0
+
+
+def test_user_sumocfg_with_ego(tmp_path, root) -> None:
+    routes = tmp_path / "r.rou.xml"
+    routes.write_text(
+        """<routes>
+  <vType id="car" length="4.5" width="1.8" sigma="0"/>
+  <route id="r" edges="road"/>
+  <vehicle id="a" type="car" route="r" depart="0" departLane="1" departPos="50"
+           departSpeed="25"/>
+  <vehicle id="me" type="car" route="r" depart="1" departLane="0" departPos="10"
+           departSpeed="25"/>
+</routes>
+"""
+    )
+    cfg = tmp_path / "user.sumocfg"
+    cfg.write_text(
+        f"""<configuration>
+  <input>
+    <net-file value="{root / "networks/straight/straight.net.xml"}"/>
+    <route-files value="{routes}"/>
+  </input>
+  <time><begin value="0"/><end value="60"/></time>
+</configuration>
+"""
+    )
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "oapp_sumo.cli",
+            "run",
+            str(cfg),
+            "--ego",
+            "me",
+            "--planner",
+            "pf-oapp",
+            "--end",
+            "10",
+            "--out",
+            str(tmp_path / "out"),
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["end_reason"] == "end_time"
+    assert 150 <= summary["steps"] <= 181  # control taken at departure (t = 1 s)
+    assert summary["collisions"] == 0
+
+
+@pytest.mark.parametrize("suffix", [".xml.gz", ".csv", ".parquet"])
+def test_fcd_export_by_extension(paper_scenario, tmp_path, suffix) -> None:
+    fcd = tmp_path / f"fcd{suffix}"
+    sc = replace(load_scenario(paper_scenario), duration_s=3.0)
+    _run(paper_scenario, "pf-oapp", tmp_path / "out", scenario=sc, fcd_path=fcd)
+    assert fcd.is_file() and fcd.stat().st_size > 0
+    if suffix == ".xml.gz":
+        with gzip.open(fcd, "rt") as fh:
+            text = fh.read()
+        assert 'id="ego"' in text and 'id="hidden"' in text
+    elif suffix == ".csv":
+        text = fcd.read_text()
+        assert "ego" in text and "occluder" in text
+    else:
+        pq = pytest.importorskip("pyarrow.parquet")
+        table = pq.read_table(fcd).to_pydict()
+        ids = {v for k, col in table.items() if "id" in k for v in col}
+        assert {"ego", "occluder", "hidden"} <= ids
+
+
+def test_same_seed_same_results(paper_scenario, tmp_path) -> None:
+    a, _ = _run(paper_scenario, "pf-oapp", tmp_path / "a", seed=7)
+    b, _ = _run(paper_scenario, "pf-oapp", tmp_path / "b", seed=7)
+    assert (tmp_path / "a" / "trace.csv").read_bytes() == (
+        tmp_path / "b" / "trace.csv"
+    ).read_bytes()
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert a == b
+
+
+def test_scripted_event_on_condition(paper_scenario, tmp_path) -> None:
+    sc = load_scenario(paper_scenario)
+    ev = Event(
+        vehicle="hidden",
+        action="lane_change",
+        to_lane=1,
+        when=EventTrigger(ahead_of_ego_below_m=80.0),
+        lateral_speed_mps=2.0,
+    )
+    sc = replace(sc, events=(ev,), duration_s=12.0)
+    summary, watch = _run(paper_scenario, "pf-oapp", tmp_path, scenario=sc)
+    fired = summary["events_fired"]
+    assert len(fired) == 1 and fired[0]["action"] == "lane_change"
+    assert max(watch.lat) - min(watch.lat) == pytest.approx(3.5, abs=0.05)
+
+
+@pytest.mark.parametrize("planner", ["pf-cs", "pf-sp", "pf-oapp"])
+@pytest.mark.parametrize("scenario", ["paper-occlusion", "paper-occlusion-curved"])
+def test_smoke_every_network_and_planner(root, tmp_path, scenario, planner) -> None:
+    path = root / "scenarios" / f"{scenario}.yaml"
+    summary, _ = _run(path, planner, tmp_path, end_s=8.0)
+    assert summary["end_reason"] == "end_time"
+    assert summary["steps"] == 160
+    assert summary["collisions"] == 0
+    assert summary["max_lateral_deviation_m"] < 1.0  # nothing happens before the cut-in
+
+
+def test_networks_are_built_from_their_sources(root) -> None:
+    proc = subprocess.run(
+        [sys.executable, str(root / "networks" / "build.py"), "--check"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
