@@ -18,10 +18,10 @@ field:                         # potential field, Eqs. 1-6 (potentials in field 
   edge_gain: 0.05              # [field units * m^2] xi of Eq. 2
   edge_min_clearance_m: 0.05   # [m] clearance below which the edge term continues linearly
   edge_cutoff_m: 0.8           # [m] clearance beyond which the edge term is zero (null: none)
-  divider_amplitude: 0.6       # [field units] A_LD of Eq. 3
+  divider_amplitude: 1.2       # [field units] A_LD of Eq. 3 (calibrated, docs/reproduction.md)
   divider_width_m: 0.5833      # [m] Gaussian width s of a divider ridge (lane width / 6)
   edge_markings: true          # [-] also a divider ridge on each edge line: every lane centre is an equilibrium
-  obstacle_amplitude: 4.0      # [field units] A_OB of Eq. 4
+  obstacle_amplitude: 12.0     # [field units] A_OB of Eq. 4 (calibrated, docs/reproduction.md)
   epsilon: 0.05                # [-] value of the obstacle Gaussian on the RSS boundary, in (0, 1)
   sigma_min_m: 0.1             # [m] floor of the RSS safe distances
   fx_floor: 0.001              # [field units / m] smallest F_x in the heading of Eq. 6
@@ -38,7 +38,7 @@ rss:                           # RSS safe distances (defaults of Intel's ad-rss-
   lat_margin_m: 0.1            # [m] lateral fluctuation margin mu (the paper's zeta)
 
 speed:                         # speed reference, Eqs. 9-10 (criterion force = lambda * D_p)
-  virtual_mass: 0.25           # [field units / (m/s^2)] M_v of Eq. 9
+  virtual_mass: 0.08           # [field units / m per m/s^2] M_v of Eq. 9 (calibrated)
   brake_max_mps2: 8.0          # [m/s^2] largest desired deceleration
   accel_max_mps2: 3.5          # [m/s^2] largest desired acceleration
   friction_mu: 0.8             # [-] friction in the curve speed limit sqrt(mu g / |kappa|)

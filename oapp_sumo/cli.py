@@ -105,6 +105,41 @@ def run(
         )
 
 
+@cli.command()
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output folder (default: a new folder under runs/).",
+)
+@click.option(
+    "--sweep", is_flag=True, help="Also rerun the scenario over 27 variants (robustness)."
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Parallel runs, one process each (default: the number of cores).",
+)
+@click.option("--quiet", is_flag=True, help="No progress bar and no summary line.")
+def reproduce(out_dir: Path | None, sweep: bool, workers: int | None, quiet: bool) -> None:
+    """Reproduce the paper: PF-CS, PF-SP and PF-OAPP, figures and report.md."""
+    from oapp_sumo.reproduce import CLAIMS, check_claims, read_run
+    from oapp_sumo.reproduce import reproduce as run_reproduction
+
+    out = out_dir or _default_out("reproduce", "paper")
+    report = run_reproduction(out, sweep=sweep, workers=workers, progress=not quiet)
+    if not quiet:
+        runs = {}
+        for p in ("pf-cs", "pf-sp", "pf-oapp"):
+            if (out / "runs" / p / "summary.json").is_file():
+                runs[p] = read_run(p, out / "runs" / p)
+        verdicts = check_claims(runs)
+        passed = sum(1 for c in CLAIMS if verdicts[c.key][0])
+        click.echo(f"claims: {passed}/{len(CLAIMS)} PASS -> {report}")
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console entry point: one line and exit 2 for user errors, no traceback."""
     try:

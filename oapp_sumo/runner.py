@@ -78,6 +78,9 @@ TRACE_COLUMNS = (
     "cross_track_m",
 )
 COLLISION_ACTIONS = ("none", "warn", "teleport", "remove")
+#: [m] how far the ego's centre may be beyond an outer edge line before the run ends
+#: with ``end_reason = "left_road"`` (half a car width: the car is then mostly off the road).
+OFF_ROAD_MARGIN_M = 0.9
 
 
 @dataclass(frozen=True)
@@ -113,6 +116,10 @@ class RunCallback:
 
     def on_end(self, summary: dict[str, Any]) -> None:
         """Called with the summary, also after an error."""
+
+    def result(self) -> Any:
+        """What the callback hands back from an isolated run (picklable; default None)."""
+        return None
 
 
 class TraceWriter(RunCallback):
@@ -466,6 +473,13 @@ class Simulation:
                     cb.on_step(record)
                 if record.s_m > run.centerline.length_m - 5.0:
                     end_reason = "end_of_road"
+                    break
+                if not (
+                    run.road.y_lower_m - OFF_ROAD_MARGIN_M
+                    <= record.d_m
+                    <= run.road.y_upper_m + OFF_ROAD_MARGIN_M
+                ):
+                    end_reason = "left_road"  # the ego's centre is off the carriageway
                     break
             summary["min_ttc_s"] = sumo.min_ttc_s(ego_id) if seen_ego else None
             if not seen_ego:

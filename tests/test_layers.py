@@ -22,6 +22,7 @@ CORE = [
     "frames",
     "geometry",
     "planner",
+    "blind_area",
 ]
 FORBIDDEN = {"libsumo", "traci", "matplotlib", "sumolib"}
 

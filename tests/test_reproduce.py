@@ -1,0 +1,210 @@
+"""`oapp-sumo reproduce` end to end on real headless libsumo: files, figures, report, claims.
+
+The claims of the paper are asserted here on the run itself, read from its own
+``summary.json`` and ``trace.csv`` (independently of the report's own claim code).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from oapp_sumo.cli import main
+from oapp_sumo.reproduce import CLAIMS, reproduce
+from oapp_sumo.variants import Variant, sweep_variants
+
+pytestmark = [pytest.mark.sumo, pytest.mark.slow]
+
+PLANNERS = ("pf-cs", "pf-sp", "pf-oapp")
+PNGS = (
+    "fig2_potential_field.png",
+    "fig3_scenario.png",
+    "fig4_forces_at_emergence.png",
+    "fig5_trajectories.png",
+    "fig6_vehicle_states.png",
+    "fig7_virtual_forces.png",
+    "fig8_alpha.png",
+    "fig9_occlusion_flag.png",
+)
+
+
+@pytest.fixture(scope="module")
+def repro(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("reproduce")
+    main(["reproduce", "--out", str(out), "--quiet", "--workers", "2"])
+    return out
+
+
+def _summary(out: Path, planner: str) -> dict:
+    return json.loads((out / "runs" / planner / "summary.json").read_text())
+
+
+def _trace(out: Path, planner: str) -> dict[str, np.ndarray]:
+    with (out / "runs" / planner / "trace.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def test_every_file_is_written(repro: Path) -> None:
+    for p in PLANNERS:
+        for name in ("summary.json", "trace.csv", "config.yaml"):
+            assert (repro / "runs" / p / name).is_file(), (p, name)
+    for name in (*PNGS, "encounter.gif", "report.md"):
+        assert (repro / name).is_file(), name
+
+
+@pytest.mark.parametrize("name", PNGS)
+def test_png_is_a_sensible_image(repro: Path, name: str) -> None:
+    from PIL import Image
+
+    with Image.open(repro / name) as im:
+        assert im.format == "PNG"
+        w, h = im.size
+        assert w >= 600 and h >= 400
+        pixels = np.asarray(im.convert("L"), dtype=float)
+    assert pixels.std() > 5.0, "blank image"
+
+
+def test_gif_has_many_frames(repro: Path) -> None:
+    from PIL import Image
+
+    with Image.open(repro / "encounter.gif") as im:
+        assert im.format == "GIF"
+        assert im.n_frames >= 40
+
+
+def test_report_has_the_table_and_every_claim(repro: Path) -> None:
+    text = (repro / "report.md").read_text()
+    assert "| quantity | paper pf-cs | ours pf-cs |" in text
+    for c in CLAIMS:
+        assert c.text in text
+    # numbers come from the runs' own files
+    s = _summary(repro, "pf-oapp")
+    assert f"{s['max_lateral_deviation_m']:.2f}" in text
+    assert f"{s['min_speed_mps']:.2f}" in text
+    for name in PNGS:
+        assert f"]({name})" in text
+
+
+def test_emergence_from_the_blind_area(repro: Path) -> None:
+    for p in PLANNERS:
+        s = _summary(repro, p)
+        assert s["emergence_vehicles"][:1] == ["hidden"], p
+
+
+# --- the paper's claims, on the real run -------------------------------------------------
+# Known deviations of our reproduction (docs/reproduction.md): strict xfail, so that the
+# test fails loudly the day the claim starts to hold and the marker must go.
+PF_CS_LEAVES_ROAD = pytest.mark.xfail(
+    strict=True,
+    reason="PF-CS is pushed right by the cut-in and leaves the road (end_reason left_road) "
+    "2.9 m from its lane centre, before it could swerve a full lane or saturate the steering",
+)
+
+
+@PF_CS_LEAVES_ROAD
+def test_pf_cs_swerves_by_a_lane(repro: Path) -> None:
+    assert _summary(repro, "pf-cs")["max_lateral_deviation_m"] >= 3.5
+
+
+def test_pf_cs_leaves_its_lane(repro: Path) -> None:
+    s = _summary(repro, "pf-cs")
+    assert s["max_lateral_deviation_m"] > 1.75  # it does leave lane 0, to the right
+    assert s["end_reason"] == "left_road"
+
+
+def test_pf_sp_swerves_by_a_lane(repro: Path) -> None:
+    assert _summary(repro, "pf-sp")["max_lateral_deviation_m"] >= 3.5
+
+
+def test_pf_oapp_stays_in_its_lane(repro: Path) -> None:
+    assert _summary(repro, "pf-oapp")["max_lateral_deviation_m"] <= 0.5
+
+
+def test_pf_oapp_is_smooth(repro: Path) -> None:
+    tr = _trace(repro, "pf-oapp")
+    assert np.max(np.abs(tr["yaw_rel_deg"])) <= 0.5
+    assert np.max(np.abs(tr["sideslip_deg"])) <= 0.2
+    assert np.max(np.abs(tr["steer_deg"])) <= 1.0
+
+
+@PF_CS_LEAVES_ROAD
+def test_pf_cs_reaches_the_steering_limit(repro: Path) -> None:
+    tr = _trace(repro, "pf-cs")
+    assert np.max(np.abs(tr["steer_deg"])) >= 10.0 - 1e-6
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="PF-SP swerves into lane 1 behind the occluder and brakes for it (18 m/s); "
+    "PF-OAPP stays behind the hidden car and bottoms out at 24 m/s",
+)
+def test_pf_oapp_slows_more_than_pf_sp(repro: Path) -> None:
+    oapp, sp = _summary(repro, "pf-oapp"), _summary(repro, "pf-sp")
+    assert oapp["min_speed_mps"] < sp["min_speed_mps"]
+
+
+def test_pf_oapp_brakes_after_emergence(repro: Path) -> None:
+    s = _summary(repro, "pf-oapp")
+    tr = _trace(repro, "pf-oapp")
+    after = tr["time_s"] >= s["emergence_times_s"][0]
+    assert tr["speed_mps"][after].min() < 27.0 - 1.0  # below the hidden car's speed
+    assert tr["accel_mps2"][after].min() < -0.5
+
+
+def test_pf_oapp_does_not_collide(repro: Path) -> None:
+    assert _summary(repro, "pf-oapp")["collisions"] == 0
+
+
+def test_alphas_at_emergence(repro: Path) -> None:
+    s = _summary(repro, "pf-oapp")
+    t_em = s["emergence_times_s"][0]
+    tr = _trace(repro, "pf-oapp")
+    i = int(np.searchsorted(tr["time_s"], t_em - 1e-9))
+    assert tr["alpha1"][i] > 1.0
+    assert tr["alpha2"][i] < 0.5
+
+
+# --- the sweep -------------------------------------------------------------------------
+def test_sweep_design_covers_the_ranges() -> None:
+    vs = sweep_variants()
+    assert len(vs) >= 27
+    assert len({v.name for v in vs}) == len(vs)
+    assert {v.start_shift_s for v in vs} == {-1.5, 0.0, 1.5}
+    assert {v.lateral_speed_mps for v in vs} == {1.5, 2.25, 3.0}
+    for attr in ("ego_dv_mps", "occluder_dv_mps", "hidden_dv_mps"):
+        assert {getattr(v, attr) for v in vs} == {-1.0, 0.0, 1.0}
+        # balanced: every level appears equally often
+        counts = [sum(1 for v in vs if getattr(v, attr) == lv) for lv in (-1.0, 0.0, 1.0)]
+        assert counts == [9, 9, 9]
+    assert any(
+        v.start_shift_s == 0 and v.lateral_speed_mps == 2.25 and v.ego_dv_mps == 0 for v in vs
+    )
+
+
+def test_sweep_runs_variants_and_reports_shares(tmp_path: Path) -> None:
+    variants = (
+        Variant("early-slow", start_shift_s=-1.5, lateral_speed_mps=1.5, ego_dv_mps=1.0),
+        Variant("late-fast", start_shift_s=1.5, lateral_speed_mps=3.0, hidden_dv_mps=-1.0),
+    )
+    report = reproduce(tmp_path, sweep=True, workers=2, progress=False, variants=variants)
+    text = report.read_text()
+    assert "## Robustness sweep (2 variants)" in text
+    for c in CLAIMS:
+        assert any(
+            line.startswith(f"| {c.text} | ") and "/2 (" in line for line in text.splitlines()
+        )
+    rows = list(csv.DictReader((tmp_path / "sweep" / "sweep.csv").open()))
+    assert [r["variant"] for r in rows] == ["early-slow", "late-fast"]
+    # the variant really changed the scenario: the lane change starts 3 s apart
+    fired = [
+        json.loads((tmp_path / "sweep" / v.name / "pf-oapp" / "summary.json").read_text())[
+            "events_fired"
+        ]
+        for v in variants
+    ]
+    assert fired[0] != fired[1]
