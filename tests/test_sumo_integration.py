@@ -66,8 +66,12 @@ def _run(scenario_path: Path, planner: str, out: Path, **kw) -> tuple[dict, Watc
 @pytest.mark.parametrize("planner", ["pf-cs", "pf-sp", "pf-oapp"])
 def test_paper_scenario_runs_with_each_planner(paper_scenario, tmp_path, planner) -> None:
     summary, watch = _run(paper_scenario, planner, tmp_path)
-    assert summary["end_reason"] == "end_time"
-    assert summary["steps"] == 500
+    # PF-CS cannot brake: pushed right by the cut-in it leaves the road (docs/reproduction.md),
+    # which ends its run; the others run to the end.
+    expected_end = "left_road" if planner == "pf-cs" else "end_time"
+    assert summary["end_reason"] == expected_end
+    n_steps = summary["steps"]
+    assert n_steps == 500 if expected_end == "end_time" else 200 < n_steps < 500
     assert summary["planner"] == planner
     # The hidden car is occluded at first, then emerges exactly once.
     assert summary["emergence_vehicles"] == ["hidden"]
@@ -83,7 +87,7 @@ def test_paper_scenario_runs_with_each_planner(paper_scenario, tmp_path, planner
     for name in ("summary.json", "trace.csv", "config.yaml"):
         assert (tmp_path / name).is_file()
     rows = list(csv.DictReader((tmp_path / "trace.csv").open()))
-    assert len(rows) == 500
+    assert len(rows) == n_steps
     for col in (
         "time_s",
         "x_m",
@@ -144,7 +148,9 @@ def test_straight_ego_stays_in_its_lane_in_sumos_view(paper_scenario, tmp_path) 
 def test_sumo_sees_the_true_ego_speed(paper_scenario, tmp_path) -> None:
     # PF-SP brakes for the merged car; SUMO must report the ego's speed as we drive it.
     _, watch = _run(paper_scenario, "pf-sp", tmp_path)
-    sumo_speed = np.array([p[3] for p in watch.sumo_pose[1:]])
+    # At step k the ego has already been placed for t_{k+1} (moveToXY + setPreviousSpeed,
+    # effective at once), so SUMO's speed at step k is our speed of step k + 1.
+    sumo_speed = np.array([p[3] for p in watch.sumo_pose[:-1]])
     ours = np.array(watch.our_speed[1:])
     assert np.min(ours) < 29.9  # it did brake
     assert np.max(np.abs(sumo_speed - ours)) < 0.02
