@@ -277,6 +277,15 @@ def _style(name: str) -> dict[str, Any]:
     return dict(LINE_STYLE.get(name, {"color": "#333333", "linestyle": "-", "label": name}))
 
 
+def _run_style(run: RunData) -> dict[str, Any]:
+    """Line style of a run; the label says when the run ended early (e.g. left the road)."""
+    st = _style(run.name)
+    reason = str(run.summary.get("end_reason", "end_time"))
+    if reason not in ("end_time", "end_of_road") and len(run.time_s):
+        st["label"] = f"{st['label']} ({reason.replace('_', ' ')} at {run.time_s[-1]:.1f} s)"
+    return st
+
+
 def _time_plot(
     ax: Axes,
     runs: Mapping[str, RunData],
@@ -299,7 +308,7 @@ def _time_plot(
         run = runs[name]
         if column in run.trace:
             v = run.trace[column]
-            ax.plot(run.time_s, v, **_style(name))
+            ax.plot(run.time_s, v, **_run_style(run))
             drawn = True
             if scale_mask is not None and name in scale_mask:
                 keep = scale_mask[name]
@@ -320,7 +329,7 @@ def _time_plot(
             ax.text(
                 0.995,
                 0.97,
-                f"clipped: up to |{beyond:.3g}| while the ego's body is at a road edge",
+                f"clipped: up to |{beyond:.3g}| near a road edge (edge term of Eq. 2)",
                 transform=ax.transAxes,
                 ha="right",
                 va="top",
@@ -329,15 +338,19 @@ def _time_plot(
             )
 
 
-def _on_road(runs: Mapping[str, RunData]) -> dict[str, np.ndarray]:
-    """Per planner, rows where the ego's body keeps the field's minimum edge clearance."""
+def _off_edges(runs: Mapping[str, RunData]) -> dict[str, np.ndarray]:
+    """Per planner, rows where the road-edge term of the field is zero (body beyond d_0).
+
+    Without a cut-off d_0, rows where the body keeps d_min from both edges.
+    """
     params, _, width_m = _field_params(runs)
     road = _road(runs)
+    reach = params.edge_cutoff_m or params.edge_min_clearance_m
     out = {}
     for name, run in runs.items():
         d = run.trace["d_m"]
         clear = np.minimum(d - road.y_lower_m, road.y_upper_m - d) - 0.5 * width_m
-        out[name] = clear >= params.edge_min_clearance_m
+        out[name] = clear >= reach
     return out
 
 
@@ -609,9 +622,10 @@ def fig2_potential_field(runs: Mapping[str, RunData], path: Path) -> Path:
     fig = _new_figure(12.0, 8.6)
     gs = fig.add_gridspec(2, 1, height_ratios=[1.2, 1.0])
     ax3 = fig.add_subplot(gs[0, 0], projection="3d")
-    ax3.plot_surface(
+    surface = ax3.plot_surface(
         gx, gy, u, cmap="viridis", linewidth=0, antialiased=True, rcount=90, ccount=160
     )
+    surface.set_clip_on(False)  # the zoomed box reaches past the axes' clip box
     ax3.set_xlabel("X, along the road [m]", labelpad=14)
     ax3.set_ylabel("Y, across [m]", labelpad=6)
     ax3.set_zlabel("U_N [field units]", labelpad=4)
@@ -621,6 +635,7 @@ def fig2_potential_field(runs: Mapping[str, RunData], path: Path) -> Path:
     ax3.set_xlim(xs[0], xs[-1])
     ax3.set_ylim(ys[0], ys[-1])
     ax3.set_zlim(0.0, float(u.max()))
+    ax3.set_yticks(road.lane_centers_y_m)
     ax3.set_title("(a) universal potential U_N = road edges + lane markings + obstacle (Eqs. 2-5)")
     ax = fig.add_subplot(gs[1, 0])
     cf = ax.contourf(gx, gy, u, levels=30, cmap="viridis")
@@ -865,7 +880,7 @@ def fig5_trajectories(runs: Mapping[str, RunData], path: Path) -> Path:
         run = runs[name]
         s, d = run.trace["s_m"], run.trace["d_m"]
         s_all.append(s)
-        ax.plot(s, d, **_style(name))
+        ax.plot(s, d, **_run_style(run))
         t_e = run.emergence_s
         if t_e is not None:
             i = run.row_at(t_e)
@@ -914,7 +929,11 @@ def fig5_trajectories(runs: Mapping[str, RunData], path: Path) -> Path:
     if s_all:
         s_cat = np.concatenate(s_all)
         ax.set_xlim(float(s_cat.min()), float(s_cat.max()))
-    ax.set_ylim(road.y_lower_m - 0.5, road.y_upper_m + 0.5)
+    d_all = [runs[n].trace["d_m"] for n in runs]
+    d_cat = np.concatenate(d_all) if d_all else np.zeros(0)
+    lo = min(road.y_lower_m - 0.5, float(d_cat.min()) - 0.3) if d_cat.size else road.y_lower_m
+    hi = max(road.y_upper_m + 0.5, float(d_cat.max()) + 0.3) if d_cat.size else road.y_upper_m
+    ax.set_ylim(lo, hi)
     ax.set_xlabel("s, along the road [m]")
     ax.set_ylabel("d, across the road [m]")
     ax.grid(axis="y", visible=False)
@@ -968,7 +987,7 @@ def fig7_virtual_forces(
     """Paper Fig. 7: the longitudinal (a) and lateral (b) net virtual force over time."""
     fig = _new_figure(11.0, 7.0)
     axes = fig.subplots(2, 1, sharex=True)
-    on_road = _on_road(runs)
+    on_road = _off_edges(runs)
     _time_plot(axes[0], runs, "fx", "F_N,x [field units / m]", changes, scale_mask=on_road)
     axes[0].set_title("(a) longitudinal virtual force")
     axes[0].set_xlabel("")
@@ -1049,7 +1068,7 @@ def fig9_occlusion_flag(
             run = runs[name]
             flag = (run.trace[col] > 0).astype(float)
             off = 0.03 * (k - 0.5 * (len(names) - 1))  # keep coinciding steps apart
-            ax.step(run.time_s, flag + off, where="post", **_style(name))
+            ax.step(run.time_s, flag + off, where="post", **_run_style(run))
         _mark_flag(ax, changes)
         ax.set_yticks([0.0, 1.0])
         ax.set_ylim(-0.2, 1.25)
