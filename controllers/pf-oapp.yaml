@@ -38,7 +38,7 @@ rss:                           # RSS safe distances (defaults of Intel's ad-rss-
   lat_margin_m: 0.1            # [m] lateral fluctuation margin mu (the paper's zeta)
 
 speed:                         # speed reference, Eqs. 9-10 (criterion force = lambda * D_p)
-  virtual_mass: 0.08           # [field units / m per m/s^2] M_v of Eq. 9 (calibrated)
+  virtual_mass: 0.07           # [field units / m per m/s^2] M_v of Eq. 9 (calibrated)
   brake_max_mps2: 8.0          # [m/s^2] largest desired deceleration
   accel_max_mps2: 3.5          # [m/s^2] largest desired acceleration
   friction_mu: 0.8             # [-] friction in the curve speed limit sqrt(mu g / |kappa|)
@@ -48,7 +48,7 @@ speed:                         # speed reference, Eqs. 9-10 (criterion force = l
   sample_time_s: 0.5           # [s] T of Eq. 10: V* = V + a_des * T
 
 perception:                    # labels visible / occluded / emerged (oapp_sumo/perception.py)
-  emerged_clear_after_s: 1.0   # [s] EMERGED is cleared after this long RSS-safe
+  emerged_clear_after_s: 3.0   # [s] EMERGED is cleared after this long RSS-safe (calibrated)
   min_occluded_s: 0.1          # [s] shortest occlusion whose end counts as an emergence
   occlusion_angle_tol_rad: 1.0e-6  # [rad] uncovered angle up to which a box counts as hidden
 
@@ -58,7 +58,7 @@ controller:                    # tracking controller (oapp_sumo/control.py): LQR
   lqr_q_cross_track_1pm2: 0.1  # [1/m^2] LQR weight on the cross-track error
   lqr_q_cross_track_rate_s2pm2: 0.0  # [s^2/m^2] LQR weight on its rate
   lqr_q_heading_1prad2: 30.0   # [1/rad^2] LQR weight on the heading error
-  lqr_q_heading_rate_s2prad2: 0.0  # [s^2/rad^2] LQR weight on its rate
+  lqr_q_heading_rate_s2prad2: 5.0  # [s^2/rad^2] LQR weight on its rate (damping; calibrated)
   lqr_r_steer_1prad2: 100.0    # [1/rad^2] LQR weight on the steering angle
   preview_time_s: 0.2          # [s] curvature feedforward read v * preview ahead
   schedule_min_speed_mps: 2.0  # [m/s] lowest speed of the LQR gain schedule

@@ -31,7 +31,6 @@ SCENARIOS_DIR = Path(__file__).resolve().parents[1] / "scenarios"
 PAPER_SCENARIO = SCENARIOS_DIR / "paper-occlusion.yaml"
 PLANNERS = ("pf-cs", "pf-sp", "pf-oapp")
 LANE_WIDTH_M = 3.5
-STEER_LIMIT_DEG = 10.0
 
 #: The numbers the paper reports (Sec. IV), per planner; None where it reports none.
 PAPER: dict[str, dict[str, Any]] = {
@@ -135,7 +134,7 @@ def _oapp_smooth(runs: Mapping[str, RunResult]) -> tuple[bool, str]:
 def _cs_saturates(runs: Mapping[str, RunResult]) -> tuple[bool, str]:
     s = runs["pf-cs"].summary
     steer = float(s["max_abs_steer_deg"])
-    ok = steer >= STEER_LIMIT_DEG - 1e-6
+    ok = float(s["steer_saturated_s"]) > 0.0  # time at the controller's hard limit
     return ok, f"max abs steering {steer:.2f}°, {s['steer_saturated_s']:.2f} s at the limit"
 
 

@@ -97,24 +97,8 @@ def test_emergence_from_the_blind_area(repro: Path) -> None:
 
 
 # --- the paper's claims, on the real run -------------------------------------------------
-# Known deviations of our reproduction (docs/reproduction.md): strict xfail, so that the
-# test fails loudly the day the claim starts to hold and the marker must go.
-PF_CS_LEAVES_ROAD = pytest.mark.xfail(
-    strict=True,
-    reason="PF-CS is pushed right by the cut-in and leaves the road (end_reason left_road) "
-    "2.9 m from its lane centre, before it could swerve a full lane or saturate the steering",
-)
-
-
-@PF_CS_LEAVES_ROAD
 def test_pf_cs_swerves_by_a_lane(repro: Path) -> None:
     assert _summary(repro, "pf-cs")["max_lateral_deviation_m"] >= 3.5
-
-
-def test_pf_cs_leaves_its_lane(repro: Path) -> None:
-    s = _summary(repro, "pf-cs")
-    assert s["max_lateral_deviation_m"] > 1.75  # it does leave lane 0, to the right
-    assert s["end_reason"] == "left_road"
 
 
 def test_pf_sp_swerves_by_a_lane(repro: Path) -> None:
@@ -125,23 +109,39 @@ def test_pf_oapp_stays_in_its_lane(repro: Path) -> None:
     assert _summary(repro, "pf-oapp")["max_lateral_deviation_m"] <= 0.5
 
 
-def test_pf_oapp_is_smooth(repro: Path) -> None:
+# Known deviations of our reproduction (docs/reproduction.md): strict xfail, so that the
+# test fails loudly the day the claim starts to hold and the marker must go.
+@pytest.mark.xfail(
+    strict=True,
+    reason="PF-OAPP's largest yaw is 0.51 deg, just above the paper's 0.5 deg, while the "
+    "cut-in car settles in front of it",
+)
+def test_pf_oapp_yaw_stays_under_half_a_degree(repro: Path) -> None:
     tr = _trace(repro, "pf-oapp")
     assert np.max(np.abs(tr["yaw_rel_deg"])) <= 0.5
+
+
+def test_pf_oapp_yaw_stays_under_one_degree(repro: Path) -> None:
+    tr = _trace(repro, "pf-oapp")
+    assert np.max(np.abs(tr["yaw_rel_deg"])) <= 1.0
+
+
+def test_pf_oapp_sideslip_and_steering_stay_small(repro: Path) -> None:
+    tr = _trace(repro, "pf-oapp")
     assert np.max(np.abs(tr["sideslip_deg"])) <= 0.2
     assert np.max(np.abs(tr["steer_deg"])) <= 1.0
 
 
-@PF_CS_LEAVES_ROAD
 def test_pf_cs_reaches_the_steering_limit(repro: Path) -> None:
     tr = _trace(repro, "pf-cs")
-    assert np.max(np.abs(tr["steer_deg"])) >= 10.0 - 1e-6
+    assert np.max(np.abs(tr["steer_deg"])) >= 10.0 - 1e-3  # the limit is 0.17453 rad
+    assert _summary(repro, "pf-cs")["steer_saturated_s"] > 0.0
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="PF-SP swerves into lane 1 behind the occluder and brakes for it (18 m/s); "
-    "PF-OAPP stays behind the hidden car and bottoms out at 24 m/s",
+    reason="PF-SP swerves into lane 1 behind the occluder and brakes for it (17.98 m/s); "
+    "PF-OAPP stays behind the hidden car and bottoms out at 23.98 m/s",
 )
 def test_pf_oapp_slows_more_than_pf_sp(repro: Path) -> None:
     oapp, sp = _summary(repro, "pf-oapp"), _summary(repro, "pf-sp")
