@@ -140,6 +140,11 @@ def reproduce(out_dir: Path | None, sweep: bool, workers: int | None, quiet: boo
         click.echo(f"claims: {passed}/{len(CLAIMS)} PASS -> {report}")
 
 
+from oapp_sumo.study_cli import study_cmd  # noqa: E402  (its own module; registered here)
+
+cli.add_command(study_cmd)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console entry point: one line and exit 2 for user errors, no traceback."""
     try:

@@ -175,3 +175,24 @@ def to_plain(obj: Any) -> Any:
     if isinstance(obj, float | int | str | bool) or obj is None:
         return obj
     return str(obj)
+
+
+def merge_mappings(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` overridden key by key by ``over``, recursing into nested mappings."""
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
+            out[k] = merge_mappings(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def resolve_file(base: Path, rel: str, key: str, source: str, kind: str = "YAML") -> str:
+    """Absolute path of ``rel`` relative to ``base``; a one-line UserError if it is missing."""
+    p = (Path(base) / rel).resolve()
+    if not p.is_file():
+        raise UserError(
+            f"{source}: key '{key}': file {rel!r} not found (relative to the {kind} file)"
+        )
+    return str(p)

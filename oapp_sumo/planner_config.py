@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from oapp_sumo.config import UserError, build_dataclass, load_yaml, to_plain
+from oapp_sumo.config import UserError, build_dataclass, load_yaml, merge_mappings, to_plain
 from oapp_sumo.control import ControllerParams
 from oapp_sumo.dynamics import BicycleParams
 from oapp_sumo.oapp import SpeedRefParams
@@ -71,16 +71,6 @@ class PlannerSet:
         }
 
 
-def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
-    out = dict(base)
-    for k, v in over.items():
-        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
-            out[k] = _merge(out[k], v)
-        else:
-            out[k] = v
-    return out
-
-
 def _read_chain(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
     path = path.resolve()
     if path in seen:
@@ -98,7 +88,7 @@ def _read_chain(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
         return data
     if not isinstance(parent, str):
         raise UserError(f"{path}: key 'extends': value {parent!r} is not a file name")
-    return _merge(_read_chain(path.parent / parent, (*seen, path)), data)
+    return merge_mappings(_read_chain(path.parent / parent, (*seen, path)), data)
 
 
 def load_parameter_set(path: Path) -> PlannerSet:

@@ -108,6 +108,9 @@ class StepRecord:
 class RunCallback:
     """Hooks of the loop; subclass and override what you need (defaults do nothing)."""
 
+    def on_wait(self, run: Run, time_s: float) -> None:
+        """Called after every step before the ego departs (``run.sumo`` is running)."""
+
     def on_start(self, run: Run) -> None:
         """Called once the ego is under control."""
 
@@ -423,6 +426,8 @@ class Simulation:
                 sumo_coll = [c for c in sumo.collisions() if ego_id in (c.collider, c.victim)]
                 if state is None:
                     if not sumo.has_vehicle(ego_id):
+                        for cb in callbacks:
+                            cb.on_wait(run, t)
                         if seen_ego or sumo.min_expected() == 0:
                             end_reason = "ego_never_departed" if not seen_ego else "ego_left"
                             break

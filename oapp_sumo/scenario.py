@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
 
-from oapp_sumo.config import UserError, build_dataclass, load_yaml
+from oapp_sumo.config import UserError, build_dataclass, load_yaml, resolve_file
 
 
 def _positive(owner: str, name: str, value: float) -> None:
@@ -162,15 +162,6 @@ class Scenario:
             raise ValueError("Scenario.sumocfg: give either a sumocfg or network/routes, not both")
 
 
-def _resolve(base: Path, rel: str, key: str, source: str) -> str:
-    p = (base / rel).resolve()
-    if not p.exists():
-        raise UserError(
-            f"{source}: key '{key}': file {rel!r} not found (relative to the YAML file)"
-        )
-    return str(p)
-
-
 def load_scenario(path: Path) -> Scenario:
     """Load and validate a scenario YAML; relative paths are resolved against its folder."""
     path = Path(path)
@@ -180,12 +171,12 @@ def load_scenario(path: Path) -> Scenario:
     src = str(path)
     return replace(
         sc,
-        network=_resolve(base, sc.network, "network", src) if sc.network else None,
-        routes=tuple(_resolve(base, r, f"routes[{i}]", src) for i, r in enumerate(sc.routes)),
+        network=resolve_file(base, sc.network, "network", src) if sc.network else None,
+        routes=tuple(resolve_file(base, r, f"routes[{i}]", src) for i, r in enumerate(sc.routes)),
         additional=tuple(
-            _resolve(base, r, f"additional[{i}]", src) for i, r in enumerate(sc.additional)
+            resolve_file(base, r, f"additional[{i}]", src) for i, r in enumerate(sc.additional)
         ),
-        sumocfg=_resolve(base, sc.sumocfg, "sumocfg", src) if sc.sumocfg else None,
+        sumocfg=resolve_file(base, sc.sumocfg, "sumocfg", src) if sc.sumocfg else None,
     )
 
 

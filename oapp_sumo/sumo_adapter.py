@@ -281,6 +281,22 @@ class SumoAdapter:
         self._sumo.vehicle.moveToXY(ego, "", -1, float(x_fb), float(y_fb), angle, 2)
         self._sumo.vehicle.setPreviousSpeed(ego, float(speed_mps))
 
+    def replace_vehicle(self, old: str, new: str, route_id: str, type_id: str) -> None:
+        """Put a new vehicle exactly where ``old`` is (lane, position, speed) and remove ``old``.
+
+        ``new`` (type ``type_id``, on route ``route_id``, which must contain ``old``'s edge) is
+        added and moved into place with ``moveTo``, which inserts it without SUMO's insertion
+        checks; it is in the simulation from the next step on. A place another vehicle held in
+        the traffic has normal gaps, which an insertion of our own could not guarantee.
+        """
+        v = self._sumo.vehicle
+        lane_id = v.getLaneID(old)
+        pos = float(v.getLanePosition(old))
+        speed = min(float(v.getSpeed(old)), float(self._sumo.lane.getMaxSpeed(lane_id)))
+        v.remove(old)
+        v.add(new, route_id, typeID=type_id, depart="now", departSpeed=repr(speed))
+        v.moveTo(new, lane_id, pos)
+
     def set_desired_speed(self, vid: str, speed_mps: float) -> None:
         self._sumo.vehicle.setMaxSpeed(vid, float(speed_mps))
 
