@@ -11,6 +11,7 @@ planner:
   horizon_s: 2.0               # [s] length of the local path in time
   path_dt_s: 0.1               # [s] time between waypoints of the local path
   alpha2_rate_per_s: 2.0       # [1/s] rate limit of alpha2 (its jump at D_y = sigma_y)
+  max_lateral_accel_mps2: null # [m/s^2] curvature limit a / v^2 of the local path; null: none (the paper; see traffic/)
 
 field:                         # potential field, Eqs. 1-6 (potentials in field units)
   attraction_gain: 0.29        # [field units / m^2] lambda of Eq. 1

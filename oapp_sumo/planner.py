@@ -208,6 +208,10 @@ class PFPlannerConfig:
         speed: speed-reference parameters (Eqs. 9-10); its criterion force must equal the
             field's attractive force lambda*D_p (the force at constant speed, no obstacles).
         alpha2_rate_per_s: rate limit of alpha2 [1/s], the treatment of its jump at D_y = sigma_y.
+        max_lateral_accel_mps2: if set, the local path starts at the ego's heading and turns
+            towards the field's heading with a curvature of at most a / v^2 [m/s^2], so the
+            path is one the car can drive; None (the paper's planners) follows the field's
+            heading at once, however abruptly it changes.
     """
 
     name: str = "pf-oapp"
@@ -222,6 +226,7 @@ class PFPlannerConfig:
         default_factory=lambda: oapp.SpeedRefParams(virtual_mass=0.25, criterion_force=8.7)
     )
     alpha2_rate_per_s: float = 2.0
+    max_lateral_accel_mps2: float | None = None
 
     def __post_init__(self) -> None:
         if self.speed_mode not in ("constant", "field"):
@@ -245,6 +250,9 @@ class PFPlannerConfig:
         c = self.cruise_speed_mps
         if c is not None and not (math.isfinite(c) and c >= 0):
             raise ValueError(f"PFPlannerConfig.cruise_speed_mps must be >= 0, got {c!r}")
+        a = self.max_lateral_accel_mps2
+        if a is not None and not (math.isfinite(a) and a > 0):
+            raise ValueError(f"PFPlannerConfig.max_lateral_accel_mps2 must be > 0, got {a!r}")
 
 
 class PFPlanner(Planner):
@@ -335,9 +343,16 @@ class PFPlanner(Planner):
         xs = np.empty(n)
         ys = np.empty(n)
         yaws = np.empty(n)
-        x, y, heading = inp.ego.x_m, inp.ego.y_m, first_heading
         ob = inp.obstacles
         step_m = max(speed_mps, 0.0) * cfg.path_dt_s
+        a_lat = cfg.max_lateral_accel_mps2
+        if a_lat is None:
+            x, y, heading = inp.ego.x_m, inp.ego.y_m, first_heading
+            turn_max = math.inf
+        else:  # curvature a / v^2 (v floored at 5 m/s): a path the car can follow
+            x, y, heading = inp.ego.x_m, inp.ego.y_m, inp.ego.yaw_rad
+            turn_max = a_lat / max(speed_mps, 5.0) ** 2 * step_m
+            heading += max(-turn_max, min(turn_max, first_heading - heading))
         for k in range(n):
             if k:
                 x += step_m * math.cos(heading)
@@ -351,9 +366,10 @@ class PFPlanner(Planner):
                     obstacles.weight_x,
                     obstacles.weight_y,
                 )
-                heading = potential.net_force(
+                target = potential.net_force(
                     x, y, inp.road, inp.ego.width_m, moved, cfg.field
                 ).heading_rad
+                heading += max(-turn_max, min(turn_max, target - heading))
             xs[k], ys[k], yaws[k] = x, y, heading
         return LocalPath(t, xs, ys, yaws)
 

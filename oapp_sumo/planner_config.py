@@ -45,6 +45,7 @@ class PlannerSection:
     horizon_s: float = 2.0
     path_dt_s: float = 0.1
     alpha2_rate_per_s: float = 2.0
+    max_lateral_accel_mps2: float | None = None
 
 
 @dataclass(frozen=True)
@@ -112,6 +113,7 @@ def load_parameter_set(path: Path) -> PlannerSet:
             horizon_s=section.horizon_s,
             path_dt_s=section.path_dt_s,
             alpha2_rate_per_s=section.alpha2_rate_per_s,
+            max_lateral_accel_mps2=section.max_lateral_accel_mps2,
             field=field,
             rss=rss,
             speed=speed,

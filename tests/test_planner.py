@@ -138,3 +138,34 @@ def test_criterion_force_must_match_attraction() -> None:
 
     with pytest.raises(ValueError, match="criterion_force"):
         pl.PFPlannerConfig(speed=SpeedRefParams(virtual_mass=1.0, criterion_force=5.0))
+
+
+def _heading_steps(path: pl.LocalPath) -> tuple[np.ndarray, np.ndarray]:
+    step = np.hypot(np.diff(path.x_m), np.diff(path.y_m))
+    heading = np.arctan2(np.diff(path.y_m), np.diff(path.x_m))
+    return step, heading
+
+
+@pytest.mark.parametrize("a_lat", [1.0, 4.0])
+def test_lateral_acceleration_limit_bounds_the_path_curvature(a_lat: float) -> None:
+    ob = _obstacles(25.0, 1.0, 27.0, -2.5, Label.VISIBLE)  # close, cutting in: a sharp turn
+    free = pl.pf_sp().plan(_input(ob))
+    limited = pl.pf_sp(max_lateral_accel_mps2=a_lat).plan(_input(ob))
+    step, heading = _heading_steps(limited.path)
+    speed = limited.speed_ref_mps
+    turn_max = a_lat / speed**2 * step[0]
+    # starts along the ego's heading (0) and never turns faster than a / v^2
+    assert abs(heading[0]) <= turn_max + 1e-9
+    assert np.all(np.abs(np.diff(heading)) <= turn_max + 1e-9)
+    # the paper's planner (no limit) turns at once, more sharply than that
+    _, free_heading = _heading_steps(free.path)
+    assert abs(free_heading[0]) > turn_max
+    # the lateral acceleration of the limited path: v^2 * curvature <= a
+    curvature = np.abs(np.diff(heading)) / step[1:]
+    assert np.all(speed**2 * curvature <= a_lat * (1 + 1e-6))
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf])
+def test_lateral_acceleration_limit_must_be_positive(bad: float) -> None:
+    with pytest.raises(ValueError, match="max_lateral_accel_mps2"):
+        pl.PFPlannerConfig(max_lateral_accel_mps2=bad)
