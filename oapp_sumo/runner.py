@@ -252,6 +252,17 @@ def sumo_arguments(
     if fcd_path is not None:
         args += ["--fcd-output", str(fcd_path), "--precision", "4"]
     extra = list(scenario.sumo_options)
+    # An option the user gives replaces ours (SUMO refuses an option set twice).
+    given = {o for o in extra if o.startswith("-")}
+    kept: list[str] = []
+    i = 0
+    while i < len(args):
+        if args[i] in given and args[i] not in ("-n", "-r", "-a", "-c"):
+            i += 2
+            continue
+        kept.append(args[i])
+        i += 1
+    args = kept
     if "--collision.action" in extra:
         i = extra.index("--collision.action")
         value = extra[i + 1] if i + 1 < len(extra) else ""
@@ -299,9 +310,12 @@ class _EventScheduler:
                 self.fired.append({"time_s": t, "vehicle": ev.vehicle, "skipped": "not present"})
                 continue
             if ev.action == "lane_change":
-                sumo.start_lane_change(
-                    ev.vehicle, int(ev.to_lane or 0), ev.lateral_speed_mps, ev.lateral_offset_m
-                )
+                try:
+                    sumo.start_lane_change(
+                        ev.vehicle, int(ev.to_lane or 0), ev.lateral_speed_mps, ev.lateral_offset_m
+                    )
+                except ValueError as exc:  # a lane the road does not have: the user's input
+                    raise UserError(f"key 'events': {exc}") from None
             else:
                 sumo.set_desired_speed(ev.vehicle, float(ev.speed_mps or 0.0))
             self.fired.append({"time_s": t, "vehicle": ev.vehicle, "action": ev.action})

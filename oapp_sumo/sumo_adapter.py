@@ -298,7 +298,16 @@ class SumoAdapter:
         v.moveTo(new, lane_id, pos)
 
     def set_desired_speed(self, vid: str, speed_mps: float) -> None:
-        self._sumo.vehicle.setMaxSpeed(vid, float(speed_mps))
+        """Make ``speed_mps`` the vehicle's desired speed (up or down) on its current lane.
+
+        SUMO's desired speed is speedFactor x lane limit, capped by the vehicle's maxSpeed, so
+        both are set; SUMO's car-following model still keeps it safe.
+        """
+        v = self._sumo.vehicle
+        limit = float(self._sumo.lane.getMaxSpeed(v.getLaneID(vid)))
+        v.setMaxSpeed(vid, float(speed_mps))
+        if limit > 0:
+            v.setSpeedFactor(vid, float(speed_mps) / limit)
 
     def start_lane_change(
         self, vid: str, to_lane: int, lateral_speed_mps: float, lateral_offset_m: float = 0.0
@@ -313,7 +322,10 @@ class SumoAdapter:
         lane = v.getLaneIndex(vid)
         n = self._sumo.edge.getLaneNumber(v.getRoadID(vid))
         if not 0 <= to_lane < n:
-            raise ValueError(f"lane change of {vid!r}: to_lane {to_lane} not in 0..{n - 1}")
+            raise ValueError(
+                f"lane change of {vid!r}: value to_lane {to_lane} is not allowed; expected "
+                f"0..{n - 1} (the lanes of edge {v.getRoadID(vid)!r})"
+            )
         width = self._sumo.lane.getWidth(v.getLaneID(vid))
         dy = (to_lane - lane) * width - v.getLateralLanePosition(vid) + lateral_offset_m
         v.setLaneChangeMode(vid, 0)

@@ -118,3 +118,12 @@ def test_run_writes_outputs(tmp_path: Path) -> None:
     for name in ("summary.json", "trace.csv", "config.yaml"):
         assert (out / name).is_file()
     assert "seed: 3" in (out / "config.yaml").read_text()
+
+
+def test_lane_change_to_a_lane_the_road_lacks(tmp_path: Path) -> None:
+    path = _scenario(
+        tmp_path,
+        "events:\n  - {vehicle: hidden, action: lane_change, when: {at_s: 0.5}, to_lane: 5}\n",
+    )
+    proc = _cli("run", str(path), "--end", "2", "--quiet", "--out", str(tmp_path / "o"))
+    _assert_user_error(proc, "events", "to_lane 5", "0..2")

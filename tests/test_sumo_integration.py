@@ -314,3 +314,48 @@ def test_networks_are_built_from_their_sources(root) -> None:
         timeout=300,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+class OccluderSpeed(RunCallback):
+    """The occluder's speed at every step (from the ego's context subscription)."""
+
+    def __init__(self) -> None:
+        self.speed: list[float] = []
+
+    def on_step(self, r: StepRecord) -> None:
+        if "occluder" in r.around.ids:
+            self.speed.append(float(r.around.speed_mps[r.around.ids.index("occluder")]))
+
+    def result(self) -> list[float]:
+        return self.speed
+
+
+def test_sumo_options_replace_ours_and_set_speed_raises_a_cars_speed(
+    paper_scenario, tmp_path
+) -> None:
+    # "--threads" is one of the runner's own options: the user's value replaces it (SUMO
+    # refuses an option given twice); set_speed makes 30 m/s the occluder's desired speed.
+    base = load_scenario(paper_scenario)
+    sc = replace(
+        base,
+        sumo_options=("--threads", "1"),
+        events=(
+            Event(
+                vehicle="occluder",
+                action="set_speed",
+                when=EventTrigger(at_s=0.5),
+                speed_mps=30.0,
+            ),
+        ),
+    )
+    summary, (speed,) = run_isolated(
+        RunJob(sc, "pf-oapp", tmp_path, end_s=8.0, callbacks=(OccluderSpeed,))
+    )
+    assert summary["end_reason"] == "end_time"
+    assert summary["events_fired"][0]["action"] == "set_speed"
+    assert speed[0] == pytest.approx(26.0, abs=0.01)
+    assert speed[-1] > 28.0  # it speeds up towards 30 m/s
+    import yaml
+
+    args = yaml.safe_load((tmp_path / "config.yaml").read_text())["sumo_args"]
+    assert args.count("--threads") == 1
