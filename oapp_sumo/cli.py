@@ -91,7 +91,13 @@ def run(
             "or a .sumocfg"
         )
     spec = planner_spec or sc.ego.planner
-    planners = resolve_planner(spec, base_dir=scenario.parent)
+    try:
+        planners = resolve_planner(spec, base_dir=scenario.parent)
+    except UserError as exc:
+        if planner_spec is not None:
+            raise
+        # the spec came from the scenario file: name the file and its key
+        raise UserError(f"{scenario}: key 'ego.planner': {exc}") from None
     out = out_dir or _default_out(sc.name, planners.name)
     summary = Simulation(
         sc, planners, out, seed=seed, end_s=end_s, fcd_path=fcd_path, progress=not quiet

@@ -145,7 +145,14 @@ def build_dataclass(cls: type[T], data: Mapping[str, Any], source: str, prefix: 
     except ValueError as exc:
         msg = str(exc)
         # Dataclass checks name the field as "Class.field"; map it back to the YAML key.
-        field_name = next((n for n in known if f".{n} " in msg or f".{n}:" in msg), None)
+        field_name = next(
+            (
+                n
+                for n in known
+                if f".{n} " in msg or f".{n}:" in msg or msg.startswith((f"{n} ", f"{n}:"))
+            ),
+            None,
+        )
         key = prefix + field_name if field_name else prefix.rstrip(".") or "(top level)"
         value = data.get(field_name) if field_name else None
         raise UserError(f"{source}: key '{key}': value {_short(value)} rejected: {msg}") from None

@@ -127,3 +127,26 @@ def test_lane_change_to_a_lane_the_road_lacks(tmp_path: Path) -> None:
     )
     proc = _cli("run", str(path), "--end", "2", "--quiet", "--out", str(tmp_path / "o"))
     _assert_user_error(proc, "events", "to_lane 5", "0..2")
+
+
+@pytest.mark.parametrize(
+    ("section", "key"),
+    [("vehicle", "mass_kg"), ("controller", "steer_max_rad"), ("perception", "min_occluded_s")],
+)
+def test_bad_value_in_a_parameter_section_names_the_key(
+    tmp_path: Path, section: str, key: str
+) -> None:
+    planner = tmp_path / "bad-planner.yaml"
+    planner.write_text(
+        f"extends: {ROOT / 'controllers/pf-oapp.yaml'}\n{section}: {{{key}: -1.0}}\n"
+    )
+    proc = _cli(
+        "run", str(ROOT / "scenarios/paper-occlusion.yaml"), "--planner", str(planner), "--quiet"
+    )
+    _assert_user_error(proc, str(planner), f"'{section}.{key}'", "-1")
+
+
+def test_unknown_planner_in_the_scenario_file_names_file_and_key(tmp_path: Path) -> None:
+    path = _scenario(tmp_path, "ego: {id: ego, planner: pf-bogus}\n")
+    proc = _cli("run", str(path), "--quiet", "--out", str(tmp_path / "o"))
+    _assert_user_error(proc, str(path), "'ego.planner'", "pf-bogus")
