@@ -604,8 +604,11 @@ def _mean_or_none(values: Sequence[float]) -> float | None:
     return float(np.mean(values)) if values else None
 
 
-def execute_run(spec: RunSpec) -> dict[str, Any]:
-    """Carry out one run in this process (call it in a fresh process) and return its row."""
+def execute_run(spec: RunSpec, extra_callbacks: Sequence[RunCallback] = ()) -> dict[str, Any]:
+    """Carry out one run in this process (call it in a fresh process) and return its row.
+
+    ``extra_callbacks`` are added to the run's own (e.g. a timer of a benchmark).
+    """
     from oapp_sumo.planner_config import resolve_planner
     from oapp_sumo.runner import Simulation
     from oapp_sumo.scenario import EgoConfig, Scenario
@@ -667,7 +670,12 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
             resolve_planner(spec.planner),
             out,
             fcd_path=fcd,
-            callbacks=[EgoEntry(study.warmup_s, study.ego.vtype), metrics, changes],
+            callbacks=[
+                EgoEntry(study.warmup_s, study.ego.vtype),
+                metrics,
+                changes,
+                *extra_callbacks,
+            ],
             progress=False,
         ).run()
     except Exception as exc:
