@@ -20,7 +20,7 @@ import multiprocessing
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
@@ -103,6 +103,9 @@ class StepRecord:
     rss_violation: bool
     sensor_xy: np.ndarray
     row: tuple[float, ...]
+    #: road-frame s, d [m] of the centres of ``around`` (computed once, for every callback)
+    around_s_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    around_d_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 class RunCallback:
@@ -483,7 +486,7 @@ class Simulation:
                 s_of = dict(
                     zip(
                         around.ids,
-                        _road_state(run.centerline, around.x_m, around.y_m)[0],
+                        record.around_s_m,
                         strict=True,
                     )
                 )
@@ -720,6 +723,8 @@ class Simulation:
             rss_violation=bool(violation.any()),
             sensor_xy=sensor_xy,
             row=row,
+            around_s_m=s_o,
+            around_d_m=d_o,
         )
         return new_state, record
 

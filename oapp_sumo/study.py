@@ -581,8 +581,7 @@ class StudyMetrics(RunCallback):
         if hi > lo:
             n = 0
             if len(r.around):
-                s, _, _ = run.centerline.to_frenet(r.around.x_m, r.around.y_m)
-                s = np.asarray(s, float)
+                s = r.around_s_m
                 n = int(np.count_nonzero((s >= lo) & (s <= hi)))
             self.local_samples.append(n / ((hi - lo) / 1000.0 * self.lane_count))
 

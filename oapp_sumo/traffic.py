@@ -642,8 +642,7 @@ class ForcedLaneChanges(RunCallback):
         if road is None or line is None or sumo is None or road.lane_count < 3:
             return
         a = r.around
-        s, d, _ = line.to_frenet(a.x_m, a.y_m)
-        s, d = np.asarray(s, float), np.asarray(d, float)
+        s, d = r.around_s_m, r.around_d_m
         n_lanes = road.lane_count
         lane = np.clip(
             np.floor((d - road.y_lower_m) / road.lane_width_m).astype(int), 0, n_lanes - 1
