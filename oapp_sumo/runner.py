@@ -362,8 +362,11 @@ class Simulation:
         if self.seed < 0:
             raise UserError(f"--seed: value {self.seed} is not allowed; expected an integer >= 0")
         self.end_s = scenario.duration_s if end_s is None else end_s
-        if not (math.isfinite(self.end_s) and self.end_s > 0):
-            raise UserError(f"--end: value {self.end_s} is not allowed; expected seconds > 0")
+        if not (math.isfinite(self.end_s) and self.end_s >= scenario.step_length_s):
+            raise UserError(
+                f"--end: value {self.end_s} is not allowed; expected seconds >= the step length "
+                f"({scenario.step_length_s} s)"
+            )
         self.out_dir = Path(out_dir)
         self.fcd_path = fcd_path
         self.extra_callbacks = list(callbacks)

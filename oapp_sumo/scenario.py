@@ -160,6 +160,11 @@ class Scenario:
             raise ValueError("Scenario.network: give a network (with routes) or a sumocfg")
         if self.sumocfg is not None and (self.network is not None or self.routes):
             raise ValueError("Scenario.sumocfg: give either a sumocfg or network/routes, not both")
+        if self.sumocfg is not None and self.additional:
+            raise ValueError(
+                "Scenario.additional: not used with a sumocfg; list additional files in the "
+                "sumocfg itself"
+            )
 
 
 def load_scenario(path: Path) -> Scenario:

@@ -150,3 +150,25 @@ def test_unknown_planner_in_the_scenario_file_names_file_and_key(tmp_path: Path)
     path = _scenario(tmp_path, "ego: {id: ego, planner: pf-bogus}\n")
     proc = _cli("run", str(path), "--quiet", "--out", str(tmp_path / "o"))
     _assert_user_error(proc, str(path), "'ego.planner'", "pf-bogus")
+
+
+def test_end_shorter_than_one_step(tmp_path: Path) -> None:
+    proc = _cli(
+        "run",
+        str(ROOT / "scenarios/paper-occlusion.yaml"),
+        "--end",
+        "0.01",
+        "--quiet",
+        "--out",
+        str(tmp_path / "o"),
+    )
+    _assert_user_error(proc, "--end", "0.01", "step length")
+
+
+def test_additional_files_with_a_sumocfg(tmp_path: Path) -> None:
+    cfg = tmp_path / "x.sumocfg"
+    cfg.write_text("<configuration/>\n")
+    path = tmp_path / "s.yaml"
+    path.write_text(f"sumocfg: {cfg}\nadditional: [{ROOT / 'routes/vtypes.add.xml'}]\n")
+    proc = _cli("run", str(path), "--quiet", "--out", str(tmp_path / "o"))
+    _assert_user_error(proc, str(path), "additional")
