@@ -208,6 +208,9 @@ class PFPlannerConfig:
         speed: speed-reference parameters (Eqs. 9-10); its criterion force must equal the
             field's attractive force lambda*D_p (the force at constant speed, no obstacles).
         alpha2_rate_per_s: rate limit of alpha2 [1/s], the treatment of its jump at D_y = sigma_y.
+        rss_proper_response: if True (not in the paper), the speed reference also obeys RSS's
+            proper response: while a perceived obstacle ahead violates the safe distances
+            both longitudinally and laterally, the ego brakes with at least ``rss.brake_min_mps2``.
         max_lateral_accel_mps2: if set, the local path starts at the ego's heading and turns
             towards the field's heading with a curvature of at most a / v^2 [m/s^2], so the
             path is one the car can drive; None (the paper's planners) follows the field's
@@ -227,6 +230,7 @@ class PFPlannerConfig:
     )
     alpha2_rate_per_s: float = 2.0
     max_lateral_accel_mps2: float | None = None
+    rss_proper_response: bool = False
 
     def __post_init__(self) -> None:
         if self.speed_mode not in ("constant", "field"):
@@ -324,14 +328,22 @@ class PFPlanner(Planner):
         obstacles = Obstacles(ob.x_m, ob.y_m, np.asarray(a_x), np.asarray(a_y), w_x, w_y)
         return obstacles, state, alpha1, alpha2
 
-    def _speed_ref(self, fx: float, inp: PlannerInput) -> tuple[float, float]:
+    def _speed_ref(
+        self, fx: float, inp: PlannerInput, state: rss.RSSState | None
+    ) -> tuple[float, float]:
         cfg = self.config
         if cfg.speed_mode == "constant":
             if self._cruise_mps is None:
                 self._cruise_mps = inp.ego.speed_mps
             return self._cruise_mps, 0.0
         ref = oapp.speed_command(fx, inp.ego.speed_mps, inp.road.curvature_1pm, cfg.speed)
-        return ref.v_ref_mps, ref.a_des_mps2
+        v_ref, a_des = float(ref.v_ref_mps), float(ref.a_des_mps2)
+        if cfg.rss_proper_response and state is not None:
+            ahead = np.asarray(inp.obstacles.x_m) > inp.ego.x_m
+            if np.any(ahead & np.asarray(state.violation, dtype=bool)):
+                a_des = min(a_des, -cfg.rss.brake_min_mps2)
+                v_ref = min(v_ref, max(0.0, inp.ego.speed_mps + a_des * cfg.speed.sample_time_s))
+        return v_ref, a_des
 
     def _path(
         self, inp: PlannerInput, obstacles: Obstacles, speed_mps: float, first_heading: float
@@ -383,7 +395,7 @@ class PFPlanner(Planner):
         f = potential.net_force(
             inp.ego.x_m, inp.ego.y_m, inp.road, inp.ego.width_m, obstacles, cfg.field
         )
-        speed_ref, accel_des = self._speed_ref(f.fx, inp)
+        speed_ref, accel_des = self._speed_ref(f.fx, inp, state)
         path = self._path(inp, obstacles, speed_ref, f.heading_rad)
         diag = PlannerDiagnostics(
             fx=f.fx,

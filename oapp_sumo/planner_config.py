@@ -46,6 +46,7 @@ class PlannerSection:
     path_dt_s: float = 0.1
     alpha2_rate_per_s: float = 2.0
     max_lateral_accel_mps2: float | None = None
+    rss_proper_response: bool = False
 
 
 @dataclass(frozen=True)
@@ -114,6 +115,7 @@ def load_parameter_set(path: Path) -> PlannerSet:
             path_dt_s=section.path_dt_s,
             alpha2_rate_per_s=section.alpha2_rate_per_s,
             max_lateral_accel_mps2=section.max_lateral_accel_mps2,
+            rss_proper_response=section.rss_proper_response,
             field=field,
             rss=rss,
             speed=speed,

@@ -169,3 +169,23 @@ def test_lateral_acceleration_limit_bounds_the_path_curvature(a_lat: float) -> N
 def test_lateral_acceleration_limit_must_be_positive(bad: float) -> None:
     with pytest.raises(ValueError, match="max_lateral_accel_mps2"):
         pl.PFPlannerConfig(max_lateral_accel_mps2=bad)
+
+
+def test_rss_proper_response_brakes_for_a_close_leader() -> None:
+    # A leader 10 m ahead in the ego's lane, 5 m/s slower: the paper's field barely brakes
+    # (its longitudinal gradient vanishes near the obstacle); the proper response brakes with
+    # at least brake_min.
+    ob = _obstacles(10.0, 0.0, 25.0, 0.0, Label.VISIBLE)
+    plain = pl.pf_oapp().plan(_input(ob))
+    safe = pl.pf_oapp(rss_proper_response=True).plan(_input(ob))
+    b_min = pl.PFPlannerConfig().rss.brake_min_mps2
+    assert plain.diagnostics.accel_des_mps2 > -b_min
+    assert safe.diagnostics.accel_des_mps2 <= -b_min
+    assert safe.speed_ref_mps < plain.speed_ref_mps
+    # no leader: no change
+    free = pl.pf_oapp(rss_proper_response=True).plan(_input(pl.PerceivedObstacles.empty()))
+    assert free.speed_ref_mps == pytest.approx(30.0)
+    # an obstacle behind does not make the ego brake
+    behind = _obstacles(-10.0, 0.0, 35.0, 0.0, Label.VISIBLE)
+    back = pl.pf_oapp(rss_proper_response=True).plan(_input(behind))
+    assert back.diagnostics.accel_des_mps2 > -b_min
