@@ -202,14 +202,14 @@ class _Task:
 
 
 def _run_task(task: _Task) -> dict[str, Any]:
-    from oapp_sumo.runner import RunJob, _run_job
+    from oapp_sumo.runner import RunJob, run_job
 
     callbacks: tuple[Any, ...] = ()
     if task.record_encounter:
         from oapp_sumo.recording import EncounterRecorder
 
         callbacks = (EncounterRecorder,)
-    summary, _ = _run_job(RunJob(task.scenario, task.planner, task.out_dir, callbacks=callbacks))
+    summary, _ = run_job(RunJob(task.scenario, task.planner, task.out_dir, callbacks=callbacks))
     return summary
 
 

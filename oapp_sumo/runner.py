@@ -471,8 +471,8 @@ class Simulation:
                 )
                 # Our oriented-box check plus SUMO's lane-based one; one event per onset.
                 overlap = boxes_overlap(record.ego_box, around.boxes()) if len(around) else []
-                now = {vid for vid, o in zip(around.ids, overlap, strict=True) if o}
-                now |= {c.victim if c.collider == ego_id else c.collider for c in sumo_coll}
+                boxed = {vid for vid, o in zip(around.ids, overlap, strict=True) if o}
+                now = boxed | {c.victim if c.collider == ego_id else c.collider for c in sumo_coll}
                 for vid in sorted(now - ego_pairs):
                     kinds = sorted({c.kind for c in sumo_coll if vid in (c.collider, c.victim)})
                     collision_events.append(
@@ -480,20 +480,12 @@ class Simulation:
                             "time_s": round(t, 6),
                             "other": vid,
                             "sumo_types": kinds,
-                            "box_overlap": vid
-                            in {v for v, o in zip(around.ids, overlap, strict=True) if o},
+                            "box_overlap": vid in boxed,
                         }
                     )
                 ego_pairs = now
-                ego_s = record.s_m
-                s_of = dict(
-                    zip(
-                        around.ids,
-                        record.around_s_m,
-                        strict=True,
-                    )
-                )
-                events.poll(sumo, t, ego_s, s_of)
+                s_of = dict(zip(around.ids, record.around_s_m, strict=True))
+                events.poll(sumo, t, record.s_m, s_of)
                 for cb in callbacks:
                     cb.on_step(record)
                 if record.s_m > run.centerline.length_m - 5.0:
@@ -751,7 +743,8 @@ class RunJob:
     base_dir: Path | None = None
 
 
-def _run_job(job: RunJob) -> tuple[dict[str, Any], list[Any]]:
+def run_job(job: RunJob) -> tuple[dict[str, Any], list[Any]]:
+    """Carry out ``job`` in this process (a fresh one: libsumo runs one simulation each)."""
     from oapp_sumo.planner_config import resolve_planner
 
     callbacks = [make() for make in job.callbacks]
@@ -777,4 +770,4 @@ def run_isolated(job: RunJob) -> tuple[dict[str, Any], list[Any]]:
     """
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=1, mp_context=ctx, max_tasks_per_child=1) as pool:
-        return pool.submit(_run_job, job).result()
+        return pool.submit(run_job, job).result()

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from oapp_sumo.config import UserError
-from oapp_sumo.scenario import Event, EventTrigger, Scenario
+from oapp_sumo.scenario import EventTrigger, Scenario
 
 #: Levels of the sweep: index -1, 0, +1 of each factor.
 START_SHIFT_S = (-1.5, 0.0, 1.5)
@@ -120,4 +120,4 @@ def apply_variant(
     return replace(base, routes=tuple(routes), events=tuple(events))
 
 
-__all__ = ["Event", "Variant", "apply_variant", "sweep_variants"]
+__all__ = ["Variant", "apply_variant", "sweep_variants"]
