@@ -9,9 +9,9 @@ import timeit
 
 import numpy as np
 
-from oapp_sumo import dynamics, occlusion, rss
-from oapp_sumo.occlusion import SensorParams
-from oapp_sumo.perception import Perception, PerceptionParams
+from oapp_sumo.core import dynamics, occlusion, rss
+from oapp_sumo.core.occlusion import SensorParams
+from oapp_sumo.core.perception import Perception, PerceptionParams
 
 rng = np.random.default_rng(0)
 n = 60

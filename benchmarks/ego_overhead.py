@@ -24,8 +24,8 @@ from pathlib import Path
 
 import yaml
 
-from oapp_sumo import study
-from oapp_sumo.runner import RunCallback, StepRecord
+from oapp_sumo.sim.runner import RunCallback, StepRecord
+from oapp_sumo.studies.density import study
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -46,7 +46,7 @@ class StepTimer(RunCallback):
 
 def _pure_sumo(args: list[str], n_steps: int, first: int) -> list[float]:
     """Per-step wall times of SUMO alone for steps ``first .. n_steps - 1``."""
-    from oapp_sumo.sumo_adapter import SumoAdapter
+    from oapp_sumo.sim.sumo_adapter import SumoAdapter
 
     sumo = SumoAdapter()
     sumo.start(args)

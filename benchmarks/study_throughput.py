@@ -4,7 +4,8 @@
     python benchmarks/study_throughput.py --study FILE --quick --workers 1 2 4
 
 Runs the same study once per worker count into a temporary folder through
-:func:`oapp_sumo.study.run_study` (the report is not timed), checks that every count gave the
+:func:`oapp_sumo.studies.density.study.run_study` (the report is not timed), checks that
+every count gave the
 same rows (apart from wall times) and prints a Markdown table with runs/min, the speed-up
 over the first count, the CPU time of the run processes and the load average before each
 pass (other work on the machine spoils the speed-up). Not a test: the figures depend on the
@@ -22,7 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from oapp_sumo import study
+from oapp_sumo.studies.density import study
 
 HERE = Path(__file__).resolve().parent
 

@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "oapp_sumo.cli", *args],
+        [sys.executable, "-m", "oapp_sumo.cli.main", *args],
         capture_output=True,
         text=True,
         timeout=300,

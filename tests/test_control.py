@@ -1,4 +1,4 @@
-"""Tests for oapp_sumo.control: the LQR path tracker and the PI speed loop."""
+"""Tests for oapp_sumo.core.control: the LQR path tracker and the PI speed loop."""
 
 from __future__ import annotations
 
@@ -10,13 +10,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from oapp_sumo.control import (
+from oapp_sumo.core.control import (
     ControllerParams,
     TrackingController,
     lateral_error_model,
     lqr_gain,
 )
-from oapp_sumo.dynamics import BicycleInput, BicycleParams, BicycleState, step
+from oapp_sumo.core.dynamics import BicycleInput, BicycleParams, BicycleState, step
 
 VEHICLE = BicycleParams()
 PARAMS = ControllerParams()

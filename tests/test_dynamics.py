@@ -1,4 +1,4 @@
-"""Tests for oapp_sumo.dynamics: the dynamic bicycle model and its RK4 integration."""
+"""Tests for oapp_sumo.core.dynamics: the dynamic bicycle model and its RK4 integration."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from oapp_sumo.dynamics import (
+from oapp_sumo.core.dynamics import (
     GRAVITY_MPS2,
     BicycleInput,
     BicycleParams,

@@ -1,7 +1,7 @@
 """The paper's figures and the encounter GIF from real headless runs, and the blind area.
 
 The module fixture runs the paper scenario once per planner (each in a process of its own,
-three at a time) with the :class:`~oapp_sumo.recording.EncounterRecorder`, then draws every
+three at a time) with the :class:`~oapp_sumo.sim.recording.EncounterRecorder`, then draws every
 figure; the tests look at the files. The blind-area tests are pure geometry.
 """
 
@@ -17,13 +17,14 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from oapp_sumo.blind_area import points_in_polygon, shadow_polygon, shadow_polygons
-from oapp_sumo.figures import FIGURES, PLANNERS, make_all
-from oapp_sumo.occlusion import contains_point, occluded
-from oapp_sumo.perception import Label
-from oapp_sumo.recording import ENCOUNTER_FILE, EncounterRecorder, load_encounter
-from oapp_sumo.runner import RunJob, run_isolated
-from oapp_sumo.scenario import load_scenario
+from oapp_sumo.config.run_folder import ENCOUNTER_FILE, load_encounter, read_run_folder
+from oapp_sumo.config.scenario import load_scenario
+from oapp_sumo.core.blind_area import points_in_polygon, shadow_polygon, shadow_polygons
+from oapp_sumo.core.occlusion import contains_point, occluded
+from oapp_sumo.core.perception import Label
+from oapp_sumo.sim.recording import EncounterRecorder
+from oapp_sumo.sim.runner import RunJob, run_isolated
+from oapp_sumo.viz.figures import FIGURES, PLANNERS, make_all
 
 END_S = 20.0  # [s] long enough for the emergence (t ~ 9-14 s) and the GIF's window after it
 MIN_SIZE_PX = (600, 400)
@@ -49,7 +50,9 @@ def paper_runs(tmp_path_factory, paper_scenario) -> dict[str, tuple[Path, dict, 
 @pytest.fixture(scope="module")
 def figures(paper_runs, tmp_path_factory) -> dict[str, Path]:
     out = tmp_path_factory.mktemp("figures")
-    return make_all(out, {p: folder for p, (folder, _, _) in paper_runs.items()})
+    return make_all(
+        out, {p: read_run_folder(folder, p) for p, (folder, _, _) in paper_runs.items()}
+    )
 
 
 def _check_png(path: Path) -> None:
@@ -120,7 +123,7 @@ def test_figures_without_a_planner_and_without_emergence(paper_runs, tmp_path) -
     summary["emergence_vehicles"] = []
     (dst / "summary.json").write_text(json.dumps(summary))
     for name, folder in (("one", src), ("none", dst)):
-        out = make_all(tmp_path / name, {"pf-oapp": folder})
+        out = make_all(tmp_path / name, {"pf-oapp": read_run_folder(folder, "pf-oapp")})
         assert set(out) == set(FIGURES)
         for path in out.values():
             if path.suffix == ".png":

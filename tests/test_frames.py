@@ -1,4 +1,4 @@
-"""Tests for oapp_sumo.frames: SUMO angle/position conventions and the Centerline."""
+"""Tests for oapp_sumo.core.frames: SUMO angle/position conventions and the Centerline."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from oapp_sumo.frames import (
+from oapp_sumo.core.frames import (
     Centerline,
     centre_to_front_bumper,
     cog_to_front_bumper,

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from oapp_sumo.geometry import boxes_overlap
+from oapp_sumo.core.geometry import boxes_overlap
 
 
 def _inside(points: np.ndarray, box: np.ndarray) -> np.ndarray:

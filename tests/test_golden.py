@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent / "golden"))
-from regenerate import CASES, HERE, run_case, strip_wall  # noqa: E402
+from regenerate import CASES, HERE, run_case, strip_wall
 
 REL_TOL = 1e-9
 ABS_TOL = 1e-12
@@ -89,9 +89,7 @@ def test_outputs_match_golden(case: str, tmp_path: Path) -> None:
         got = out / folder
         expected_summary = json.loads((gold / "summary.json").read_text("utf-8"))
         summary = strip_wall(json.loads((got / "summary.json").read_text("utf-8")))
-        assert _diff_json(expected_summary, summary) is None, _diff_json(
-            expected_summary, summary
-        )
+        assert _diff_json(expected_summary, summary) is None, _diff_json(expected_summary, summary)
         with gzip.open(gold / "trace.csv.gz", "rt", encoding="utf-8") as f:
             expected_trace = f.read()
         diff = _diff_csv(expected_trace, (got / "trace.csv").read_text("utf-8"))

@@ -1,4 +1,10 @@
-"""Layering: the math core imports neither SUMO nor plotting; the repo is ruff clean."""
+"""Layering: every module's imports (relative, lazy and transitive ones included) follow the
+rules of the package's folders; the repo is ruff clean.
+
+Layers, bottom up: ``core`` (pure maths) < ``planning`` < ``config`` < ``sim`` (the only
+SUMO code) < ``studies`` < ``cli``; ``viz`` reads outputs and sits beside ``sim``; ``exec``
+(processes) knows nothing of ours.
+"""
 
 from __future__ import annotations
 
@@ -11,52 +17,126 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-CORE = [
-    "potential",
-    "rss",
-    "oapp",
-    "occlusion",
-    "perception",
-    "dynamics",
-    "control",
-    "frames",
-    "geometry",
-    "planner",
-    "blind_area",
-]
-FORBIDDEN = {"libsumo", "traci", "matplotlib", "sumolib"}
+PKG = ROOT / "oapp_sumo"
+
+#: layer -> the layers of ours it may import (itself included)
+ALLOWED: dict[str, set[str]] = {
+    "core": {"core"},
+    "planning": {"core", "planning"},
+    "config": {"core", "planning", "config"},
+    "sim": {"core", "planning", "config", "sim"},
+    "exec": {"exec"},
+    "viz": {"core", "planning", "config", "viz"},
+    "studies": {"core", "planning", "config", "sim", "exec", "viz", "studies"},
+    "cli": {"core", "planning", "config", "sim", "exec", "viz", "studies", "cli"},
+}
+#: third-party modules that only some layers may import (directly or through ours)
+RESTRICTED: dict[str, set[str]] = {
+    "libsumo": {"sim", "studies", "cli"},
+    "traci": {"sim", "studies", "cli"},
+    "sumolib": {"sim", "studies", "cli"},
+    "matplotlib": {"viz", "studies", "cli"},
+}
+#: the only modules that may import libsumo or traci themselves
+SUMO_MODULES = {"oapp_sumo.sim.sumo_adapter"}
 
 
-def _imports(path: Path) -> set[str]:
-    tree = ast.parse(path.read_text(encoding="utf-8"))
-    names: set[str] = set()
-    for node in ast.walk(tree):
+def _modules() -> dict[str, Path]:
+    mods = {}
+    for path in PKG.rglob("*.py"):
+        if "data" in path.relative_to(PKG).parts:
+            continue
+        parts = list(path.relative_to(ROOT).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts.pop()
+        mods[".".join(parts)] = path
+    return mods
+
+
+MODULES = _modules()
+
+
+def _imports(name: str, path: Path) -> set[str]:
+    """Every module ``name`` imports (absolute names; relative and function-level included)."""
+    is_pkg = path.name == "__init__.py"
+    package = name if is_pkg else name.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):
-            names.update(a.name.split(".")[0] for a in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names.add(node.module.split(".")[0])
-    return names
+            found.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            found.add(mod)
+            found.update(f"{mod}.{a.name}" for a in node.names if f"{mod}.{a.name}" in MODULES)
+    return found
 
 
-@pytest.mark.parametrize("module", CORE)
-def test_core_module_imports_no_sumo_and_no_plotting(module: str) -> None:
-    path = ROOT / "oapp_sumo" / f"{module}.py"
-    assert path.is_file(), path
-    assert not (_imports(path) & FORBIDDEN)
+GRAPH = {name: _imports(name, path) for name, path in MODULES.items()}
+
+
+def _layer(module: str) -> str | None:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 and parts[0] == "oapp_sumo" and parts[1] in ALLOWED else None
+
+
+def _closure(name: str) -> set[str]:
+    seen: set[str] = set()
+    todo = [name]
+    while todo:
+        for dep in GRAPH.get(todo.pop(), ()):
+            if dep not in seen:
+                seen.add(dep)
+                todo.append(dep)
+    return seen
+
+
+def test_every_module_belongs_to_a_layer() -> None:
+    loose = [m for m in MODULES if m.count(".") >= 1 and _layer(m) is None]
+    assert loose in ([], ["oapp_sumo.__main__"]), loose
+
+
+@pytest.mark.parametrize("module", sorted(m for m in MODULES if _layer(m)))
+def test_module_imports_only_lower_layers(module: str) -> None:
+    layer = _layer(module)
+    assert layer is not None
+    bad = sorted(dep for dep in GRAPH[module] if _layer(dep) and _layer(dep) not in ALLOWED[layer])
+    assert not bad, f"{module} ({layer}) imports {bad}"
+
+
+@pytest.mark.parametrize("module", sorted(m for m in MODULES if _layer(m)))
+def test_restricted_libraries_only_where_allowed(module: str) -> None:
+    layer = _layer(module)
+    tops = {dep.split(".")[0] for dep in _closure(module)}
+    bad = sorted(lib for lib, layers in RESTRICTED.items() if lib in tops and layer not in layers)
+    assert not bad, f"{module} ({layer}) reaches {bad}"
 
 
 def test_only_the_adapter_imports_libsumo() -> None:
-    users = sorted(
-        p.name for p in (ROOT / "oapp_sumo").glob("*.py") if _imports(p) & {"libsumo", "traci"}
-    )
-    assert set(users) <= {"sumo_adapter.py"}
+    users = {
+        m for m, deps in GRAPH.items() if {d.split(".")[0] for d in deps} & {"libsumo", "traci"}
+    }
+    assert users <= SUMO_MODULES, users
+
+
+def test_the_graph_sees_relative_and_lazy_imports(tmp_path: Path) -> None:
+    """The checker itself: a relative import and one inside a function are both found."""
+    src = tmp_path / "m.py"
+    src.write_text("from ..sim import sumo_adapter\ndef f():\n    import libsumo\n")
+    deps = _imports("oapp_sumo.core.m", src)
+    assert "oapp_sumo.sim.sumo_adapter" in deps and "libsumo" in deps
 
 
 def test_importing_the_core_loads_no_sumo() -> None:
     code = (
-        "import sys; import oapp_sumo.planner, oapp_sumo.dynamics, oapp_sumo.control, "
-        "oapp_sumo.occlusion, oapp_sumo.perception; "
-        "bad = {'libsumo', 'traci', 'matplotlib'} & set(sys.modules); print(sorted(bad))"
+        "import sys; import oapp_sumo.planning.planner, oapp_sumo.core.dynamics, "
+        "oapp_sumo.core.control, oapp_sumo.core.occlusion, oapp_sumo.core.perception; "
+        "bad = {'libsumo', 'traci', 'matplotlib', 'sumolib'} & set(sys.modules); "
+        "print(sorted(bad))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

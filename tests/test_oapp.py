@@ -1,4 +1,4 @@
-"""Tests for oapp_sumo.oapp: alpha weights, alpha2 treatment, reweighting, speed reference."""
+"""Tests for oapp_sumo.core.oapp: alpha weights, alpha2 treatment, reweighting, speed reference."""
 
 import math
 
@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from oapp_sumo.oapp import (
+from oapp_sumo.core.oapp import (
     Alpha2Filter,
     SpeedRefParams,
     alpha2_smooth,
@@ -16,7 +16,7 @@ from oapp_sumo.oapp import (
     speed_command,
     speed_reference,
 )
-from oapp_sumo.rss import RSSParams, rss_state
+from oapp_sumo.core.rss import RSSParams, rss_state
 
 gaps = st.floats(-10.0, 1e4)
 sigmas = st.floats(0.0, 500.0)

@@ -1,4 +1,4 @@
-"""Tests of oapp_sumo.occlusion against an independent brute-force ray caster.
+"""Tests of oapp_sumo.core.occlusion against an independent brute-force ray caster.
 
 The reference below shares no code with the module: it builds box outlines itself, casts
 rays from the sensor and intersects each ray with every box edge; a target is visible if the
@@ -17,7 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from oapp_sumo.occlusion import (
+from oapp_sumo.core.occlusion import (
     OcclusionResult,
     SensorParams,
     box_corners,

@@ -1,4 +1,4 @@
-"""Tests of the perception labels and their history (oapp_sumo.perception)."""
+"""Tests of the perception labels and their history (oapp_sumo.core.perception)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from oapp_sumo.occlusion import SensorParams
-from oapp_sumo.perception import (
+from oapp_sumo.core.occlusion import SensorParams
+from oapp_sumo.core.perception import (
     TIME_TOL_S,
     EmergenceEvent,
     Label,

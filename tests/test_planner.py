@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from oapp_sumo import planner as pl
-from oapp_sumo.perception import Label
-from oapp_sumo.potential import RoadGeometry
+from oapp_sumo.core.perception import Label
+from oapp_sumo.core.potential import RoadGeometry
+from oapp_sumo.planning import planner as pl
 
 ROAD = RoadGeometry()
 
@@ -76,7 +76,7 @@ def test_oapp_reweights_only_emerged_obstacles() -> None:
 def test_local_path_predicts_obstacles_at_constant_velocity() -> None:
     # A car crossing to the right ahead: each waypoint's heading is the field's heading there,
     # with the obstacle moved to where constant velocity puts it at that waypoint's time.
-    from oapp_sumo import potential
+    from oapp_sumo.core import potential
 
     planner = pl.pf_cs()
     ob = _obstacles(40.0, 3.5, 27.0, -3.0, Label.VISIBLE)
@@ -134,7 +134,7 @@ def test_invalid_planner_config(kwargs: dict, name: str) -> None:
 
 
 def test_criterion_force_must_match_attraction() -> None:
-    from oapp_sumo.oapp import SpeedRefParams
+    from oapp_sumo.core.oapp import SpeedRefParams
 
     with pytest.raises(ValueError, match="criterion_force"):
         pl.PFPlannerConfig(speed=SpeedRefParams(virtual_mass=1.0, criterion_force=5.0))

@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from oapp_sumo import potential as pf
-from oapp_sumo.potential import FieldParams, FieldState, Obstacles, RoadGeometry
+from oapp_sumo.core import potential as pf
+from oapp_sumo.core.potential import FieldParams, FieldState, Obstacles, RoadGeometry
 
 ROAD = RoadGeometry()
 W = 1.8

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from oapp_sumo.cli import main
-from oapp_sumo.reproduce import CLAIMS, reproduce
-from oapp_sumo.variants import Variant, sweep_variants
+from oapp_sumo.cli.main import main
+from oapp_sumo.studies.paper.reproduce import CLAIMS, reproduce
+from oapp_sumo.studies.paper.variants import Variant, sweep_variants
 
 pytestmark = [pytest.mark.sumo, pytest.mark.slow]
 
@@ -191,8 +191,8 @@ def test_sweep_runs_variants_and_reports_shares(tmp_path: Path) -> None:
         Variant("early-slow", start_shift_s=-1.5, lateral_speed_mps=1.5, ego_dv_mps=1.0),
         Variant("late-fast", start_shift_s=1.5, lateral_speed_mps=3.0, hidden_dv_mps=-1.0),
     )
-    report = reproduce(tmp_path, sweep=True, workers=2, progress=False, variants=variants)
-    text = report.read_text()
+    done = reproduce(tmp_path, sweep=True, workers=2, progress=False, variants=variants)
+    text = done.report.read_text()
     assert "## Robustness sweep (2 variants)" in text
     for c in CLAIMS:
         assert any(

@@ -1,4 +1,4 @@
-"""Tests for oapp_sumo.rss: worked values, validation, side awareness, properties, ad-rss."""
+"""Tests for oapp_sumo.core.rss: worked values, validation, side awareness, properties, ad-rss."""
 
 import math
 import warnings
@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from oapp_sumo.rss import (
+from oapp_sumo.core.rss import (
     RSSParams,
     lateral_safe_distance,
     longitudinal_safe_distance,

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from oapp_sumo import aggregate, study, traffic
+from oapp_sumo.studies.density import aggregate, study, traffic
 
 ROOT = Path(__file__).resolve().parents[1]
 NETWORK = ROOT / "networks" / "straight" / "straight.net.xml"
@@ -47,7 +47,7 @@ lane_changes: {{rate_per_veh_h: 300.0}}
 
 def _cli(*args: str, **kw) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "oapp_sumo.cli", "study", *args],
+        [sys.executable, "-m", "oapp_sumo.cli.main", "study", *args],
         capture_output=True,
         text=True,
         timeout=600,
@@ -146,7 +146,7 @@ def test_sigkill_then_resume_gives_the_same_results(
     study_file: Path, two_workers: Path, tmp_path: Path
 ) -> None:
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "oapp_sumo.cli", "study", str(study_file), "--out", str(out)]
+    cmd = [sys.executable, "-m", "oapp_sumo.cli.main", "study", str(study_file), "--out", str(out)]
     proc = subprocess.Popen(
         [*cmd, "--workers", "2", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
     )
@@ -235,7 +235,7 @@ def test_a_folder_with_results_needs_resume_and_the_same_study(
 
 # -- failures, forced lane changes ------------------------------------------------------------
 FAILING_PLANNER = """\
-from oapp_sumo.planner import Planner
+from oapp_sumo.planning.planner import Planner
 
 
 class Failing(Planner):

@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from oapp_sumo.runner import RunCallback, RunJob, StepRecord, run_isolated
-from oapp_sumo.scenario import Event, EventTrigger, load_scenario
+from oapp_sumo.config.scenario import Event, EventTrigger, load_scenario
+from oapp_sumo.sim.runner import RunCallback, RunJob, StepRecord, run_isolated
 
 pytestmark = pytest.mark.sumo
 
@@ -224,7 +224,7 @@ def test_user_sumocfg_with_ego(tmp_path, root) -> None:
         [
             sys.executable,
             "-m",
-            "oapp_sumo.cli",
+            "oapp_sumo.cli.main",
             "run",
             str(cfg),
             "--ego",

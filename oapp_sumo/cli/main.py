@@ -1,0 +1,166 @@
+"""The ``oapp-sumo`` command line: the one place where the pieces are wired together.
+
+Built on click (a well-kept CLI library: typed options, help, and usage errors that already
+exit with status 2). Every user error, ours or click's, is one line on stderr and exit 2.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import click
+
+from oapp_sumo.config.loader import UserError
+
+
+def _default_out(kind: str, name: str) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    base = Path("runs") / f"{kind}-{name}-{stamp}"
+    out, i = base, 1
+    while out.exists():
+        i += 1
+        out = base.with_name(f"{base.name}-{i}")
+    return out
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="oapp-sumo")
+def cli() -> None:
+    """Occlusion-aware potential-field path planning (PF-OAPP) co-simulated with SUMO."""
+
+
+@cli.command()
+@click.argument("scenario", type=click.Path(path_type=Path))
+@click.option(
+    "--planner",
+    "planner_spec",
+    default=None,
+    help="pf-cs, pf-sp, pf-oapp, a parameter-set YAML, or module:Class "
+    "(default: the scenario's ego.planner).",
+)
+@click.option(
+    "--ego", "ego_id", default=None, help="Vehicle to control (required with a .sumocfg)."
+)
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output folder (default: a new folder under runs/).",
+)
+@click.option("--seed", type=int, default=None, help="Random seed (default: the scenario's).")
+@click.option("--end", "end_s", type=float, default=None, help="Simulated seconds to run.")
+@click.option(
+    "--fcd",
+    "fcd_path",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="SUMO FCD output of every vehicle: .xml, .xml.gz, .csv or .parquet.",
+)
+@click.option("--quiet", is_flag=True, help="No progress bar and no summary line.")
+def run(
+    scenario: Path,
+    planner_spec: str | None,
+    ego_id: str | None,
+    out_dir: Path | None,
+    seed: int | None,
+    end_s: float | None,
+    fcd_path: Path | None,
+    quiet: bool,
+) -> None:
+    """Run SCENARIO (a scenario .yaml, or a .sumocfg with --ego ID)."""
+    from oapp_sumo.config.parameter_sets import resolve_planner
+    from oapp_sumo.config.scenario import load_scenario, scenario_from_sumocfg
+    from oapp_sumo.sim.runner import Simulation
+
+    if scenario.suffix == ".sumocfg":
+        if ego_id is None:
+            raise UserError(f"{scenario}: a .sumocfg needs --ego ID (the vehicle to control)")
+        sc = scenario_from_sumocfg(scenario, ego_id, planner_spec or "pf-oapp")
+    elif scenario.suffix in (".yaml", ".yml"):
+        sc = load_scenario(scenario)
+        if ego_id is not None:
+            from dataclasses import replace
+
+            sc = replace(sc, ego=replace(sc.ego, id=ego_id))
+    else:
+        raise UserError(
+            f"{scenario}: value '{scenario.suffix}' is not allowed; expected a scenario .yaml "
+            "or a .sumocfg"
+        )
+    spec = planner_spec or sc.ego.planner
+    try:
+        planners = resolve_planner(spec, base_dir=scenario.parent)
+    except UserError as exc:
+        if planner_spec is not None:
+            raise
+        # the spec came from the scenario file: name the file and its key
+        raise UserError(f"{scenario}: key 'ego.planner': {exc}") from None
+    out = out_dir or _default_out(sc.name, planners.name)
+    summary = Simulation(
+        sc, planners, out, seed=seed, end_s=end_s, fcd_path=fcd_path, progress=not quiet
+    ).run()
+    if not quiet:
+        click.echo(
+            f"{planners.name}: {summary['steps']} steps, {summary['sim_time_s']:.2f} s simulated "
+            f"in {summary['wall_time_s']:.2f} s; collisions {summary['collisions']}, "
+            f"max lateral deviation {summary['max_lateral_deviation_m']:.2f} m, "
+            f"min speed {summary['min_speed_mps']:.2f} m/s -> {out}"
+        )
+
+
+@cli.command()
+@click.option(
+    "--out",
+    "out_dir",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output folder (default: a new folder under runs/).",
+)
+@click.option(
+    "--sweep", is_flag=True, help="Also rerun the scenario over 27 variants (robustness)."
+)
+@click.option(
+    "--workers",
+    type=click.IntRange(min=1),
+    default=None,
+    help="Parallel runs, one process each (default: the number of cores).",
+)
+@click.option("--quiet", is_flag=True, help="No progress bar and no summary line.")
+def reproduce(out_dir: Path | None, sweep: bool, workers: int | None, quiet: bool) -> None:
+    """Reproduce the paper: PF-CS, PF-SP and PF-OAPP, figures and report.md."""
+    from oapp_sumo.studies.paper.reproduce import reproduce as run_reproduction
+
+    out = out_dir or _default_out("reproduce", "paper")
+    done = run_reproduction(out, sweep=sweep, workers=workers, progress=not quiet)
+    if not quiet:
+        click.echo(f"claims: {done.passed}/{len(done.verdicts)} PASS -> {done.report}")
+
+
+from oapp_sumo.cli.study import study_cmd  # noqa: E402  (its own module; registered here)
+
+cli.add_command(study_cmd)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console entry point: one line and exit 2 for user errors, no traceback."""
+    try:
+        cli.main(args=argv, prog_name="oapp-sumo", standalone_mode=False)
+    except UserError as exc:
+        click.echo(f"oapp-sumo: error: {exc}", err=True)
+        sys.exit(2)
+    except click.exceptions.Abort:
+        click.echo("oapp-sumo: aborted", err=True)
+        sys.exit(130)
+    except click.ClickException as exc:
+        click.echo(f"oapp-sumo: error: {exc.format_message()}", err=True)
+        sys.exit(exc.exit_code)
+    except KeyboardInterrupt:
+        click.echo("oapp-sumo: interrupted", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

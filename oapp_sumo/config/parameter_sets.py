@@ -1,0 +1,170 @@
+"""Planner and controller parameter sets (``controllers/*.yaml``) and ``--planner`` resolution.
+
+A parameter set is a YAML file with the sections ``planner``, ``field``, ``rss``, ``speed``,
+``perception``, ``controller`` and ``vehicle``; each maps onto a frozen dataclass and is
+validated strictly. ``extends: other.yaml`` (relative to the file) takes another set as the
+base and overrides it key by key: ``pf-cs.yaml`` and ``pf-sp.yaml`` extend ``pf-oapp.yaml``
+and change only the two switches, so the three planners share every other parameter.
+
+``--planner`` accepts a name in ``controllers/`` (``pf-cs``, ``pf-sp``, ``pf-oapp``), a path
+to such a file, or ``module:Class`` for a user's :class:`~oapp_sumo.planning.planner.Planner`
+subclass (constructed without arguments; perception, controller and vehicle then come from
+``pf-oapp.yaml``).
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from oapp_sumo.config.loader import UserError, build_dataclass, load_yaml, merge_mappings, to_plain
+from oapp_sumo.config.resources import CONTROLLERS_DIR
+from oapp_sumo.core.control import ControllerParams
+from oapp_sumo.core.dynamics import BicycleParams
+from oapp_sumo.core.oapp import SpeedRefParams
+from oapp_sumo.core.perception import PerceptionParams
+from oapp_sumo.core.potential import FieldParams
+from oapp_sumo.core.rss import RSSParams
+from oapp_sumo.planning.planner import PFPlanner, PFPlannerConfig, Planner
+
+BUILTIN = ("pf-cs", "pf-sp", "pf-oapp")
+SECTIONS = ("planner", "field", "rss", "speed", "perception", "controller", "vehicle")
+
+
+@dataclass(frozen=True)
+class PlannerSection:
+    """The ``planner`` section: the switches and path settings of :class:`PFPlannerConfig`."""
+
+    name: str = "pf-oapp"
+    speed_mode: str = "field"
+    occlusion_aware: bool = True
+    cruise_speed_mps: float | None = None
+    horizon_s: float = 2.0
+    path_dt_s: float = 0.1
+    alpha2_rate_per_s: float = 2.0
+    max_lateral_accel_mps2: float | None = None
+    rss_proper_response: bool = False
+
+
+@dataclass(frozen=True)
+class PlannerSet:
+    """A resolved ``--planner``: how to build the planner, and the layers around it."""
+
+    name: str
+    source: str
+    make_planner: Callable[[], Planner]
+    planner_config: PFPlannerConfig | None
+    perception: PerceptionParams
+    controller: ControllerParams
+    vehicle: BicycleParams
+
+    def resolved(self) -> dict[str, Any]:
+        """Plain data of every parameter, for ``config.yaml`` next to the outputs."""
+        return {
+            "name": self.name,
+            "source": self.source,
+            "planner": to_plain(self.planner_config) if self.planner_config else self.source,
+            "perception": to_plain(self.perception),
+            "controller": to_plain(self.controller),
+            "vehicle": to_plain(self.vehicle),
+        }
+
+
+def _read_chain(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    path = path.resolve()
+    if path in seen:
+        raise UserError(f"{path}: key 'extends': circular reference")
+    data = load_yaml(path)
+    parent = data.pop("extends", None)
+    for key in data:
+        if key not in SECTIONS:
+            raise UserError(
+                f"{path}: unknown key '{key}'; allowed keys: extends, {', '.join(SECTIONS)}"
+            )
+        if not isinstance(data[key], Mapping):
+            raise UserError(f"{path}: key '{key}': expected a mapping")
+    if parent is None:
+        return data
+    if not isinstance(parent, str):
+        raise UserError(f"{path}: key 'extends': value {parent!r} is not a file name")
+    return merge_mappings(_read_chain(path.parent / parent, (*seen, path)), data)
+
+
+def load_parameter_set(path: Path) -> PlannerSet:
+    """Load and validate a ``controllers/*.yaml`` parameter set."""
+    path = Path(path)
+    data = _read_chain(path)
+    src = str(path)
+    section = build_dataclass(PlannerSection, data.get("planner", {}), src, "planner.")
+    field = build_dataclass(FieldParams, data.get("field", {}), src, "field.")
+    speed_data = dict(data.get("speed", {}))
+    speed_data.setdefault("criterion_force", field.attractive_force)
+    speed_data.setdefault("virtual_mass", 0.25)
+    speed = build_dataclass(SpeedRefParams, speed_data, src, "speed.")
+    rss = build_dataclass(RSSParams, data.get("rss", {}), src, "rss.")
+    try:
+        cfg = PFPlannerConfig(
+            name=section.name,
+            speed_mode=section.speed_mode,  # type: ignore[arg-type]
+            occlusion_aware=section.occlusion_aware,
+            cruise_speed_mps=section.cruise_speed_mps,
+            horizon_s=section.horizon_s,
+            path_dt_s=section.path_dt_s,
+            alpha2_rate_per_s=section.alpha2_rate_per_s,
+            max_lateral_accel_mps2=section.max_lateral_accel_mps2,
+            rss_proper_response=section.rss_proper_response,
+            field=field,
+            rss=rss,
+            speed=speed,
+        )
+    except ValueError as exc:
+        raise UserError(f"{src}: key 'planner': {exc}") from None
+    return PlannerSet(
+        name=cfg.name,
+        source=src,
+        make_planner=lambda: PFPlanner(cfg),
+        planner_config=cfg,
+        perception=build_dataclass(
+            PerceptionParams, data.get("perception", {}), src, "perception."
+        ),
+        controller=build_dataclass(
+            ControllerParams, data.get("controller", {}), src, "controller."
+        ),
+        vehicle=build_dataclass(BicycleParams, data.get("vehicle", {}), src, "vehicle."),
+    )
+
+
+def _user_class(spec: str) -> PlannerSet:
+    module_name, _, class_name = spec.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise UserError(f"--planner: cannot import module {module_name!r}: {exc}") from None
+    cls = getattr(module, class_name, None)
+    if not (isinstance(cls, type) and issubclass(cls, Planner)):
+        raise UserError(
+            f"--planner: {spec!r} is not a subclass of oapp_sumo.planning.planner.Planner"
+        )
+    base = load_parameter_set(CONTROLLERS_DIR / "pf-oapp.yaml")
+    name = getattr(cls, "name", class_name) or class_name
+    return replace(base, name=str(name), source=spec, make_planner=cls, planner_config=None)
+
+
+def resolve_planner(spec: str, base_dir: Path | None = None) -> PlannerSet:
+    """Resolve ``--planner`` (a built-in name, a YAML path, or ``module:Class``)."""
+    if spec in BUILTIN:
+        return load_parameter_set(CONTROLLERS_DIR / f"{spec}.yaml")
+    if spec.endswith((".yaml", ".yml")):
+        p = Path(spec)
+        if not p.is_absolute() and base_dir is not None and not p.exists():
+            p = base_dir / p
+        return load_parameter_set(p)
+    if ":" in spec:
+        return _user_class(spec)
+    raise UserError(
+        f"--planner: value {spec!r} is not allowed; expected one of {', '.join(BUILTIN)}, "
+        "a path to a .yaml parameter set, or module:Class"
+    )

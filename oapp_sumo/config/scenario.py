@@ -1,0 +1,198 @@
+"""Scenario files: what to simulate (documented in ``docs/scenario-format.md``).
+
+A scenario YAML names SUMO inputs (a network and route files, or a ``.sumocfg``; paths relative
+to the YAML file), the step length, duration, seed, the ego and its planner, the sensor,
+scripted events and extra SUMO options. :func:`load_scenario` validates it strictly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Literal
+
+from oapp_sumo.config.loader import UserError, build_dataclass, load_yaml, resolve_file
+
+
+def _positive(owner: str, name: str, value: float) -> None:
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{owner}.{name} must be > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """The ego's sensor.
+
+    Attributes:
+        range_m: detection range from the mounting point [m].
+        fov_deg: horizontal field of view, centred on the ego's heading [deg], (0, 360].
+        mount_x_m: mounting point ahead of the ego's centre of gravity [m].
+        mount_y_m: mounting point to the left of the ego's centre of gravity [m].
+    """
+
+    range_m: float = 200.0
+    fov_deg: float = 360.0
+    mount_x_m: float = 2.2
+    mount_y_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        _positive("SensorConfig", "range_m", self.range_m)
+        if not (0.0 < self.fov_deg <= 360.0):
+            raise ValueError(f"SensorConfig.fov_deg must be in (0, 360], got {self.fov_deg!r}")
+
+
+@dataclass(frozen=True)
+class EventTrigger:
+    """When an event fires: at a time, or when the vehicle is within a gap ahead of the ego.
+
+    Attributes:
+        at_s: simulation time [s].
+        ahead_of_ego_below_m: fires once the vehicle's centre is less than this far ahead of the
+            ego's centre along the road [m].
+    """
+
+    at_s: float | None = None
+    ahead_of_ego_below_m: float | None = None
+
+    def __post_init__(self) -> None:
+        if (self.at_s is None) == (self.ahead_of_ego_below_m is None):
+            raise ValueError("EventTrigger.at_s or ahead_of_ego_below_m: give exactly one")
+        if self.at_s is not None and not (math.isfinite(self.at_s) and self.at_s >= 0):
+            raise ValueError(f"EventTrigger.at_s must be >= 0, got {self.at_s!r}")
+        if self.ahead_of_ego_below_m is not None:
+            _positive("EventTrigger", "ahead_of_ego_below_m", self.ahead_of_ego_below_m)
+
+
+@dataclass(frozen=True)
+class Event:
+    """A scripted manoeuvre of a human-driven vehicle.
+
+    Attributes:
+        vehicle: SUMO vehicle id.
+        action: "lane_change" (continuous, through SUMO's sublane model) or "set_speed".
+        when: the trigger.
+        to_lane: target lane index (lane_change).
+        lateral_speed_mps: lateral speed of the lane change [m/s] (lane_change).
+        lateral_offset_m: end offset from the target lane's centre, positive left [m].
+        speed_mps: new desired speed (set_speed) [m/s].
+    """
+
+    vehicle: str
+    action: Literal["lane_change", "set_speed"]
+    when: EventTrigger
+    to_lane: int | None = None
+    lateral_speed_mps: float = 2.5
+    lateral_offset_m: float = 0.0
+    speed_mps: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.action == "lane_change":
+            if self.to_lane is None or self.to_lane < 0:
+                raise ValueError(f"Event.to_lane must be a lane index >= 0, got {self.to_lane!r}")
+            if not (0.1 <= self.lateral_speed_mps <= 10.0):
+                raise ValueError(
+                    f"Event.lateral_speed_mps must be in [0.1, 10], got {self.lateral_speed_mps!r}"
+                )
+        if self.action == "set_speed" and (
+            self.speed_mps is None or not (self.speed_mps >= 0 and math.isfinite(self.speed_mps))
+        ):
+            raise ValueError(f"Event.speed_mps must be >= 0, got {self.speed_mps!r}")
+
+
+@dataclass(frozen=True)
+class EgoConfig:
+    """The vehicle the planner drives.
+
+    Attributes:
+        id: SUMO vehicle id; control is taken when it departs.
+        planner: a name in ``controllers/`` (pf-cs, pf-sp, pf-oapp), a path to such a YAML
+            file, or ``module:Class`` for a user's planner.
+    """
+
+    id: str = "ego"
+    planner: str = "pf-oapp"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. Paths are absolute once loaded.
+
+    Attributes:
+        name: scenario name in outputs.
+        network: SUMO ``.net.xml``.
+        routes: SUMO route files.
+        additional: SUMO additional files (vehicle types, ...).
+        sumocfg: a ``.sumocfg`` instead of network/routes.
+        step_length_s: SUMO step length [s].
+        duration_s: simulated time [s].
+        seed: random seed of SUMO and of our own randomness.
+        ego: the controlled vehicle.
+        sensor: the ego's sensor.
+        events: scripted manoeuvres of human drivers.
+        lateral_resolution_m: SUMO sublane resolution [m] (continuous lane changes).
+        sumo_options: extra SUMO command-line options, e.g. ["--threads", "1"].
+    """
+
+    name: str = "scenario"
+    network: str | None = None
+    routes: tuple[str, ...] = ()
+    additional: tuple[str, ...] = ()
+    sumocfg: str | None = None
+    step_length_s: float = 0.05
+    duration_s: float = 30.0
+    seed: int = 42
+    ego: EgoConfig = field(default_factory=EgoConfig)
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    events: tuple[Event, ...] = ()
+    lateral_resolution_m: float = 0.25
+    sumo_options: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        _positive("Scenario", "step_length_s", self.step_length_s)
+        if self.step_length_s > 1.0:
+            raise ValueError(f"Scenario.step_length_s must be <= 1, got {self.step_length_s!r}")
+        _positive("Scenario", "duration_s", self.duration_s)
+        _positive("Scenario", "lateral_resolution_m", self.lateral_resolution_m)
+        if self.seed < 0:
+            raise ValueError(f"Scenario.seed must be >= 0, got {self.seed!r}")
+        if self.sumocfg is None and self.network is None:
+            raise ValueError("Scenario.network: give a network (with routes) or a sumocfg")
+        if self.sumocfg is not None and (self.network is not None or self.routes):
+            raise ValueError("Scenario.sumocfg: give either a sumocfg or network/routes, not both")
+        if self.sumocfg is not None and self.additional:
+            raise ValueError(
+                "Scenario.additional: not used with a sumocfg; list additional files in the "
+                "sumocfg itself"
+            )
+
+
+def load_scenario(path: Path) -> Scenario:
+    """Load and validate a scenario YAML; relative paths are resolved against its folder."""
+    path = Path(path)
+    data = load_yaml(path)
+    sc = build_dataclass(Scenario, data, str(path))
+    base = path.parent
+    src = str(path)
+    return replace(
+        sc,
+        network=resolve_file(base, sc.network, "network", src) if sc.network else None,
+        routes=tuple(resolve_file(base, r, f"routes[{i}]", src) for i, r in enumerate(sc.routes)),
+        additional=tuple(
+            resolve_file(base, r, f"additional[{i}]", src) for i, r in enumerate(sc.additional)
+        ),
+        sumocfg=resolve_file(base, sc.sumocfg, "sumocfg", src) if sc.sumocfg else None,
+    )
+
+
+def scenario_from_sumocfg(path: Path, ego_id: str, planner: str) -> Scenario:
+    """A scenario for a user's own ``.sumocfg``: take control of ``ego_id`` when it departs."""
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(f"{path}: file not found")
+    return Scenario(
+        name=path.stem,
+        sumocfg=str(path.resolve()),
+        ego=EgoConfig(id=ego_id, planner=planner),
+        duration_s=3600.0,
+    )

@@ -1,0 +1,435 @@
+"""The planner interface and the three potential-field planners (PF-CS, PF-SP, PF-OAPP).
+
+A planner receives a frozen :class:`PlannerInput` -- what the ego perceives at one instant, in
+the road frame (X along the road, Y positive to the left, metres; yaw relative to the road
+direction, radians counter-clockwise; positions are vehicle *centres*) -- and returns a
+:class:`PlannerOutput`: a local path over a horizon, a speed reference and diagnostics.
+
+The three planners of the paper are one class, :class:`PFPlanner`, with two switches, so the
+comparison is fair by construction (same field, same RSS, same path generation):
+
+========  ===================  ======================
+planner   speed reference      occlusion awareness
+========  ===================  ======================
+PF-CS     held constant        off
+PF-SP     Eqs. 9-10            off
+PF-OAPP   Eqs. 9-10            on (Eqs. 7-8 weights)
+========  ===================  ======================
+
+A user's own planner subclasses :class:`Planner` and implements :meth:`Planner.plan`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from oapp_sumo.core import oapp, potential, rss
+from oapp_sumo.core.perception import Label
+from oapp_sumo.core.potential import FieldParams, FieldState, Obstacles, RoadGeometry
+
+FloatArray = potential.FloatArray
+
+
+@dataclass(frozen=True)
+class EgoState:
+    """The ego in the road frame; reference point: centre of gravity (CoG).
+
+    Attributes:
+        x_m, y_m: CoG position along / across the road [m].
+        yaw_rad: heading relative to the road direction [rad, counter-clockwise].
+        speed_mps: longitudinal (body x) speed [m/s].
+        vy_mps: lateral (body y) speed [m/s].
+        yaw_rate_rps: yaw rate [rad/s].
+        length_m, width_m: body dimensions [m].
+    """
+
+    x_m: float
+    y_m: float
+    yaw_rad: float
+    speed_mps: float
+    vy_mps: float = 0.0
+    yaw_rate_rps: float = 0.0
+    length_m: float = 4.5
+    width_m: float = 1.8
+
+    @property
+    def road_vx_mps(self) -> float:
+        """Velocity component along the road [m/s]."""
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        return max(self.speed_mps * c - self.vy_mps * s, 0.0)
+
+    @property
+    def road_vy_mps(self) -> float:
+        """Velocity component across the road, positive to the left [m/s]."""
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        return self.speed_mps * s + self.vy_mps * c
+
+
+@dataclass(frozen=True)
+class PerceivedObstacles:
+    """Obstacles the ego perceives, in the road frame, as arrays of shape (N,).
+
+    Only obstacles the sensor sees (label VISIBLE or EMERGED) are passed to a planner: an
+    occluded vehicle is unknown to the ego.
+
+    Attributes:
+        ids: vehicle ids.
+        x_m, y_m: centre position [m].
+        vx_mps, vy_mps: velocity along / across the road [m/s].
+        length_m, width_m: dimensions [m].
+        labels: :class:`oapp_sumo.core.perception.Label` values (int8).
+    """
+
+    ids: tuple[str, ...]
+    x_m: FloatArray
+    y_m: FloatArray
+    vx_mps: FloatArray
+    vy_mps: FloatArray
+    length_m: FloatArray
+    width_m: FloatArray
+    labels: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = len(self.ids)
+        for name in ("x_m", "y_m", "vx_mps", "vy_mps", "length_m", "width_m", "labels"):
+            if np.shape(getattr(self, name)) != (n,):
+                raise ValueError(f"PerceivedObstacles.{name} must have shape ({n},)")
+
+    @staticmethod
+    def empty() -> PerceivedObstacles:
+        z = np.zeros(0)
+        return PerceivedObstacles((), z, z, z, z, z, z, np.zeros(0, np.int8))
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    @property
+    def emerged(self) -> np.ndarray:
+        """Mask of obstacles labelled as emerged from the blind area."""
+        return self.labels == Label.EMERGED
+
+
+@dataclass(frozen=True)
+class PlannerInput:
+    """A frozen snapshot of what the ego perceives at ``time_s`` [s]."""
+
+    time_s: float
+    ego: EgoState
+    obstacles: PerceivedObstacles
+    road: RoadGeometry
+
+
+@dataclass(frozen=True)
+class LocalPath:
+    """Waypoints in the road frame over the horizon, arrays of shape (M,).
+
+    ``t_s`` is the time of each waypoint from now [s], ``yaw_rad`` the path heading relative
+    to the road; waypoint 0 is the ego's CoG.
+    """
+
+    t_s: FloatArray
+    x_m: FloatArray
+    y_m: FloatArray
+    yaw_rad: FloatArray
+
+
+@dataclass(frozen=True)
+class PlannerDiagnostics:
+    """What the planner computed at the ego's position (field units for forces).
+
+    ``alpha1``/``alpha2`` are those of the most constraining emerged obstacle (largest alpha1,
+    smallest alpha2); 1.0 when no obstacle is labelled emerged. ``rss`` holds the per-obstacle
+    RSS state (gaps, safe distances, violation flags) in the order of the input obstacles.
+    """
+
+    fx: float
+    fy: float
+    alpha1: float
+    alpha2: float
+    local_minimum: bool
+    force_attractive_x: float = 0.0
+    force_edge_y: float = 0.0
+    force_divider_y: float = 0.0
+    force_obstacles_x: float = 0.0
+    force_obstacles_y: float = 0.0
+    accel_des_mps2: float = 0.0
+    rss: rss.RSSState | None = None
+    extra: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class PlannerOutput:
+    """A local path, a speed reference [m/s] (never negative) and diagnostics."""
+
+    path: LocalPath
+    speed_ref_mps: float
+    diagnostics: PlannerDiagnostics
+
+
+class Planner(ABC):
+    """Interface of every planner. Subclass it and implement :meth:`plan`.
+
+    ``name`` is used in outputs. A planner may keep state between calls; :meth:`reset` is called
+    before a run starts.
+    """
+
+    name: str = "planner"
+
+    def reset(self) -> None:  # noqa: B027 - optional hook with a no-op default
+        """Forget any state from a previous run."""
+
+    @abstractmethod
+    def plan(self, inp: PlannerInput) -> PlannerOutput:
+        """Plan from a frozen perception snapshot."""
+
+
+SpeedMode = Literal["constant", "field"]
+
+
+@dataclass(frozen=True)
+class PFPlannerConfig:
+    """Configuration of :class:`PFPlanner`.
+
+    Attributes:
+        name: planner name in outputs.
+        speed_mode: "constant" (PF-CS: hold ``cruise_speed_mps``) or "field" (Eqs. 9-10).
+        occlusion_aware: apply the Eqs. 7-8 weights to obstacles labelled emerged (PF-OAPP).
+        cruise_speed_mps: speed held by PF-CS; None takes the ego's speed at the first call.
+        horizon_s: length of the local path in time [s].
+        path_dt_s: time between waypoints [s].
+        field: potential-field gains.
+        rss: RSS parameters of the obstacle ellipses and the violation check.
+        speed: speed-reference parameters (Eqs. 9-10); its criterion force must equal the
+            field's attractive force lambda*D_p (the force at constant speed, no obstacles).
+        alpha2_rate_per_s: rate limit of alpha2 [1/s], the treatment of its jump at D_y = sigma_y.
+        rss_proper_response: if True (not in the paper), the speed reference also obeys RSS's
+            proper response: while a perceived obstacle ahead violates the safe distances
+            both longitudinally and laterally, the ego brakes with at least ``rss.brake_min_mps2``.
+        max_lateral_accel_mps2: if set, the local path starts at the ego's heading and turns
+            towards the field's heading with a curvature of at most a / v^2 [m/s^2], so the
+            path is one the car can drive; None (the paper's planners) follows the field's
+            heading at once, however abruptly it changes.
+    """
+
+    name: str = "pf-oapp"
+    speed_mode: SpeedMode = "field"
+    occlusion_aware: bool = True
+    cruise_speed_mps: float | None = None
+    horizon_s: float = 2.0
+    path_dt_s: float = 0.1
+    field: FieldParams = dataclasses.field(default_factory=FieldParams)
+    rss: rss.RSSParams = dataclasses.field(default_factory=rss.RSSParams)
+    speed: oapp.SpeedRefParams = dataclasses.field(
+        default_factory=lambda: oapp.SpeedRefParams(virtual_mass=0.25, criterion_force=8.7)
+    )
+    alpha2_rate_per_s: float = 2.0
+    max_lateral_accel_mps2: float | None = None
+    rss_proper_response: bool = False
+
+    def __post_init__(self) -> None:
+        if self.speed_mode not in ("constant", "field"):
+            raise ValueError(
+                f"PFPlannerConfig.speed_mode must be 'constant' or 'field', got {self.speed_mode!r}"
+            )
+        for name in ("horizon_s", "path_dt_s", "alpha2_rate_per_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"PFPlannerConfig.{name} must be > 0, got {v!r}")
+        if self.path_dt_s > self.horizon_s:
+            raise ValueError(
+                f"PFPlannerConfig.path_dt_s must not exceed horizon_s, got {self.path_dt_s!r}"
+            )
+        fc = self.field.attractive_force
+        if not math.isclose(self.speed.criterion_force, fc, rel_tol=1e-9, abs_tol=1e-12):
+            raise ValueError(
+                "PFPlannerConfig.speed.criterion_force must equal the attractive force "
+                f"attraction_gain*preview_distance_m = {fc!r}, got {self.speed.criterion_force!r}"
+            )
+        c = self.cruise_speed_mps
+        if c is not None and not (math.isfinite(c) and c >= 0):
+            raise ValueError(f"PFPlannerConfig.cruise_speed_mps must be >= 0, got {c!r}")
+        a = self.max_lateral_accel_mps2
+        if a is not None and not (math.isfinite(a) and a > 0):
+            raise ValueError(f"PFPlannerConfig.max_lateral_accel_mps2 must be > 0, got {a!r}")
+
+
+class PFPlanner(Planner):
+    """Potential-field planner; PF-CS, PF-SP and PF-OAPP are configurations of it."""
+
+    def __init__(self, config: PFPlannerConfig | None = None) -> None:
+        self.config = config or PFPlannerConfig()
+        self.name = self.config.name
+        self._alpha2 = oapp.Alpha2Filter(max_rate_per_s=self.config.alpha2_rate_per_s)
+        self._cruise_mps: float | None = self.config.cruise_speed_mps
+        self._last_time_s: float | None = None
+
+    def reset(self) -> None:
+        self._alpha2.reset()
+        self._cruise_mps = self.config.cruise_speed_mps
+        self._last_time_s = None
+
+    # -- pieces ---------------------------------------------------------------------------
+    def _obstacle_field(
+        self, inp: PlannerInput, dt_s: float
+    ) -> tuple[Obstacles, rss.RSSState | None, float, float]:
+        """Ellipses and weights of the perceived obstacles at the current instant."""
+        ego, ob, cfg = inp.ego, inp.obstacles, self.config
+        if not len(ob):
+            self._alpha2.update((), np.zeros(0), dt_s)
+            return Obstacles.empty(), None, 1.0, 1.0
+        state = rss.rss_state(
+            ego.x_m,
+            ego.road_vx_mps,
+            ego.y_m,
+            ego.road_vy_mps,
+            ob.x_m,
+            np.maximum(ob.vx_mps, 0.0),
+            ob.y_m,
+            ob.vy_mps,
+            ego_length_m=ego.length_m,
+            ego_width_m=ego.width_m,
+            ob_length_m=ob.length_m,
+            ob_width_m=ob.width_m,
+            params=cfg.rss,
+        )
+        a_x, a_y = potential.ellipse_semi_axes(
+            state.sigma_x_m,
+            state.sigma_y_m,
+            ego.length_m,
+            ego.width_m,
+            ob.length_m,
+            ob.width_m,
+            cfg.field,
+        )
+        w_x = np.ones(len(ob))
+        w_y = np.ones(len(ob))
+        alpha1 = alpha2 = 1.0
+        idx = np.flatnonzero(ob.emerged) if cfg.occlusion_aware else np.zeros(0, int)
+        if idx.size:
+            a1, a2_raw = oapp.alpha_weights(
+                state.gap_x_m[idx],
+                state.gap_y_m[idx],
+                state.sigma_x_m[idx],
+                state.sigma_y_m[idx],
+                cfg.field.sigma_min_m,
+            )
+            w_x[idx] = a1
+            w_y[idx] = self._alpha2.update([ob.ids[i] for i in idx], a2_raw, dt_s)
+            alpha1 = float(np.max(w_x[idx]))
+            alpha2 = float(np.min(w_y[idx]))
+        else:
+            self._alpha2.update((), np.zeros(0), dt_s)
+        obstacles = Obstacles(ob.x_m, ob.y_m, np.asarray(a_x), np.asarray(a_y), w_x, w_y)
+        return obstacles, state, alpha1, alpha2
+
+    def _speed_ref(
+        self, fx: float, inp: PlannerInput, state: rss.RSSState | None
+    ) -> tuple[float, float]:
+        cfg = self.config
+        if cfg.speed_mode == "constant":
+            if self._cruise_mps is None:
+                self._cruise_mps = inp.ego.speed_mps
+            return self._cruise_mps, 0.0
+        ref = oapp.speed_command(fx, inp.ego.speed_mps, inp.road.curvature_1pm, cfg.speed)
+        v_ref, a_des = float(ref.v_ref_mps), float(ref.a_des_mps2)
+        if cfg.rss_proper_response and state is not None:
+            ahead = np.asarray(inp.obstacles.x_m) > inp.ego.x_m
+            if np.any(ahead & np.asarray(state.violation, dtype=bool)):
+                a_des = min(a_des, -cfg.rss.brake_min_mps2)
+                v_ref = min(v_ref, max(0.0, inp.ego.speed_mps + a_des * cfg.speed.sample_time_s))
+        return v_ref, a_des
+
+    def _path(
+        self, inp: PlannerInput, obstacles: Obstacles, speed_mps: float, first_heading: float
+    ) -> LocalPath:
+        """Follow the field from the ego with obstacles predicted at constant velocity."""
+        cfg = self.config
+        n = round(cfg.horizon_s / cfg.path_dt_s) + 1
+        t = np.arange(n) * cfg.path_dt_s
+        xs = np.empty(n)
+        ys = np.empty(n)
+        yaws = np.empty(n)
+        ob = inp.obstacles
+        step_m = max(speed_mps, 0.0) * cfg.path_dt_s
+        a_lat = cfg.max_lateral_accel_mps2
+        if a_lat is None:
+            x, y, heading = inp.ego.x_m, inp.ego.y_m, first_heading
+            turn_max = math.inf
+        else:  # curvature a / v^2 (v floored at 5 m/s): a path the car can follow
+            x, y, heading = inp.ego.x_m, inp.ego.y_m, inp.ego.yaw_rad
+            turn_max = a_lat / max(speed_mps, 5.0) ** 2 * step_m
+            heading += max(-turn_max, min(turn_max, first_heading - heading))
+        for k in range(n):
+            if k:
+                x += step_m * math.cos(heading)
+                y += step_m * math.sin(heading)
+                tk = t[k]
+                moved = Obstacles(
+                    obstacles.x_m + ob.vx_mps * tk,
+                    obstacles.y_m + ob.vy_mps * tk,
+                    obstacles.a_x_m,
+                    obstacles.a_y_m,
+                    obstacles.weight_x,
+                    obstacles.weight_y,
+                )
+                target = potential.net_force(
+                    x, y, inp.road, inp.ego.width_m, moved, cfg.field
+                ).heading_rad
+                heading += max(-turn_max, min(turn_max, target - heading))
+            xs[k], ys[k], yaws[k] = x, y, heading
+        return LocalPath(t, xs, ys, yaws)
+
+    # -- interface ------------------------------------------------------------------------
+    def plan(self, inp: PlannerInput) -> PlannerOutput:
+        """Field at the ego (Eqs. 5-8), speed reference (Eqs. 9-10) and the local path."""
+        dt_s = 0.0 if self._last_time_s is None else max(inp.time_s - self._last_time_s, 0.0)
+        self._last_time_s = inp.time_s
+        obstacles, state, alpha1, alpha2 = self._obstacle_field(inp, dt_s)
+        cfg = self.config
+        f = potential.net_force(
+            inp.ego.x_m, inp.ego.y_m, inp.road, inp.ego.width_m, obstacles, cfg.field
+        )
+        speed_ref, accel_des = self._speed_ref(f.fx, inp, state)
+        path = self._path(inp, obstacles, speed_ref, f.heading_rad)
+        diag = PlannerDiagnostics(
+            fx=f.fx,
+            fy=f.fy,
+            alpha1=alpha1,
+            alpha2=alpha2,
+            local_minimum=f.state is FieldState.LOCAL_MINIMUM,
+            force_attractive_x=f.attractive_x,
+            force_edge_y=f.edge_y,
+            force_divider_y=f.divider_y,
+            force_obstacles_x=float(np.sum(f.obstacle_x)),
+            force_obstacles_y=float(np.sum(f.obstacle_y)),
+            accel_des_mps2=accel_des,
+            rss=state,
+        )
+        return PlannerOutput(path, speed_ref, diag)
+
+
+def pf_cs(**overrides: Any) -> PFPlanner:
+    """PF-CS: potential-field path, constant speed."""
+    return PFPlanner(
+        PFPlannerConfig(name="pf-cs", speed_mode="constant", occlusion_aware=False, **overrides)
+    )
+
+
+def pf_sp(**overrides: Any) -> PFPlanner:
+    """PF-SP: potential-field path and speed reference, no occlusion awareness."""
+    return PFPlanner(
+        PFPlannerConfig(name="pf-sp", speed_mode="field", occlusion_aware=False, **overrides)
+    )
+
+
+def pf_oapp(**overrides: Any) -> PFPlanner:
+    """PF-OAPP: PF-SP plus the Eqs. 7-8 reweighting of obstacles emerged from the blind area."""
+    return PFPlanner(
+        PFPlannerConfig(name="pf-oapp", speed_mode="field", occlusion_aware=True, **overrides)
+    )

@@ -1,0 +1,143 @@
+"""Recording of the encounter for top-down views: ``encounter.npz`` next to a run's outputs.
+
+The file is read back by :func:`oapp_sumo.config.run_folder.load_encounter`.
+
+:class:`EncounterRecorder` is a :class:`~oapp_sumo.sim.runner.RunCallback`; constructed with no
+arguments, it can be passed as a factory: ``RunJob(callbacks=(EncounterRecorder,))``. Per
+step it buffers raw arrays only (a few list appends): the ego box, the sensor point, the local
+path and every vehicle around the ego with its box and perception label. The blind area is
+computed when drawing (:mod:`oapp_sumo.core.blind_area`), not in the loop.
+
+Frames: everything is in the world frame (SUMO's x/y in metres, headings in radians
+counter-clockwise from +x). Boxes are rows ``[x_center_m, y_center_m, length_m, width_m,
+heading_rad]``. The lane markings are sampled polylines of the road frame's lines
+``d = const`` (see :class:`~oapp_sumo.core.frames.Centerline`).
+
+File layout (all arrays; ``T`` steps, ``K`` vehicle rows in total, ``M`` path points):
+
+=====================  ===========  ======================================================
+key                    shape        meaning
+=====================  ===========  ======================================================
+``time_s``             (T,)         step time [s]
+``ego_box``            (T, 5)       the ego's box
+``sensor_xy``          (T, 2)       sensor point [m]
+``path_xy``            (T, M, 2)    the ego's local path [m]
+``veh_start``          (T + 1,)     rows ``veh_start[t]:veh_start[t+1]`` belong to step t
+``veh_id``             (K,)         index into ``ids``
+``veh_box``            (K, 5)       box of each vehicle row
+``veh_label``          (K,)         :class:`~oapp_sumo.core.perception.Label` value (int8)
+``ids``                (V,)         vehicle ids (str)
+``marking_xy``         (L, S, 2)    lane markings (edges and dividers), right to left [m]
+``marking_d_m``        (L,)         their lateral offsets in the road frame [m]
+``lane_center_d_m``    (N,)         lane centres in the road frame [m]
+``centerline_xy``      (P, 2)       the road frame's reference line (lane 0's centre) [m]
+``sensor_range_m``     ()           sensor range [m]
+=====================  ===========  ======================================================
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from oapp_sumo.config.run_folder import ENCOUNTER_FILE
+from oapp_sumo.sim.runner import RunCallback, StepRecord
+
+if TYPE_CHECKING:
+    from oapp_sumo.sim.runner import Run
+
+__all__ = ["EncounterRecorder"]
+
+MARKING_SPACING_M = 5.0
+"""Spacing [m] of the samples of a lane marking polyline."""
+
+
+class EncounterRecorder(RunCallback):
+    """Buffers what an animated top-down view needs and writes ``encounter.npz`` at the end.
+
+    :meth:`result` returns the path of the file written (a str, picklable), or None.
+    """
+
+    def __init__(self, file_name: str = ENCOUNTER_FILE) -> None:
+        self.file_name = file_name
+        self._out_dir: Path | None = None
+        self._written: Path | None = None
+        self._time_s: list[float] = []
+        self._ego_box: list[np.ndarray] = []
+        self._sensor_xy: list[np.ndarray] = []
+        self._path_xy: list[np.ndarray] = []
+        self._veh_count: list[int] = []
+        self._veh_ids: list[tuple[str, ...]] = []
+        self._veh_box: list[np.ndarray] = []
+        self._veh_label: list[np.ndarray] = []
+        self._static: dict[str, np.ndarray] = {}
+
+    def on_start(self, run: Run) -> None:
+        """Keep the output folder and sample the lane markings of the road frame."""
+        self._out_dir = Path(run.out_dir)
+        self._static = {"sensor_range_m": np.float64(run.scenario.sensor.range_m)}
+        line, road = run.centerline, run.road
+        if line is None or road is None:
+            return
+        marks_d = np.asarray(road.marking_y_m(include_edges=True), float)
+        n = max(2, int(np.ceil(line.length_m / MARKING_SPACING_M)) + 1)
+        s = np.linspace(0.0, line.length_m, n)
+        x, y, _ = line.to_world(s[None, :], marks_d[:, None])
+        self._static.update(
+            marking_xy=np.stack([x, y], axis=-1),
+            marking_d_m=marks_d,
+            lane_center_d_m=np.asarray(road.lane_centers_y_m, float),
+            centerline_xy=np.asarray(line.points_xy, float),
+        )
+
+    def on_step(self, record: StepRecord) -> None:
+        """Buffer one step (references to arrays the loop does not reuse; no copies)."""
+        self._time_s.append(record.time_s)
+        self._ego_box.append(record.ego_box)
+        self._sensor_xy.append(record.sensor_xy)
+        self._path_xy.append(record.path_xy)
+        around = record.around
+        self._veh_count.append(len(around))
+        if len(around):
+            self._veh_ids.append(around.ids)
+            self._veh_box.append(around.boxes())
+            self._veh_label.append(record.perception.labels)
+
+    def on_end(self, summary: dict[str, Any]) -> None:
+        """Write ``encounter.npz`` into the run's folder (nothing if the ego never started)."""
+        if self._out_dir is None or not self._time_s:
+            return
+        ids: dict[str, int] = {}
+        veh_id = [ids.setdefault(v, len(ids)) for step in self._veh_ids for v in step]
+        starts = np.zeros(len(self._veh_count) + 1, np.int64)
+        np.cumsum(self._veh_count, out=starts[1:])
+        paths = self._path_xy
+        m = max(p.shape[0] for p in paths)
+        path_xy = np.full((len(paths), m, 2), np.nan)
+        for k, p in enumerate(paths):
+            path_xy[k, : p.shape[0]] = p
+        path = self._out_dir / self.file_name
+        np.savez_compressed(
+            path,
+            time_s=np.asarray(self._time_s, float),
+            ego_box=np.asarray(self._ego_box, float).reshape(-1, 5),
+            sensor_xy=np.asarray(self._sensor_xy, float).reshape(-1, 2),
+            path_xy=path_xy,
+            veh_start=starts,
+            veh_id=np.asarray(veh_id, np.int32),
+            veh_box=np.concatenate(self._veh_box) if self._veh_box else np.zeros((0, 5)),
+            veh_label=(
+                np.concatenate(self._veh_label).astype(np.int8)
+                if self._veh_label
+                else np.zeros(0, np.int8)
+            ),
+            ids=np.asarray(list(ids), dtype=str),
+            **self._static,
+        )
+        self._written = path
+
+    def result(self) -> str | None:
+        """Path of the file written, for :func:`~oapp_sumo.sim.runner.run_isolated`."""
+        return None if self._written is None else str(self._written)

@@ -1,0 +1,334 @@
+"""The thin SUMO adapter: the only module that imports libsumo.
+
+It starts headless SUMO in-process, reads the vehicles around the ego through one context
+subscription, converts SUMO's frame to ours (front-bumper position and navigation degrees
+to centre position and radians counter-clockwise from +x, via :mod:`oapp_sumo.core.frames`),
+places the ego with ``moveToXY`` and carries out scripted lane changes. libsumo allows one
+simulation per process; :class:`SumoAdapter` refuses to start a second one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntFlag
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from oapp_sumo.core import frames
+
+if TYPE_CHECKING:
+    from types import ModuleType
+
+FloatArray = np.ndarray
+
+
+class SpeedMode(IntFlag):
+    """Bits of ``vehicle.setSpeedMode``; 0 switches every SUMO check off."""
+
+    SAFE_SPEED = 1
+    MAX_ACCEL = 2
+    MAX_DECEL = 4
+    RIGHT_OF_WAY = 8
+    RED_LIGHT = 16
+
+
+@dataclass(frozen=True)
+class VehicleBatch:
+    """Vehicles at one instant in our frame, arrays of shape (N,).
+
+    Attributes:
+        ids: vehicle ids.
+        x_m, y_m: box centre, world frame [m].
+        yaw_rad: heading, counter-clockwise from +x [rad].
+        speed_mps: speed along the heading [m/s].
+        lat_speed_mps: SUMO's lateral speed (sublane model), positive to the left [m/s].
+        length_m, width_m: dimensions [m].
+    """
+
+    ids: tuple[str, ...]
+    x_m: FloatArray
+    y_m: FloatArray
+    yaw_rad: FloatArray
+    speed_mps: FloatArray
+    lat_speed_mps: FloatArray
+    length_m: FloatArray
+    width_m: FloatArray
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def boxes(self) -> FloatArray:
+        """(N, 5) ``[x_center_m, y_center_m, length_m, width_m, heading_rad]``."""
+        return np.stack([self.x_m, self.y_m, self.length_m, self.width_m, self.yaw_rad], -1)
+
+    def velocity_xy(self) -> tuple[FloatArray, FloatArray]:
+        """World-frame velocity [m/s] from speed, lateral speed and heading."""
+        c, s = np.cos(self.yaw_rad), np.sin(self.yaw_rad)
+        return self.speed_mps * c - self.lat_speed_mps * s, self.speed_mps * s + (
+            self.lat_speed_mps * c
+        )
+
+
+@dataclass(frozen=True)
+class Collision:
+    """A collision SUMO reported (one per pair and step while they overlap)."""
+
+    collider: str
+    victim: str
+    kind: str
+
+
+_active: SumoAdapter | None = None
+
+
+class SumoAdapter:
+    """One headless libsumo simulation; use as a context manager."""
+
+    def __init__(self) -> None:
+        import libsumo  # imported here so that nothing loads SUMO at import time
+
+        self._sumo: ModuleType = libsumo
+        self._tc: Any = libsumo.constants
+        self._vars = [
+            self._tc.VAR_POSITION,
+            self._tc.VAR_ANGLE,
+            self._tc.VAR_SPEED,
+            self._tc.VAR_SPEED_LAT,
+            self._tc.VAR_LENGTH,
+            self._tc.VAR_WIDTH,
+        ]
+        self._running = False
+        self._static: dict[str, tuple[float, float]] = {}
+
+    # -- lifecycle ----------------------------------------------------------------------
+    def start(self, args: list[str]) -> None:
+        """Start ``sumo`` (never sumo-gui) with command-line ``args`` (without the binary)."""
+        global _active
+        if _active is not None and _active is not self:
+            raise RuntimeError("libsumo runs one simulation per process; close the other first")
+        self._sumo.start(["sumo", *args])
+        self._running = True
+        _active = self
+
+    def close(self) -> None:
+        global _active
+        if self._running:
+            self._sumo.close()
+            self._running = False
+        if _active is self:
+            _active = None
+
+    def __enter__(self) -> SumoAdapter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def version(self) -> str:
+        return str(self._sumo.getVersion()[1])
+
+    # -- simulation ---------------------------------------------------------------------
+    def step(self) -> float:
+        """Advance one step; returns SUMO's time after it [s]."""
+        self._sumo.simulationStep()
+        return float(self._sumo.simulation.getTime())
+
+    def time_s(self) -> float:
+        return float(self._sumo.simulation.getTime())
+
+    def min_expected(self) -> int:
+        return int(self._sumo.simulation.getMinExpectedNumber())
+
+    def vehicle_ids(self) -> tuple[str, ...]:
+        return tuple(self._sumo.vehicle.getIDList())
+
+    def has_vehicle(self, vid: str) -> bool:
+        return vid in self._sumo.vehicle.getIDList()
+
+    def arrived(self) -> tuple[str, ...]:
+        return tuple(self._sumo.simulation.getArrivedIDList())
+
+    def collisions(self) -> list[Collision]:
+        return [
+            Collision(str(c.collider), str(c.victim), str(c.type))
+            for c in self._sumo.simulation.getCollisions()
+        ]
+
+    # -- network ------------------------------------------------------------------------
+    def route_lane0_shape(self, vid: str) -> FloatArray:
+        """Centre line of lane 0 along the vehicle's route, (M, 2) [m].
+
+        Long segments get extra points 1 m from their ends, so that the normal blending of
+        :class:`oapp_sumo.core.frames.Centerline` at a bend is confined to 1 m of each straight.
+        """
+        pts: list[tuple[float, float]] = []
+        for edge in self._sumo.vehicle.getRoute(vid):
+            for p in self._sumo.lane.getShape(f"{edge}_0"):
+                q = (float(p[0]), float(p[1]))
+                if pts and math.dist(pts[-1], q) <= 1e-3:
+                    continue
+                if pts and math.dist(pts[-1], q) > 2.0:
+                    (x0, y0), length = pts[-1], math.dist(pts[-1], q)
+                    ux, uy = (q[0] - x0) / length, (q[1] - y0) / length
+                    pts.append((x0 + ux, y0 + uy))
+                    pts.append((q[0] - ux, q[1] - uy))
+                pts.append(q)
+        return np.asarray(pts, dtype=float)
+
+    def lane_layout(self, vid: str) -> tuple[int, float]:
+        """(number of lanes, width of lane 0 [m]) of the first edge of the vehicle's route."""
+        edge = self._sumo.vehicle.getRoute(vid)[0]
+        return int(self._sumo.edge.getLaneNumber(edge)), float(
+            self._sumo.lane.getWidth(f"{edge}_0")
+        )
+
+    def speed_limit_mps(self, vid: str) -> float:
+        edge = self._sumo.vehicle.getRoute(vid)[0]
+        return float(self._sumo.lane.getMaxSpeed(f"{edge}_0"))
+
+    # -- reading ------------------------------------------------------------------------
+    def subscribe_around(self, ego: str, range_m: float) -> None:
+        """One context subscription around the ego: the only per-step read of other cars."""
+        self._sumo.vehicle.subscribeContext(
+            ego, self._tc.CMD_GET_VEHICLE_VARIABLE, float(range_m), self._vars
+        )
+
+    def read_around(self, ego: str) -> VehicleBatch:
+        """Vehicles in the subscription range (ego excluded), converted to our frame."""
+        res = self._sumo.vehicle.getContextSubscriptionResults(ego)
+        ids = tuple(v for v in res if v != ego)
+        n = len(ids)
+        tc = self._tc
+        raw = np.empty((n, 7))
+        for i, vid in enumerate(ids):
+            r = res[vid]
+            pos = r[tc.VAR_POSITION]
+            raw[i] = (
+                pos[0],
+                pos[1],
+                r[tc.VAR_ANGLE],
+                r[tc.VAR_SPEED],
+                r[tc.VAR_SPEED_LAT],
+                r[tc.VAR_LENGTH],
+                r[tc.VAR_WIDTH],
+            )
+        yaw = frames.sumo_angle_deg_to_yaw_rad(raw[:, 2])
+        cx, cy = frames.front_bumper_to_centre(raw[:, 0], raw[:, 1], yaw, raw[:, 5])
+        return VehicleBatch(
+            ids=ids,
+            x_m=np.asarray(cx, float),
+            y_m=np.asarray(cy, float),
+            yaw_rad=np.asarray(yaw, float),
+            speed_mps=raw[:, 3].copy(),
+            lat_speed_mps=raw[:, 4].copy(),
+            length_m=raw[:, 5].copy(),
+            width_m=raw[:, 6].copy(),
+        )
+
+    def ego_pose(self, ego: str) -> tuple[float, float, float, float]:
+        """SUMO's view of the ego: front-bumper x, y [m], yaw [rad], speed [m/s]."""
+        v = self._sumo.vehicle
+        x, y = v.getPosition(ego)
+        return (
+            float(x),
+            float(y),
+            float(frames.sumo_angle_deg_to_yaw_rad(v.getAngle(ego))),
+            float(v.getSpeed(ego)),
+        )
+
+    def lane_view(self, vid: str) -> tuple[str, int, float]:
+        """(lane id, lane index, lateral offset from the lane centre [m]) as SUMO sees it."""
+        v = self._sumo.vehicle
+        return str(v.getLaneID(vid)), int(v.getLaneIndex(vid)), float(v.getLateralLanePosition(vid))
+
+    def min_ttc_s(self, ego: str) -> float | None:
+        """Minimum time-to-collision of the ego's SSM device so far, None if no conflict."""
+        try:
+            text = self._sumo.vehicle.getParameter(ego, "device.ssm.minTTC")
+        except self._sumo.TraCIException:
+            return None
+        try:
+            value = float(text)
+        except (TypeError, ValueError):
+            return None
+        return value if math.isfinite(value) and value >= 0 else None
+
+    # -- writing ------------------------------------------------------------------------
+    def take_control(self, ego: str) -> None:
+        """Switch SUMO's own speed and lane-change control of the ego off."""
+        self._sumo.vehicle.setSpeedMode(ego, int(SpeedMode(0)))
+        self._sumo.vehicle.setLaneChangeMode(ego, 0)
+
+    def place_ego(
+        self,
+        ego: str,
+        x_cog_m: float,
+        y_cog_m: float,
+        yaw_rad: float,
+        speed_mps: float,
+        dist_cog_to_front_bumper_m: float,
+    ) -> None:
+        """Put the ego at its CoG pose with moveToXY (keepRoute 2) and tell SUMO its speed."""
+        if not (math.isfinite(speed_mps) and speed_mps >= 0):
+            raise ValueError(f"ego speed must be finite and >= 0, got {speed_mps!r}")
+        x_fb, y_fb = frames.cog_to_front_bumper(
+            x_cog_m, y_cog_m, yaw_rad, dist_cog_to_front_bumper_m
+        )
+        angle = float(frames.yaw_rad_to_sumo_angle_deg(yaw_rad))
+        self._sumo.vehicle.moveToXY(ego, "", -1, float(x_fb), float(y_fb), angle, 2)
+        self._sumo.vehicle.setPreviousSpeed(ego, float(speed_mps))
+
+    def replace_vehicle(self, old: str, new: str, route_id: str, type_id: str) -> None:
+        """Put a new vehicle exactly where ``old`` is (lane, position, speed) and remove ``old``.
+
+        ``new`` (type ``type_id``, on route ``route_id``, which must contain ``old``'s edge) is
+        added and moved into place with ``moveTo``, which inserts it without SUMO's insertion
+        checks; it is in the simulation from the next step on. A place another vehicle held in
+        the traffic has normal gaps, which an insertion of our own could not guarantee.
+        """
+        v = self._sumo.vehicle
+        lane_id = v.getLaneID(old)
+        pos = float(v.getLanePosition(old))
+        speed = min(float(v.getSpeed(old)), float(self._sumo.lane.getMaxSpeed(lane_id)))
+        v.remove(old)
+        v.add(new, route_id, typeID=type_id, depart="now", departSpeed=repr(speed))
+        v.moveTo(new, lane_id, pos)
+
+    def set_desired_speed(self, vid: str, speed_mps: float) -> None:
+        """Make ``speed_mps`` the vehicle's desired speed (up or down) on its current lane.
+
+        SUMO's desired speed is speedFactor x lane limit, capped by the vehicle's maxSpeed, so
+        both are set; SUMO's car-following model still keeps it safe.
+        """
+        v = self._sumo.vehicle
+        limit = float(self._sumo.lane.getMaxSpeed(v.getLaneID(vid)))
+        v.setMaxSpeed(vid, float(speed_mps))
+        if limit > 0:
+            v.setSpeedFactor(vid, float(speed_mps) / limit)
+
+    def start_lane_change(
+        self, vid: str, to_lane: int, lateral_speed_mps: float, lateral_offset_m: float = 0.0
+    ) -> None:
+        """A continuous lane change through the sublane model at ``lateral_speed_mps`` [m/s].
+
+        SUMO's own lane-change decisions are switched off for the vehicle, its lateral speed
+        limit raised, and ``changeSublane`` asked for the lateral move to the target lane's
+        centre (plus ``lateral_offset_m``, positive left).
+        """
+        v = self._sumo.vehicle
+        lane = v.getLaneIndex(vid)
+        n = self._sumo.edge.getLaneNumber(v.getRoadID(vid))
+        if not 0 <= to_lane < n:
+            raise ValueError(
+                f"lane change of {vid!r}: value to_lane {to_lane} is not allowed; expected "
+                f"0..{n - 1} (the lanes of edge {v.getRoadID(vid)!r})"
+            )
+        width = self._sumo.lane.getWidth(v.getLaneID(vid))
+        dy = (to_lane - lane) * width - v.getLateralLanePosition(vid) + lateral_offset_m
+        v.setLaneChangeMode(vid, 0)
+        v.setMaxSpeedLat(vid, float(lateral_speed_mps))
+        v.setParameter(vid, "laneChangeModel.lcAccelLat", "20")
+        v.changeSublane(vid, float(dy))

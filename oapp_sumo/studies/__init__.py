@@ -1,0 +1,1 @@
+"""Experiments built on the simulation: the paper reproduction and traffic-density studies."""

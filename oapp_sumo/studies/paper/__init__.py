@@ -1,0 +1,1 @@
+"""The paper's scenario: PF-CS, PF-SP and PF-OAPP, the claims, the report and the variant sweep."""

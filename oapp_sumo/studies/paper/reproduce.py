@@ -1,0 +1,478 @@
+"""``oapp-sumo reproduce``: the paper's occlusion scenario with PF-CS, PF-SP and PF-OAPP.
+
+Runs the three planners (one process per run: libsumo allows one simulation per process),
+draws the paper's figures (:mod:`oapp_sumo.viz.figures`) and writes ``report.md``: the paper's
+numbers next to ours, and a PASS/FAIL verdict per claim. With ``sweep=True`` the scenario is
+rerun over the 27 variants of :func:`oapp_sumo.studies.paper.variants.sweep_variants` and the
+report gives,
+per planner, the share of variants in which each claim holds. Every number of the report is
+read back from the runs' own ``summary.json`` and ``trace.csv``, which stay in the folder.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import multiprocessing
+import os
+import traceback
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from oapp_sumo.config.resources import SCENARIOS_DIR
+from oapp_sumo.config.run_folder import RunFolder, is_run_folder, read_run_folder
+from oapp_sumo.config.scenario import Scenario, load_scenario
+from oapp_sumo.studies.paper.variants import Variant, apply_variant, sweep_variants
+
+PAPER_SCENARIO = SCENARIOS_DIR / "paper-occlusion.yaml"
+PLANNERS = ("pf-cs", "pf-sp", "pf-oapp")
+LANE_WIDTH_M = 3.5
+
+#: The numbers the paper reports (Sec. IV), per planner; None where it reports none.
+PAPER: dict[str, dict[str, Any]] = {
+    "max_lateral_deviation_m": {"pf-cs": 11.46, "pf-sp": 11.07, "pf-oapp": "none"},
+    "min_speed_mps": {"pf-cs": None, "pf-sp": 27.12, "pf-oapp": 23.45},
+    "emergence_time_s": {"pf-cs": 13.96, "pf-sp": 13.96, "pf-oapp": 13.96},
+    "max_abs_sideslip_deg": {"pf-cs": 7.99, "pf-sp": 2.98, "pf-oapp": "about 0"},
+    "max_abs_yaw_deg": {"pf-cs": "over 9", "pf-sp": 5.23, "pf-oapp": "under 0.5"},
+    "steer_range_deg": {"pf-cs": "hits ±10", "pf-sp": "min -4.51", "pf-oapp": "-1.00 to 0.25"},
+    "fx_after_emergence": {"pf-cs": "8.70 → 8.65", "pf-sp": "8.70 → 8.65", "pf-oapp": "→ 8.14"},
+    "fy_range": {"pf-cs": "max 1.08", "pf-sp": "max 0.59", "pf-oapp": "-0.02 to 0.05"},
+    "alpha1_at_emergence": {"pf-cs": None, "pf-sp": None, "pf-oapp": 1.33},
+    "alpha2_at_emergence": {"pf-cs": None, "pf-sp": None, "pf-oapp": "about 0.4"},
+    "local_minimum": {"pf-cs": "yes (trapped)", "pf-sp": None, "pf-oapp": None},
+}
+
+
+# --- claims --------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Claim:
+    """A qualitative claim of the paper that our reproduction must show."""
+
+    key: str
+    text: str
+    planners: tuple[str, ...]
+    check: Callable[[Mapping[str, RunFolder]], tuple[bool, str]]
+
+
+def _dev(r: RunFolder) -> float:
+    return float(r.summary["max_lateral_deviation_m"])
+
+
+def _claim_swerve(planner: str) -> Callable[[Mapping[str, RunFolder]], tuple[bool, str]]:
+    def check(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
+        d = _dev(runs[planner])
+        return d >= LANE_WIDTH_M, f"max lateral deviation {d:.2f} m (needs ≥ {LANE_WIDTH_M})"
+
+    return check
+
+
+def _oapp_in_lane(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
+    d = _dev(runs["pf-oapp"])
+    return d <= 0.5, f"max lateral deviation {d:.2f} m (needs ≤ 0.5)"
+
+
+def _oapp_smooth(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
+    s = runs["pf-oapp"].summary
+    yaw, beta, steer = s["max_abs_yaw_deg"], s["max_abs_sideslip_deg"], s["max_abs_steer_deg"]
+    ok = yaw <= 0.5 and beta <= 0.2 and steer <= 1.0
+    return (
+        ok,
+        f"max abs yaw {yaw:.2f}° (≤ 0.5), sideslip {beta:.2f}° (≤ 0.2), "
+        f"steering {steer:.2f}° (≤ 1)",
+    )
+
+
+def _cs_saturates(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
+    s = runs["pf-cs"].summary
+    steer = float(s["max_abs_steer_deg"])
+    ok = float(s["steer_saturated_s"]) > 0.0  # time at the controller's hard limit
+    return ok, f"max abs steering {steer:.2f}°, {s['steer_saturated_s']:.2f} s at the limit"
+
+
+def _oapp_slower(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
+    a, b = runs["pf-oapp"].summary["min_speed_mps"], runs["pf-sp"].summary["min_speed_mps"]
+    return a < b, f"min speed PF-OAPP {a:.2f} m/s vs PF-SP {b:.2f} m/s"
+
+
+def _oapp_no_collision(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
+    n = int(runs["pf-oapp"].summary["collisions"])
+    return n == 0, f"{n} collision(s)"
+
+
+def _alphas(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
+    r = runs["pf-oapp"]
+    t = r.emergence_s
+    if t is None:
+        return False, "no emergence from the blind area"
+    a1, a2 = r.at("alpha1", t), r.at("alpha2", t)
+    return (
+        a1 > 1.0 and a2 < 0.5,
+        f"at t = {t:.2f} s: alpha1 {a1:.3f} (> 1), alpha2 {a2:.3f} (< 0.5)",
+    )
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "cs_swerves", "PF-CS swerves by at least one lane width", ("pf-cs",), _claim_swerve("pf-cs")
+    ),
+    Claim(
+        "sp_swerves", "PF-SP swerves by at least one lane width", ("pf-sp",), _claim_swerve("pf-sp")
+    ),
+    Claim("oapp_in_lane", "PF-OAPP stays in its lane (≤ 0.5 m)", ("pf-oapp",), _oapp_in_lane),
+    Claim(
+        "oapp_smooth",
+        "PF-OAPP is smooth: abs yaw ≤ 0.5°, sideslip ≤ 0.2°, steering ≤ 1°",
+        ("pf-oapp",),
+        _oapp_smooth,
+    ),
+    Claim("cs_saturates", "PF-CS reaches the ±10° steering limit", ("pf-cs",), _cs_saturates),
+    Claim("oapp_slower", "PF-OAPP slows down more than PF-SP", ("pf-oapp", "pf-sp"), _oapp_slower),
+    Claim("oapp_no_collision", "PF-OAPP collides with nothing", ("pf-oapp",), _oapp_no_collision),
+    Claim("alphas", "At emergence alpha1 > 1 and alpha2 < 0.5", ("pf-oapp",), _alphas),
+)
+
+
+def check_claims(runs: Mapping[str, RunFolder]) -> dict[str, tuple[bool, str]]:
+    """Verdict and evidence of every claim on one set of three runs."""
+    out = {}
+    for c in CLAIMS:
+        try:
+            out[c.key] = c.check(runs)
+        except (KeyError, TypeError, ValueError) as exc:  # a run missing or failed
+            out[c.key] = (False, f"not evaluable: {exc}")
+    return out
+
+
+# --- running -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Task:
+    scenario: Scenario
+    planner: str
+    out_dir: Path
+    record_encounter: bool
+
+
+def _run_task(task: _Task) -> dict[str, Any]:
+    from oapp_sumo.sim.runner import RunJob, run_job
+
+    callbacks: tuple[Any, ...] = ()
+    if task.record_encounter:
+        from oapp_sumo.sim.recording import EncounterRecorder
+
+        callbacks = (EncounterRecorder,)
+    summary, _ = run_job(RunJob(task.scenario, task.planner, task.out_dir, callbacks=callbacks))
+    return summary
+
+
+def run_tasks(
+    tasks: Sequence[_Task], workers: int, progress: bool, desc: str
+) -> dict[Path, str | None]:
+    """Run tasks, one fresh process each; returns folder -> error text (None: success).
+
+    A failed run is recorded (``error.txt`` in its folder) and the others go on.
+    """
+    errors: dict[Path, str | None] = {}
+    ctx = multiprocessing.get_context("spawn")
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(tasks), unit="run", desc=desc, leave=False)
+    with ProcessPoolExecutor(
+        max_workers=max(1, workers), mp_context=ctx, max_tasks_per_child=1
+    ) as pool:
+        futures = {pool.submit(_run_task, t): t for t in tasks}
+        for fut in as_completed(futures):
+            t = futures[fut]
+            try:
+                fut.result()
+                errors[t.out_dir] = None
+            except Exception as exc:  # recorded, the study goes on
+                text = "".join(traceback.format_exception_only(type(exc), exc)).strip()
+                t.out_dir.mkdir(parents=True, exist_ok=True)
+                (t.out_dir / "error.txt").write_text(text + "\n", encoding="utf-8")
+                errors[t.out_dir] = text
+            if bar is not None:
+                bar.update(1)
+    if bar is not None:
+        bar.close()
+    return errors
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """What :func:`reproduce` made: the report's path, the nominal runs and each claim's verdict."""
+
+    report: Path
+    runs: Mapping[str, RunFolder]
+    verdicts: Mapping[str, tuple[bool, str]]
+
+    @property
+    def passed(self) -> int:
+        """How many claims hold."""
+        return sum(1 for ok, _ in self.verdicts.values() if ok)
+
+
+def _read_set(folder: Path) -> dict[str, RunFolder]:
+    runs = {}
+    for p in PLANNERS:
+        if is_run_folder(folder / p):
+            runs[p] = read_run_folder(folder / p, p)
+    return runs
+
+
+def reproduce(
+    out_dir: Path,
+    *,
+    sweep: bool = False,
+    workers: int | None = None,
+    progress: bool = True,
+    scenario_path: Path = PAPER_SCENARIO,
+    variants: Sequence[Variant] | None = None,
+) -> Reproduction:
+    """Run the reproduction into ``out_dir``; returns where the report is and its verdicts."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    workers = workers or os.cpu_count() or 1
+    base = load_scenario(scenario_path)
+    runs_dir = out_dir / "runs"
+    tasks = [_Task(base, p, runs_dir / p, True) for p in PLANNERS]
+    errors = run_tasks(tasks, workers, progress, "reproduce")
+    runs = _read_set(runs_dir)
+
+    figures: dict[str, Path] = {}
+    figure_error = None
+    try:
+        from oapp_sumo.viz.figures import make_all
+
+        figures = make_all(out_dir, runs)
+    except Exception as exc:  # the report still gets written
+        figure_error = f"{type(exc).__name__}: {exc}"
+
+    sweep_rows: list[dict[str, Any]] | None = None
+    if sweep:
+        variants = tuple(variants) if variants is not None else sweep_variants()
+        sweep_dir = out_dir / "sweep"
+        vtasks = []
+        for v in variants:
+            sc = apply_variant(base, v, sweep_dir / v.name / "inputs")
+            vtasks += [_Task(sc, p, sweep_dir / v.name / p, False) for p in PLANNERS]
+        errors.update(run_tasks(vtasks, workers, progress, "sweep"))
+        sweep_rows = []
+        for v in variants:
+            vr = _read_set(sweep_dir / v.name)
+            row: dict[str, Any] = {"variant": v, "runs": vr}
+            row["claims"] = check_claims(vr)
+            sweep_rows.append(row)
+        _write_sweep_csv(sweep_dir / "sweep.csv", sweep_rows)
+
+    report = out_dir / "report.md"
+    report.write_text(
+        render_report(base, runs, figures, out_dir, errors, sweep_rows, figure_error),
+        encoding="utf-8",
+    )
+    return Reproduction(report, runs, check_claims(runs))
+
+
+def _write_sweep_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    fields = [
+        "variant",
+        "start_shift_s",
+        "lateral_speed_mps",
+        "ego_dv_mps",
+        "occluder_dv_mps",
+        "hidden_dv_mps",
+    ]
+    metrics = ["collisions", "max_lateral_deviation_m", "min_speed_mps", "max_abs_steer_deg"]
+    head = fields + [f"{p}.{m}" for p in PLANNERS for m in metrics] + [c.key for c in CLAIMS]
+    with path.open("w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(head)
+        for r in rows:
+            v: Variant = r["variant"]
+            line: list[Any] = [
+                v.name,
+                v.start_shift_s,
+                v.lateral_speed_mps,
+                v.ego_dv_mps,
+                v.occluder_dv_mps,
+                v.hidden_dv_mps,
+            ]
+            for p in PLANNERS:
+                s = r["runs"][p].summary if p in r["runs"] else {}
+                line += [s.get(m, "") for m in metrics]
+            line += [int(r["claims"][c.key][0]) for c in CLAIMS]
+            w.writerow(line)
+
+
+# --- the report ----------------------------------------------------------------------------
+def _f(x: Any, nd: int = 2) -> str:
+    if x is None:
+        return "–"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, float):
+        return "–" if math.isnan(x) else f"{x:.{nd}f}"
+    return str(x)
+
+
+def _ours(r: RunFolder) -> dict[str, str]:
+    s, t_em = r.summary, r.emergence_s
+    steer = r.trace["steer_deg"]
+    fx_after, fy = r.after("fx", t_em), r.trace["fy"]
+    a1 = r.at("alpha1", t_em) if t_em is not None else float("nan")
+    a2 = r.at("alpha2", t_em) if t_em is not None else float("nan")
+    fx0 = r.at("fx", t_em) if t_em is not None else float("nan")
+    return {
+        "max_lateral_deviation_m": _f(s["max_lateral_deviation_m"]),
+        "min_speed_mps": _f(s["min_speed_mps"]),
+        "emergence_time_s": _f(t_em),
+        "max_abs_sideslip_deg": _f(s["max_abs_sideslip_deg"]),
+        "max_abs_yaw_deg": _f(s["max_abs_yaw_deg"]),
+        "steer_range_deg": f"{steer.min():.2f} to {steer.max():.2f}" if steer.size else "–",
+        "fx_after_emergence": f"{fx0:.2f} → min {fx_after.min():.2f}" if fx_after.size else "–",
+        "fy_range": f"{fy.min():.2f} to {fy.max():.2f}" if fy.size else "–",
+        "alpha1_at_emergence": _f(a1, 3) if r.name == "pf-oapp" else "(1: off)",
+        "alpha2_at_emergence": _f(a2, 3) if r.name == "pf-oapp" else "(1: off)",
+        "local_minimum": _f(bool(s["local_minimum"])),
+    }
+
+
+ROW_LABELS = {
+    "max_lateral_deviation_m": "max lateral deviation [m]",
+    "min_speed_mps": "min longitudinal speed [m/s]",
+    "emergence_time_s": "time of emergence [s]",
+    "max_abs_sideslip_deg": "max abs sideslip [deg]",
+    "max_abs_yaw_deg": "max abs yaw [deg]",
+    "steer_range_deg": "front steering range [deg]",
+    "fx_after_emergence": "longitudinal virtual force F_x after emergence",
+    "fy_range": "lateral virtual force F_y range",
+    "alpha1_at_emergence": "alpha1 at emergence",
+    "alpha2_at_emergence": "alpha2 at emergence",
+    "local_minimum": "trapped in a local minimum",
+}
+
+FIGURE_TITLES = {
+    "fig2": "Fig. 2 — universal potential field of the road and one obstacle",
+    "fig3": "Fig. 3 — the scenario with the blind area",
+    "fig4": "Fig. 4 — virtual forces at emergence, conventional PF vs PF-OAPP",
+    "fig5": "Fig. 5 — trajectories",
+    "fig6": "Fig. 6 — sideslip, yaw, front steering and speed",
+    "fig7": "Fig. 7 — longitudinal and lateral virtual force",
+    "fig8": "Fig. 8 — alpha1 and alpha2 of PF-OAPP",
+    "fig9": "Fig. 9 — occlusion flag",
+    "gif": "Animated top-down view of the encounter",
+}
+
+
+def render_report(
+    scenario: Scenario,
+    runs: Mapping[str, RunFolder],
+    figures: Mapping[str, Path],
+    out_dir: Path,
+    errors: Mapping[Path, str | None],
+    sweep_rows: Sequence[dict[str, Any]] | None,
+    figure_error: str | None = None,
+) -> str:
+    """``report.md``: the paper's numbers next to ours, claims, sweep, figures."""
+    lines = [
+        "# Reproduction of PF-OAPP (Lin et al.) in SUMO",
+        "",
+        f"Scenario `{scenario.name}`, seed {scenario.seed}, step {scenario.step_length_s} s, "
+        f"{scenario.duration_s} s. Every number below is read from the runs' own "
+        "`summary.json` and `trace.csv` in `runs/<planner>/`.",
+        "",
+    ]
+    failed = {k: v for k, v in errors.items() if v}
+    if failed:
+        lines += ["**Failed runs** (recorded in their folders as `error.txt`):", ""]
+        lines += [f"- `{k.relative_to(out_dir)}`: {v}" for k, v in sorted(failed.items())]
+        lines.append("")
+    lines += ["## Paper vs ours", ""]
+    head = "| quantity | " + " | ".join(f"paper {p} | ours {p}" for p in PLANNERS) + " |"
+    lines += [head, "|---" * (1 + 2 * len(PLANNERS)) + "|"]
+    ours = {p: _ours(runs[p]) for p in PLANNERS if p in runs}
+    for key, label in ROW_LABELS.items():
+        cells = []
+        for p in PLANNERS:
+            cells.append(_f(PAPER[key][p]))
+            cells.append(ours[p][key] if p in ours else "(run failed)")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Extra (ours only): "
+        + "; ".join(
+            f"{p}: collisions {runs[p].summary['collisions']}, min TTC "
+            f"{_f(runs[p].summary.get('min_ttc_s'))} s, RSS violation "
+            f"{_f(runs[p].summary['rss_violation_s'])} s, end `{runs[p].summary['end_reason']}`"
+            for p in PLANNERS
+            if p in runs
+        ),
+        "",
+        "## Claims",
+        "",
+        "| claim | verdict | evidence |",
+        "|---|---|---|",
+    ]
+    verdicts = check_claims(runs)
+    for c in CLAIMS:
+        ok, why = verdicts[c.key]
+        lines.append(f"| {c.text} | {'PASS' if ok else 'FAIL'} | {why} |")
+    lines.append("")
+    if sweep_rows is not None:
+        lines += _render_sweep(sweep_rows)
+    lines += ["## Figures", ""]
+    if figure_error:
+        lines += [f"Figures could not be drawn: {figure_error}", ""]
+    for key, path in figures.items():
+        title = next((v for k, v in FIGURE_TITLES.items() if key.startswith(k)), key)
+        rel = Path(path).resolve().relative_to(out_dir.resolve())
+        lines += [f"### {title}", "", f"![{title}]({rel.as_posix()})", ""]
+    lines += [
+        "## Notes",
+        "",
+        "- The emergence time differs from the paper's 13.96 s by construction: with the "
+        "paper's initial positions and speeds the hidden car cannot stay inside the "
+        "occluder's blind area after about 10.5 s (the occluder's shadow no longer reaches "
+        "lane 2 at the hidden car's distance), so it emerges shortly after its lane change "
+        "starts. See docs/reproduction.md.",
+        "- The paper's lateral deviations (11.46 m, 11.07 m) exceed the width of the "
+        "three-lane road (10.5 m); the paper does not say from which reference they are "
+        "measured. Ours is the largest distance of the ego's centre from the centre of the "
+        "lane it started in.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _render_sweep(rows: Sequence[dict[str, Any]]) -> list[str]:
+    n = len(rows)
+    lines = [
+        f"## Robustness sweep ({n} variants)",
+        "",
+        "Hidden car's lane-change start shifted by −1.5/0/+1.5 s, its lateral speed "
+        "1.5/2.25/3 m/s, the initial speeds of ego, occluder and hidden car each −1/0/+1 m/s "
+        "(a 3^(5−2) fractional factorial design, `oapp_sumo/studies/paper/variants.py`); "
+        "the parameters in "
+        "`controllers/*.yaml` are the same for all. Per-variant results: `sweep/sweep.csv`.",
+        "",
+        "| claim | holds in |",
+        "|---|---|",
+    ]
+    for c in CLAIMS:
+        k = sum(1 for r in rows if r["claims"][c.key][0])
+        lines.append(f"| {c.text} | {k}/{n} ({100.0 * k / n:.0f} %) |")
+    lines += ["", "| planner | runs | collisions | runs with a collision | failed runs |"]
+    lines.append("|---|---|---|---|---|")
+    for p in PLANNERS:
+        got = [r["runs"][p] for r in rows if p in r["runs"]]
+        coll = [int(g.summary["collisions"]) for g in got]
+        lines.append(
+            f"| {p} | {len(got)} | {sum(coll)} | {sum(1 for c in coll if c)} | {n - len(got)} |"
+        )
+    lines.append("")
+    return lines

@@ -1,0 +1,1160 @@
+"""The paper's figures (Figs. 2-9) and an animated top-down view, from run folders.
+
+Headless: matplotlib's object API on the Agg canvas (no pyplot, no display, the global
+backend is left alone). Every run folder
+holds ``summary.json``, ``trace.csv`` (columns :data:`oapp_sumo.config.run_folder.TRACE_COLUMNS`),
+``config.yaml`` and, if the run had an :class:`~oapp_sumo.sim.recording.EncounterRecorder`,
+``encounter.npz``. :func:`make_all` writes every figure; a planner missing from ``runs``
+loses its line, a figure whose data is missing says so on the canvas.
+
+Conventions: time in seconds, angles in degrees, speeds in m/s, virtual forces in field
+units per metre (the potentials are dimensionless field units). Top-down views are in the
+world frame, trajectories in the road frame (s along lane 0's centre line, d to the left).
+The moments the occlusion flag (some vehicle occluded) of the reference run (PF-OAPP if
+present) changes are drawn as vertical lines on every time plot.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+import matplotlib.transforms
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import PolyCollection
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch, Polygon
+from PIL import Image
+
+from oapp_sumo.config.loader import build_dataclass
+from oapp_sumo.config.run_folder import (
+    CONFIG_FILE,
+    ENCOUNTER_FILE,
+    Encounter,
+    RunFolder,
+)
+from oapp_sumo.core import rss
+from oapp_sumo.core.blind_area import points_in_polygon, shadow_polygons
+from oapp_sumo.core.dynamics import BicycleParams
+from oapp_sumo.core.frames import Centerline
+from oapp_sumo.core.occlusion import box_corners
+from oapp_sumo.core.perception import Label
+from oapp_sumo.core.potential import (
+    FieldParams,
+    Obstacles,
+    RoadGeometry,
+    ellipse_semi_axes,
+    universal_potential,
+)
+
+__all__ = ["FIGURES", "PLANNERS", "make_all", "make_gif"]
+
+PLANNERS = ("pf-cs", "pf-sp", "pf-oapp")
+FIGURES = {
+    "fig2": "fig2_potential_field.png",
+    "fig3": "fig3_scenario.png",
+    "fig4": "fig4_forces_at_emergence.png",
+    "fig5": "fig5_trajectories.png",
+    "fig6": "fig6_vehicle_states.png",
+    "fig7": "fig7_virtual_forces.png",
+    "fig8": "fig8_alpha.png",
+    "fig9": "fig9_occlusion_flag.png",
+    "gif": "encounter.gif",
+}
+DPI = 130
+"""Resolution [dots per inch] of the PNG figures."""
+FIG3_FUTURE_S = 3.0
+"""How far ahead [s] Fig. 3 draws the hidden car's track from just before its emergence."""
+FIG2_MIN_CLEARANCE_M = 0.1
+"""Smallest clearance [m] between the ego's body and a road edge shown in Fig. 2."""
+
+# The paper's line styles: PF-CS red solid, PF-SP purple dotted, PF-OAPP green chain.
+LINE_STYLE: dict[str, dict[str, Any]] = {
+    "pf-cs": {"color": "#d62728", "linestyle": "-", "linewidth": 1.6, "label": "PF-CS"},
+    "pf-sp": {"color": "#7b3fa0", "linestyle": ":", "linewidth": 2.2, "label": "PF-SP"},
+    "pf-oapp": {"color": "#2ca02c", "linestyle": "-.", "linewidth": 1.8, "label": "PF-OAPP"},
+}
+EGO_COLOR = "#2ca02c"
+LABEL_STYLE: dict[int, dict[str, Any]] = {
+    int(Label.VISIBLE): {"facecolor": "#1f77b4", "edgecolor": "#0b3c61", "name": "visible"},
+    int(Label.OCCLUDED): {
+        "facecolor": "#ffffff",
+        "edgecolor": "#555555",
+        "hatch": "////",
+        "linestyle": "--",
+        "name": "occluded (hidden from the ego)",
+    },
+    int(Label.EMERGED): {
+        "facecolor": "#ff7f0e",
+        "edgecolor": "#8a3f00",
+        "name": "emerged from the blind area",
+    },
+    int(Label.OUT_OF_RANGE): {
+        "facecolor": "#c8c8c8",
+        "edgecolor": "#8c8c8c",
+        "name": "out of sensor range",
+    },
+}
+BLIND_COLOR = "#9fb3c8"
+ROAD_COLOR = "#eeeeee"
+PATH_COLOR = "#e377c2"
+FLAG_STYLE = {
+    "on": {"color": "#444444", "linestyle": (0, (1, 2)), "linewidth": 1.2},
+    "off": {"color": "#000000", "linestyle": "--", "linewidth": 1.2},
+}
+RC = {
+    "font.size": 10,
+    "axes.titlesize": 11,
+    "axes.labelsize": 10,
+    "legend.fontsize": 9,
+    "xtick.labelsize": 9,
+    "ytick.labelsize": 9,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "hatch.linewidth": 0.6,
+}
+
+
+# ------------------------------------------------------------------------------- data
+def _field_params(runs: Mapping[str, RunFolder]) -> tuple[FieldParams, rss.RSSParams, float]:
+    """Field and RSS parameters and the ego width [m] of PF-OAPP (its run, else its YAML).
+
+    Parameters read back from a run's ``config.yaml`` go through the strict loader, so a
+    damaged file is a one-line error naming it, never a silently wrong figure.
+    """
+    for name in ("pf-oapp", *runs):
+        run = runs.get(name)
+        sections = run.planner_sections() if run else None
+        planner = (sections or {}).get("planner")
+        if (
+            run is not None
+            and isinstance(planner, Mapping)
+            and isinstance(planner.get("field"), Mapping)
+        ):
+            src = str(run.folder / CONFIG_FILE)
+            veh = build_dataclass(
+                BicycleParams, sections.get("vehicle") or {}, src, "planner.vehicle."
+            )
+            return (
+                build_dataclass(FieldParams, planner["field"], src, "planner.planner.field."),
+                build_dataclass(
+                    rss.RSSParams, planner.get("rss") or {}, src, "planner.planner.rss."
+                ),
+                veh.width_m,
+            )
+    from oapp_sumo.config.parameter_sets import resolve_planner
+
+    ps = resolve_planner("pf-oapp")
+    cfg = ps.planner_config
+    if cfg is None:  # pragma: no cover - the built-in set always has one
+        return FieldParams(), rss.RSSParams(), ps.vehicle.width_m
+    return cfg.field, cfg.rss, ps.vehicle.width_m
+
+
+def _road(runs: Mapping[str, RunFolder]) -> RoadGeometry:
+    """The road cross-section of the recorded runs (the paper's three lanes otherwise)."""
+    for run in runs.values():
+        enc = run.encounter
+        if enc is not None and enc.marking_d_m.size >= 2:
+            m = np.sort(enc.marking_d_m)
+            return RoadGeometry(
+                y_lower_m=float(m[0]),
+                y_upper_m=float(m[-1]),
+                lane_width_m=float(m[1] - m[0]),
+            )
+    return RoadGeometry()
+
+
+def _reference(runs: Mapping[str, RunFolder]) -> RunFolder | None:
+    """The run whose occlusion flag and emergence time are marked: PF-OAPP if present."""
+    if "pf-oapp" in runs:
+        return runs["pf-oapp"]
+    return next(iter(runs.values()), None)
+
+
+def flag_changes(run: RunFolder) -> list[tuple[float, bool]]:
+    """Times [s] at which the occlusion flag (occluded_count > 0) changes, with its new value."""
+    flag = run.trace["occluded_count"] > 0
+    idx = np.flatnonzero(np.diff(flag.astype(np.int8))) + 1
+    return [(float(run.time_s[i]), bool(flag[i])) for i in idx]
+
+
+# ---------------------------------------------------------------------------- helpers
+def _new_figure(width_in: float, height_in: float) -> Figure:
+    fig = Figure(figsize=(width_in, height_in), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.savefig(path, dpi=DPI, facecolor="white")
+    return path
+
+
+def _mark_flag(ax: Axes, changes: Sequence[tuple[float, bool]]) -> None:
+    """Vertical lines at the occlusion flag's changes, one legend entry per direction."""
+    done: set[bool] = set()
+    for t, on in changes:
+        style = FLAG_STYLE["on" if on else "off"]
+        label = None
+        if on not in done:
+            label = (
+                f"occlusion flag 0→1 (t = {t:.2f} s)"
+                if on
+                else f"occlusion flag 1→0, emergence (t = {t:.2f} s)"
+            )
+            done.add(on)
+        ax.axvline(t, label=label, zorder=1, **style)
+
+
+def _no_data(ax: Axes, text: str) -> None:
+    ax.text(
+        0.5,
+        0.5,
+        text,
+        transform=ax.transAxes,
+        ha="center",
+        va="center",
+        fontsize=11,
+        color="#555555",
+        bbox={"boxstyle": "round", "facecolor": "#f7f7f7", "edgecolor": "#bbbbbb"},
+    )
+
+
+def _present(runs: Mapping[str, RunFolder]) -> list[str]:
+    order = [p for p in PLANNERS if p in runs]
+    return order + [p for p in runs if p not in order]
+
+
+def _style(name: str) -> dict[str, Any]:
+    return dict(LINE_STYLE.get(name, {"color": "#333333", "linestyle": "-", "label": name}))
+
+
+def _run_style(run: RunFolder) -> dict[str, Any]:
+    """Line style of a run; the label says when the run ended early (e.g. left the road)."""
+    st = _style(run.name)
+    reason = str(run.summary.get("end_reason", "end_time"))
+    if reason not in ("end_time", "end_of_road") and len(run.time_s):
+        st["label"] = f"{st['label']} ({reason.replace('_', ' ')} at {run.time_s[-1]:.1f} s)"
+    return st
+
+
+def _time_plot(
+    ax: Axes,
+    runs: Mapping[str, RunFolder],
+    column: str,
+    ylabel: str,
+    changes: Sequence[tuple[float, bool]],
+    names: Sequence[str] | None = None,
+    scale_mask: Mapping[str, np.ndarray] | None = None,
+) -> None:
+    """Time series of one trace column per planner, with the occlusion flag's changes.
+
+    With ``scale_mask`` (planner -> bool per row) the y range is set from the masked rows
+    only, and a note on the axes says that other values are clipped.
+    """
+    names = _present(runs) if names is None else names
+    drawn = False
+    scaled: list[np.ndarray] = []
+    beyond = 0.0
+    for name in names:
+        run = runs[name]
+        if column in run.trace:
+            v = run.trace[column]
+            ax.plot(run.time_s, v, **_run_style(run))
+            drawn = True
+            if scale_mask is not None and name in scale_mask:
+                keep = scale_mask[name]
+                scaled.append(v[keep])
+                if (~keep).any():
+                    beyond = max(beyond, float(np.max(np.abs(v[~keep]))))
+    _mark_flag(ax, changes)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(ylabel)
+    if not drawn:
+        _no_data(ax, f"no run has '{column}'")
+    if scaled and np.concatenate(scaled).size:
+        vals = np.concatenate(scaled)
+        lo, hi = float(vals.min()), float(vals.max())
+        pad = 0.08 * max(hi - lo, 1e-3)
+        if beyond > max(abs(lo), abs(hi)):
+            ax.set_ylim(lo - pad, hi + pad)
+            ax.text(
+                0.995,
+                0.97,
+                f"clipped: up to |{beyond:.3g}| near a road edge (edge term of Eq. 2)",
+                transform=ax.transAxes,
+                ha="right",
+                va="top",
+                fontsize=8,
+                color="#555555",
+            )
+
+
+def _off_edges(runs: Mapping[str, RunFolder]) -> dict[str, np.ndarray]:
+    """Per planner, rows where the road-edge term of the field is zero (body beyond d_0).
+
+    Without a cut-off d_0, rows where the body keeps d_min from both edges.
+    """
+    params, _, width_m = _field_params(runs)
+    road = _road(runs)
+    reach = params.edge_cutoff_m or params.edge_min_clearance_m
+    out = {}
+    for name, run in runs.items():
+        d = run.trace["d_m"]
+        clear = np.minimum(d - road.y_lower_m, road.y_upper_m - d) - 0.5 * width_m
+        out[name] = clear >= reach
+    return out
+
+
+def _box_polygon(box: np.ndarray, **kw: Any) -> Polygon:
+    return Polygon(box_corners(np.asarray(box, float).reshape(1, 5))[0], closed=True, **kw)
+
+
+# ------------------------------------------------------------------------ top-down view
+@dataclass
+class _Scene:
+    """One instant of a recorded encounter, ready to draw."""
+
+    time_s: float
+    ego_box: np.ndarray
+    sensor_xy: np.ndarray
+    path_xy: np.ndarray
+    ids: tuple[str, ...]
+    boxes: np.ndarray
+    labels: np.ndarray
+
+
+def _scene(enc: Encounter, step: int) -> _Scene:
+    ids, boxes, labels = enc.vehicles(step)
+    return _Scene(
+        float(enc.time_s[step]),
+        enc.ego_box[step],
+        enc.sensor_xy[step],
+        enc.path_xy[step],
+        ids,
+        boxes,
+        labels,
+    )
+
+
+class _View:
+    """The road frame around the ego: x = s - s_ego (ahead along the road), y = d [m].
+
+    s and d are the Frenet coordinates along lane 0's centre line (d positive to the left),
+    so lanes are horizontal bands whatever the road's shape. On a straight road the map is
+    rigid and :attr:`rigid` is True; on a curved one it bends shapes slightly (and is only
+    meaningful near the road).
+    """
+
+    def __init__(self, line: Centerline | None, rigid: bool, s_ego_m: float) -> None:
+        self.line = line
+        self.rigid = rigid
+        self.s_ego_m = s_ego_m
+
+    def xy(self, pts: np.ndarray) -> np.ndarray:
+        """World points ``(..., 2)`` [m] in the view."""
+        p = np.asarray(pts, float)
+        if self.line is None:
+            return p - np.array([self.s_ego_m, 0.0])
+        s, d, _ = self.line.to_frenet(p[..., 0], p[..., 1])
+        return np.stack([np.asarray(s) - self.s_ego_m, np.asarray(d)], -1)
+
+    def world(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+        """View points [m] back in the world frame, ``(..., 2)``."""
+        if self.line is None:
+            return np.stack(np.broadcast_arrays(x_m + self.s_ego_m, y_m), -1)
+        wx, wy, _ = self.line.to_world(np.asarray(x_m) + self.s_ego_m, np.asarray(y_m))
+        return np.stack([wx, wy], -1)
+
+
+def _is_straight(points_xy: np.ndarray) -> bool:
+    seg = np.diff(np.asarray(points_xy, float), axis=0)
+    if len(seg) < 2:
+        return True
+    cross = seg[:-1, 0] * seg[1:, 1] - seg[:-1, 1] * seg[1:, 0]
+    scale = np.hypot(seg[:-1, 0], seg[:-1, 1]) * np.hypot(seg[1:, 0], seg[1:, 1])
+    return bool(np.all(np.abs(cross) <= 1e-9 * scale))
+
+
+BLIND_GRID_M = (0.4, 0.08)
+"""Raster spacing [m] (along, across) of the blind area drawn on a curved road."""
+
+
+class _TopDown:
+    """Recorded scenes drawn into one axes, in the road frame around the ego (:class:`_View`).
+
+    The road, its lanes and the axes do not move (the view follows the ego); :meth:`draw`
+    places one scene. On a straight road the shadows are drawn as exact polygons; on a
+    curved one the blind area is rasterised on the road (:data:`BLIND_GRID_M`), because the
+    road frame bends straight shadow edges. With ``animated`` the scene's artists are left
+    out of full redraws, so that an animation can draw them over a saved background.
+    """
+
+    def __init__(self, ax: Axes, enc: Encounter, *, animated: bool = False) -> None:
+        self.ax = ax
+        self.enc = enc
+        self.animated = animated
+        cl = enc.centerline_xy
+        has_line = cl.ndim == 2 and cl.shape[0] >= 2
+        self.line = Centerline(cl) if has_line else None
+        self.rigid = not has_line or _is_straight(cl)
+        d = np.sort(enc.marking_d_m) if enc.marking_d_m.size >= 2 else np.array([-1.75, 8.75])
+        self.d_edges_m = (float(d[0]), float(d[-1]))
+        ax.set_facecolor("#dfe6d9")  # verge
+        ax.grid(False)
+        ax.set_autoscale_on(False)
+        ax.set_ylim(d[0] - 1.2, d[-1] + 1.2)
+        ax.set_xlabel("ahead of the ego, along the road [m]")
+        ax.set_ylabel("across the road [m]")
+        ax.axhspan(d[0], d[-1], facecolor=ROAD_COLOR, edgecolor="none", zorder=0)
+        for k, dk in enumerate(d):
+            edge = k in (0, len(d) - 1)
+            ax.axhline(
+                dk,
+                color="#333333" if edge else "#888888",
+                linewidth=1.4 if edge else 1.0,
+                linestyle="-" if edge else (0, (6, 6)),
+                zorder=2,
+            )
+        self.moving: list[Any] = []
+
+    def view(self, ego_box: np.ndarray) -> _View:
+        """The road frame with its origin abreast of the ego's box centre."""
+        if self.line is None:
+            return _View(None, True, float(ego_box[0]))
+        s_e = float(self.line.to_frenet(float(ego_box[0]), float(ego_box[1]))[0])
+        return _View(self.line, self.rigid, s_e)
+
+    def _add(self, artist: Any) -> Any:
+        artist.set_animated(self.animated)
+        self.moving.append(artist)
+        return artist
+
+    def _label(self, text: str, corners: np.ndarray) -> None:
+        self._add(
+            self.ax.annotate(
+                text,
+                (float(corners[:, 0].mean()), float(corners[:, 1].max())),
+                xytext=(0, 2),
+                textcoords="offset points",
+                ha="center",
+                va="bottom",
+                fontsize=8,
+                zorder=6,
+            )
+        )
+
+    def _blind_area(self, sc: _Scene, view: _View) -> None:
+        in_range = sc.labels != Label.OUT_OF_RANGE
+        shadows = shadow_polygons(sc.sensor_xy, sc.boxes[in_range], self.enc.sensor_range_m)
+        if not shadows:
+            return
+        ax = self.ax
+        lo, hi = self.d_edges_m
+        if view.rigid:
+            # Opaque, so overlaps do not darken; clipped to the road surface.
+            coll = PolyCollection(
+                [view.xy(p) for p in shadows], facecolors=BLIND_COLOR, edgecolors="none", zorder=1
+            )
+            ax.add_collection(coll, autolim=False)
+            x0, x1 = ax.get_xlim()
+            coll.set_clip_box(
+                matplotlib.transforms.TransformedBbox(
+                    matplotlib.transforms.Bbox([[x0, lo], [x1, hi]]), ax.transData
+                )
+            )
+            self._add(coll)
+            return
+        x0, x1 = ax.get_xlim()
+        gx = np.arange(x0, x1 + BLIND_GRID_M[0], BLIND_GRID_M[0])
+        gy = np.arange(lo, hi + 0.5 * BLIND_GRID_M[1], BLIND_GRID_M[1])
+        mx, my = np.meshgrid(gx, gy)
+        pts = view.world(mx, my).reshape(-1, 2)
+        hidden = np.zeros(pts.shape[0], bool)
+        for poly in shadows:
+            hidden |= points_in_polygon(pts, poly)
+        cs = ax.contourf(
+            gx, gy, hidden.reshape(mx.shape).astype(float), levels=[0.5, 1.5], colors=[BLIND_COLOR]
+        )
+        cs.set_zorder(1)
+        self._add(cs)
+
+    def draw(
+        self, sc: _Scene, view: _View, *, future_xy: Mapping[str, np.ndarray] | None = None
+    ) -> list[Any]:
+        """Place one scene (removing the previous one); returns its artists, by z-order."""
+        for artist in self.moving:
+            artist.remove()
+        self.moving = []
+        ax = self.ax
+        self._blind_area(sc, view)
+        x0, x1 = ax.get_xlim()
+        for vid, box, lab in zip(sc.ids, sc.boxes, sc.labels, strict=True):
+            st = {k: v for k, v in LABEL_STYLE[int(lab)].items() if k != "name"}
+            corners = view.xy(box_corners(box.reshape(1, 5))[0])
+            self._add(ax.add_artist(Polygon(corners, closed=True, linewidth=1.0, zorder=4, **st)))
+            if x0 <= corners[:, 0].mean() <= x1:
+                self._label(vid, corners)
+        for xy in (future_xy or {}).values():
+            v = view.xy(xy)
+            self._add(ax.plot(v[:, 0], v[:, 1], color="#8a3f00", linestyle=":", linewidth=1.3)[0])
+        ego = view.xy(box_corners(sc.ego_box.reshape(1, 5))[0])
+        self._add(
+            ax.add_artist(
+                Polygon(
+                    ego,
+                    closed=True,
+                    facecolor=EGO_COLOR,
+                    edgecolor="#145214",
+                    linewidth=1.0,
+                    zorder=5,
+                )
+            )
+        )
+        self._label("ego", ego)
+        p = sc.path_xy[np.all(np.isfinite(sc.path_xy), axis=1)]
+        if len(p):
+            v = view.xy(p)
+            self._add(ax.plot(v[:, 0], v[:, 1], color=PATH_COLOR, linewidth=2.0, zorder=5.5)[0])
+        sx, sy = view.xy(sc.sensor_xy)
+        self._add(ax.plot([sx], [sy], marker="o", markersize=3, color="black", zorder=6)[0])
+        return sorted(self.moving, key=lambda a: a.get_zorder())
+
+
+def _legend_handles(labels_seen: Sequence[int] = tuple(LABEL_STYLE)) -> list[Any]:
+    handles: list[Any] = [Patch(facecolor=EGO_COLOR, edgecolor="#145214", label="ego")]
+    for lab in labels_seen:
+        st = LABEL_STYLE[lab]
+        handles.append(
+            Patch(
+                facecolor=st["facecolor"],
+                edgecolor=st["edgecolor"],
+                hatch=st.get("hatch"),
+                label=st["name"],
+            )
+        )
+    handles.append(Patch(facecolor=BLIND_COLOR, edgecolor="none", label="blind area"))
+    handles.append(Line2D([], [], color=PATH_COLOR, linewidth=2.0, label="ego's local path"))
+    return handles
+
+
+# ------------------------------------------------------------------------------ Fig. 2
+def fig2_potential_field(runs: Mapping[str, RunFolder], path: Path) -> Path:
+    """Paper Fig. 2: the universal potential of a three-lane road and one obstacle.
+
+    The obstacle is a car in the middle lane at 26 m/s with the ego at 30 m/s behind it (the
+    paper's speeds); its RSS ellipse comes from the RSS safe distances. The receding-goal
+    attraction of Eq. 1 is constant over the plane and left out.
+    """
+    params, rss_params, ego_width_m = _field_params(runs)
+    road = _road(runs)
+    v_ego_mps, v_ob_mps = 30.0, 26.0
+    length_m, width_m = 4.5, 1.8
+    sigma_x = float(rss.longitudinal_safe_distance(v_ego_mps, v_ob_mps, rss_params))
+    sigma_y = float(rss.lateral_safe_distance(0.0, 0.0, rss_params))
+    a_x, a_y = ellipse_semi_axes(sigma_x, sigma_y, length_m, ego_width_m, length_m, width_m, params)
+    ob_x = float(a_x) + 20.0
+    lane_y = road.lane_centers_y_m
+    ob_y = float(lane_y[len(lane_y) // 2])
+    obstacles = Obstacles(
+        np.array([ob_x]),
+        np.array([ob_y]),
+        np.atleast_1d(a_x),
+        np.atleast_1d(a_y),
+        np.ones(1),
+        np.ones(1),
+    )
+    xs = np.linspace(0.0, 2.0 * ob_x, 241)
+    # Where the ego's centre can be: at least a tenth of a metre between body and road edge.
+    clear = 0.5 * ego_width_m + FIG2_MIN_CLEARANCE_M
+    ys = np.linspace(road.y_lower_m + clear, road.y_upper_m - clear, 161)
+    gx, gy = np.meshgrid(xs, ys)
+    u = universal_potential(gx, gy, road, ego_width_m, obstacles, params)
+
+    fig = _new_figure(12.0, 8.6)
+    gs = fig.add_gridspec(2, 1, height_ratios=[1.2, 1.0])
+    ax3 = fig.add_subplot(gs[0, 0], projection="3d")
+    surface = ax3.plot_surface(
+        gx, gy, u, cmap="viridis", linewidth=0, antialiased=True, rcount=90, ccount=160
+    )
+    surface.set_clip_on(False)  # the zoomed box reaches past the axes' clip box
+    ax3.set_xlabel("X, along the road [m]", labelpad=14)
+    ax3.set_ylabel("Y, across [m]", labelpad=6)
+    ax3.set_zlabel("U_N [field units]", labelpad=4)
+    ax3.set_box_aspect((3.2, 1.0, 0.8), zoom=1.3)
+    ax3.view_init(elev=30, azim=-70)
+    ax3.set_proj_type("ortho")
+    ax3.set_xlim(xs[0], xs[-1])
+    ax3.set_ylim(ys[0], ys[-1])
+    ax3.set_zlim(0.0, float(u.max()))
+    ax3.set_yticks(road.lane_centers_y_m)
+    ax3.set_title("(a) universal potential U_N = road edges + lane markings + obstacle (Eqs. 2-5)")
+    ax = fig.add_subplot(gs[1, 0])
+    cf = ax.contourf(gx, gy, u, levels=30, cmap="viridis")
+    fig.colorbar(cf, ax=ax, label="U_N [field units]", pad=0.01)
+    for yk in road.marking_y_m(include_edges=False):
+        ax.axhline(yk, color="white", linewidth=0.8, linestyle="--", alpha=0.8)
+    ax.add_patch(
+        _box_polygon(
+            np.array([ob_x, ob_y, length_m, width_m, 0.0]),
+            facecolor="#ff7f0e",
+            edgecolor="black",
+            zorder=3,
+        )
+    )
+    t = np.linspace(0.0, 2.0 * math.pi, 200)
+    ax.plot(
+        ob_x + float(a_x) * np.cos(t),
+        ob_y + float(a_y) * np.sin(t),
+        color="white",
+        linewidth=1.2,
+    )
+    ax.annotate(
+        "RSS-safe ellipse: U_OB = 0 outside",
+        (ob_x - 0.6 * float(a_x), ob_y + 0.8 * float(a_y)),
+        xytext=(ob_x - 0.95 * float(a_x), ys[-1] - 0.25),
+        color="white",
+        fontsize=9,
+        va="top",
+        arrowprops={"arrowstyle": "-", "color": "white", "linewidth": 0.8},
+    )
+    ax.annotate(
+        "obstacle",
+        (ob_x, ob_y - 0.5 * width_m),
+        xytext=(ob_x + 8.0, ys[0] + 0.15),
+        color="white",
+        fontsize=9,
+        arrowprops={"arrowstyle": "-", "color": "white", "linewidth": 0.8},
+    )
+    ax.set_xlim(xs[0], xs[-1])
+    ax.set_ylim(ys[0], ys[-1])
+    ax.set_xlabel("X, along the road [m]")
+    ax.set_ylabel("Y, across the road [m]")
+    ax.set_title(
+        f"(b) top view (Y stretched); obstacle in the middle lane at {v_ob_mps:.0f} m/s, ego at "
+        f"{v_ego_mps:.0f} m/s: RSS safe distances σx = {sigma_x:.1f} m, σy = {sigma_y:.2f} m"
+    )
+    ax.grid(False)
+    fig.suptitle(
+        "Fig. 2: universal potential field of the road and one obstacle\n"
+        f"over the positions of the ego's centre (body ≥ {FIG2_MIN_CLEARANCE_M:.1f} m from the "
+        "road edges); the receding-goal attraction of Eq. 1 is constant and left out"
+    )
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ Fig. 3
+def _future_track(enc: Encounter, vid: str, step: int, horizon_s: float) -> np.ndarray:
+    t_end = enc.time_s[step] + horizon_s
+    pts = []
+    for k in range(step, len(enc)):
+        if enc.time_s[k] > t_end:
+            break
+        ids, boxes, _ = enc.vehicles(k)
+        if vid in ids:
+            pts.append(boxes[ids.index(vid), :2])
+    return np.asarray(pts).reshape(-1, 2)
+
+
+def fig3_scenario(runs: Mapping[str, RunFolder], path: Path) -> Path:
+    """Paper Fig. 3: the scenario at the start and just before the hidden car emerges."""
+    ref = _reference(runs)
+    fig = _new_figure(12.0, 6.4)
+    axes = fig.subplots(2, 1)
+    if ref is None or ref.encounter is None:
+        for ax in axes:
+            _no_data(ax, "no encounter.npz recorded")
+        return _save(fig, path)
+    enc = ref.encounter
+    t_e = ref.emergence_s
+    hidden = (ref.summary.get("emergence_vehicles") or [None])[0]
+    if t_e is not None:
+        before = max(enc.step_at(t_e) - 1, 0)
+        title_b = (
+            f"(b) t = {enc.time_s[before]:.2f} s, just before the hidden car emerges "
+            f"(t = {t_e:.2f} s); dotted: its next {FIG3_FUTURE_S:.0f} s"
+        )
+    else:
+        occ = [k for k in range(len(enc)) if np.any(enc.vehicles(k)[2] == Label.OCCLUDED)]
+        before = occ[len(occ) // 2] if occ else len(enc) // 2
+        title_b = f"(b) t = {enc.time_s[before]:.2f} s (no emergence in this run)"
+    steps = [(0, f"(a) t = {enc.time_s[0]:.2f} s: start"), (before, title_b)]
+    for ax, (step, title) in zip(axes, steps, strict=True):
+        sc = _scene(enc, step)
+        top = _TopDown(ax, enc)
+        view = top.view(sc.ego_box)
+        xs = [view.xy(sc.ego_box[:2])[None, :]]
+        if len(sc.ids):
+            xs.append(view.xy(sc.boxes[:, :2]))
+        future = None
+        if step == before and hidden is not None and t_e is not None:
+            future = {hidden: _future_track(enc, hidden, step, FIG3_FUTURE_S)}
+            xs.append(view.xy(future[hidden]))
+        x_all = np.concatenate(xs)[:, 0]
+        ax.set_xlim(float(x_all.min()) - 15.0, float(x_all.max()) + 15.0)
+        top.draw(sc, view, future_xy=future)
+        ax.set_title(f"{_style(ref.name)['label']} run: {title}", loc="left")
+    labels_seen = sorted({int(v) for v in enc.veh_label} | {int(Label.VISIBLE)})
+    handles = _legend_handles(labels_seen)
+    if t_e is not None:
+        handles.append(
+            Line2D([], [], color="#8a3f00", linestyle=":", linewidth=1.3, label="its next move")
+        )
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncol=min(len(handles), 8),
+        frameon=False,
+    )
+    fig.suptitle("Fig. 3: the occlusion scenario; the blind area seen from the ego is shaded")
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ Fig. 4
+FORCE_PARTS = (
+    ("force_attractive_x", "attraction\nF_AT,x"),
+    ("force_obstacles_x", "obstacles\nF_OB,x"),
+    ("fx", "net\nF_N,x"),
+    ("force_edge_y", "road edges\nF_RE,y"),
+    ("force_divider_y", "lane markings\nF_LD,y"),
+    ("force_obstacles_y", "obstacles\nF_OB,y"),
+    ("fy", "net\nF_N,y"),
+)
+
+
+def fig4_forces_at_emergence(runs: Mapping[str, RunFolder], path: Path) -> Path:
+    """Paper Fig. 4: the virtual forces on the ego when the hidden car emerges, decomposed.
+
+    Conventional PF (the PF-SP run) next to PF-OAPP, at the first emergence of the PF-OAPP
+    run: grouped bars of the x (a) and y (b) components, and (c) the obstacle force as a
+    vector in the (F_x, F_y) plane.
+    """
+    ref = _reference(runs)
+    t_e = ref.emergence_s if ref is not None else None
+    pairs = [
+        (n, lab)
+        for n, lab in (("pf-sp", "conventional PF (PF-SP)"), ("pf-oapp", "PF-OAPP"))
+        if n in runs
+    ]
+    fig = _new_figure(13.0, 5.0)
+    axes = fig.subplots(1, 3, width_ratios=[3.0, 4.0, 2.6])
+    if not pairs or ref is None:
+        for ax in axes:
+            _no_data(ax, "no PF-SP or PF-OAPP run")
+        return _save(fig, path)
+    if t_e is None:
+        base = runs[pairs[0][0]]
+        t_at = float(base.time_s[int(np.argmax(np.abs(base.trace["force_obstacles_y"])))])
+        when = f"no emergence: shown at t = {t_at:.2f} s (largest lateral obstacle force)"
+    else:
+        t_at = t_e
+        when = f"at the emergence of the hidden car, t = {t_e:.2f} s"
+    width = 0.8 / len(pairs)
+    for ax, parts, title in (
+        (axes[0], FORCE_PARTS[:3], "(a) longitudinal components"),
+        (axes[1], FORCE_PARTS[3:], "(b) lateral components"),
+    ):
+        x = np.arange(len(parts))
+        all_vals = [0.0]
+        for j, (name, label) in enumerate(pairs):
+            run = runs[name]
+            i = run.row_at(t_at)
+            vals = [float(run.trace[c][i]) for c, _ in parts]
+            all_vals += vals
+            bars = ax.bar(
+                x + (j - 0.5 * (len(pairs) - 1)) * width,
+                vals,
+                width,
+                color=LINE_STYLE[name]["color"],
+                edgecolor="black",
+                linewidth=0.6,
+                label=label,
+            )
+            ax.bar_label(bars, fmt="%.3f", fontsize=7.5, padding=2)
+        lo, hi = min(all_vals), max(all_vals)
+        pad = 0.18 * max(hi - lo, 1e-6)
+        ax.set_ylim(lo - pad, hi + pad)
+        ax.set_xticks(x, [lab for _, lab in parts], fontsize=8.5)
+        ax.axhline(0.0, color="black", linewidth=0.8)
+        ax.set_ylabel("virtual force [field units / m]")
+        ax.set_title(title)
+        ax.grid(axis="x", visible=False)
+    axes[0].legend(loc="upper right", fontsize=8)
+    # (c) the obstacle force vector of each approach.
+    ax = axes[2]
+    reach = 1e-6
+    for name, label in pairs:
+        run = runs[name]
+        i = run.row_at(t_at)
+        fx, fy = float(run.trace["force_obstacles_x"][i]), float(run.trace["force_obstacles_y"][i])
+        reach = max(reach, abs(fx), abs(fy))
+        ax.annotate(
+            "",
+            (fx, fy),
+            xytext=(0.0, 0.0),
+            arrowprops={"arrowstyle": "-|>", "color": LINE_STYLE[name]["color"], "linewidth": 2},
+        )
+        ax.plot([], [], color=LINE_STYLE[name]["color"], linewidth=2, label=label)
+    lim = 1.25 * reach
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_aspect("equal")
+    ax.axhline(0.0, color="black", linewidth=0.6)
+    ax.axvline(0.0, color="black", linewidth=0.6)
+    ax.set_xlabel("F_OB,x [field units / m]")
+    ax.set_ylabel("F_OB,y [field units / m]")
+    ax.set_title("(c) obstacle force vector")
+    ax.legend(loc="upper left", fontsize=8)
+    if "pf-oapp" in runs:
+        r = runs["pf-oapp"]
+        i = r.row_at(t_at)
+        ax.text(
+            0.02,
+            0.02,
+            f"PF-OAPP: α1 = {r.trace['alpha1'][i]:.2f}, α2 = {r.trace['alpha2'][i]:.2f}",
+            transform=ax.transAxes,
+            fontsize=8.5,
+            va="bottom",
+        )
+    fig.suptitle(f"Fig. 4: virtual forces on the ego {when}")
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ Fig. 5
+def fig5_trajectories(runs: Mapping[str, RunFolder], path: Path) -> Path:
+    """Paper Fig. 5: the ego's trajectories of the three planners over the lanes (road frame)."""
+    road = _road(runs)
+    ref = _reference(runs)
+    fig = _new_figure(12.0, 4.6)
+    ax = fig.add_subplot()
+    s_all: list[np.ndarray] = []
+    for name in _present(runs):
+        run = runs[name]
+        s, d = run.trace["s_m"], run.trace["d_m"]
+        s_all.append(s)
+        ax.plot(s, d, **_run_style(run))
+        t_e = run.emergence_s
+        if t_e is not None:
+            i = run.row_at(t_e)
+            ax.plot(s[i], d[i], marker="o", color=_style(name)["color"], markersize=5, zorder=5)
+    # The other vehicles of the reference run, in the road frame.
+    enc = ref.encounter if ref is not None else None
+    if enc is not None and enc.centerline_xy.shape[0] >= 2:
+        line = Centerline(enc.centerline_xy)
+        for vid in enc.ids:
+            rows = np.flatnonzero(np.asarray(enc.ids)[enc.veh_id] == vid)
+            if rows.size < 2:
+                continue
+            xy = enc.veh_box[rows, :2]
+            s_v, d_v, _ = line.to_frenet(xy[:, 0], xy[:, 1])
+            ax.plot(s_v, d_v, color="#8c8c8c", linewidth=1.0, linestyle="--", zorder=1)
+            ax.annotate(
+                vid,
+                (float(s_v[0]), float(d_v[0])),
+                xytext=(0, 3),
+                textcoords="offset points",
+                fontsize=8,
+                color="#555555",
+            )
+        ax.plot([], [], color="#8c8c8c", linestyle="--", linewidth=1.0, label="other vehicles")
+    if ref is not None and ref.emergence_s is not None:
+        ax.plot([], [], marker="o", color="#555555", linestyle="none", label="ego at emergence")
+    for k, yk in enumerate(road.marking_y_m(include_edges=True)):
+        edge = k in (0, road.lane_count)
+        ax.axhline(
+            yk,
+            color="#333333" if edge else "#999999",
+            linewidth=1.3 if edge else 0.9,
+            linestyle="-" if edge else "--",
+            zorder=0,
+        )
+    for k, yc in enumerate(road.lane_centers_y_m):
+        ax.text(
+            1.005,
+            yc,
+            f"lane {k}",
+            transform=ax.get_yaxis_transform(),
+            fontsize=8,
+            color="#555555",
+            va="center",
+        )
+    if s_all:
+        s_cat = np.concatenate(s_all)
+        ax.set_xlim(float(s_cat.min()), float(s_cat.max()))
+    d_all = [runs[n].trace["d_m"] for n in runs]
+    d_cat = np.concatenate(d_all) if d_all else np.zeros(0)
+    lo = min(road.y_lower_m - 0.5, float(d_cat.min()) - 0.3) if d_cat.size else road.y_lower_m
+    hi = max(road.y_upper_m + 0.5, float(d_cat.max()) + 0.3) if d_cat.size else road.y_upper_m
+    ax.set_ylim(lo, hi)
+    ax.set_xlabel("s, along the road [m]")
+    ax.set_ylabel("d, across the road [m]")
+    ax.grid(axis="y", visible=False)
+    fig.legend(loc="outside lower center", ncol=6, frameon=False)
+    ax.set_title("Fig. 5: trajectories of the ego (the y axis is stretched)")
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ Fig. 6
+def fig6_vehicle_states(
+    runs: Mapping[str, RunFolder], path: Path, changes: Sequence[tuple[float, bool]]
+) -> Path:
+    """Paper Fig. 6: sideslip, yaw, front steering and longitudinal speed over time."""
+    fig = _new_figure(12.0, 7.6)
+    axes = fig.subplots(2, 2, sharex=True)
+    _time_plot(axes[0, 0], runs, "sideslip_deg", "sideslip angle β [deg]", changes)
+    axes[0, 0].set_title("(a) sideslip angle")
+    _time_plot(axes[0, 1], runs, "yaw_rel_deg", "yaw angle ψ (to the road) [deg]", changes)
+    axes[0, 1].set_title("(b) yaw angle")
+    ax = axes[1, 0]
+    _time_plot(ax, runs, "steer_deg", "front tyre steering angle δ [deg]", changes)
+    limit = next((r.steer_limit_deg for r in runs.values()), 10.0)
+    for sign in (1.0, -1.0):
+        ax.axhline(
+            sign * limit,
+            color="#555555",
+            linewidth=1.4,
+            linestyle="-",
+            label=f"steering limit ±{limit:.0f}°" if sign > 0 else None,
+        )
+    ax.set_ylim(-1.15 * limit, 1.15 * limit)
+    ax.set_title("(c) front tyre steering angle")
+    _time_plot(axes[1, 1], runs, "speed_mps", "longitudinal speed v_x [m/s]", changes)
+    axes[1, 1].set_title("(d) longitudinal speed")
+    for a in axes[0]:
+        a.set_xlabel("")
+    handles, labels = [], []
+    for a in (axes[1, 0],):
+        h, lab = a.get_legend_handles_labels()
+        handles += h
+        labels += lab
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False)
+    fig.suptitle("Fig. 6: motion states of the ego with PF-CS, PF-SP and PF-OAPP")
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ Fig. 7
+def fig7_virtual_forces(
+    runs: Mapping[str, RunFolder], path: Path, changes: Sequence[tuple[float, bool]]
+) -> Path:
+    """Paper Fig. 7: the longitudinal (a) and lateral (b) net virtual force over time."""
+    fig = _new_figure(11.0, 7.0)
+    axes = fig.subplots(2, 1, sharex=True)
+    on_road = _off_edges(runs)
+    _time_plot(axes[0], runs, "fx", "F_N,x [field units / m]", changes, scale_mask=on_road)
+    axes[0].set_title("(a) longitudinal virtual force")
+    axes[0].set_xlabel("")
+    _time_plot(axes[1], runs, "fy", "F_N,y [field units / m]", changes, scale_mask=on_road)
+    axes[1].set_title("(b) lateral virtual force")
+    handles, labels = axes[1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False)
+    fig.suptitle("Fig. 7: virtual forces of PF-CS, PF-SP and PF-OAPP")
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ Fig. 8
+def fig8_alpha(
+    runs: Mapping[str, RunFolder], path: Path, changes: Sequence[tuple[float, bool]]
+) -> Path:
+    """Paper Fig. 8: alpha1 and alpha2 of PF-OAPP over time."""
+    fig = _new_figure(11.0, 4.6)
+    ax = fig.add_subplot()
+    run = runs.get("pf-oapp")
+    if run is None:
+        _no_data(ax, "no PF-OAPP run")
+    else:
+        t = run.time_s
+        ax.plot(t, run.trace["alpha1"], color="#1f77b4", linewidth=1.8, label="α1 (longitudinal)")
+        ax.plot(
+            t,
+            run.trace["alpha2"],
+            color="#ff7f0e",
+            linewidth=1.8,
+            linestyle="--",
+            label="α2 (lateral)",
+        )
+        ax.axhline(1.0, color="#999999", linewidth=0.8)
+        ax.axhline(0.5, color="#999999", linewidth=0.8, linestyle=":")
+        t_e = run.emergence_s
+        if t_e is not None:
+            i = run.row_at(t_e)
+            for col, off in (("alpha1", 8), ("alpha2", -14)):
+                v = float(run.trace[col][i])
+                ax.annotate(
+                    f"{v:.2f}",
+                    (t[i], v),
+                    xytext=(6, off),
+                    textcoords="offset points",
+                    fontsize=9,
+                    arrowprops={"arrowstyle": "-", "color": "#555555", "linewidth": 0.7},
+                )
+        else:
+            ax.text(0.01, 0.95, "no emergence", transform=ax.transAxes, va="top")
+    _mark_flag(ax, changes)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("weight α [-]")
+    top = float(np.nanmax(run.trace["alpha1"])) if run is not None else 1.0
+    ax.set_ylim(0.0, max(1.5, 1.1 * top))
+    fig.legend(loc="outside lower center", ncol=4, frameon=False)
+    ax.set_title("Fig. 8: α1 and α2 of PF-OAPP (1 while no obstacle is labelled emerged)")
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ Fig. 9
+def fig9_occlusion_flag(
+    runs: Mapping[str, RunFolder], path: Path, changes: Sequence[tuple[float, bool]]
+) -> Path:
+    """Paper Fig. 9: the occlusion flag (a) and the emerged label (b) over time."""
+    fig = _new_figure(11.0, 5.6)
+    axes = fig.subplots(2, 1, sharex=True)
+    names = _present(runs)
+    for ax, col, ylabel, title in (
+        (
+            axes[0],
+            "occluded_count",
+            "occlusion flag [-]",
+            "(a) occlusion flag: 1 = a car is hidden",
+        ),
+        (axes[1], "emerged_count", "emerged flag [-]", "(b) a car is labelled emerged"),
+    ):
+        for k, name in enumerate(names):
+            run = runs[name]
+            flag = (run.trace[col] > 0).astype(float)
+            off = 0.03 * (k - 0.5 * (len(names) - 1))  # keep coinciding steps apart
+            ax.step(run.time_s, flag + off, where="post", **_run_style(run))
+        _mark_flag(ax, changes)
+        ax.set_yticks([0.0, 1.0])
+        ax.set_ylim(-0.2, 1.25)
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+    axes[0].set_xlabel("")
+    axes[1].set_xlabel("time t [s]")
+    handles, labels = axes[1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False)
+    fig.suptitle(
+        "Fig. 9: occlusion flag (0→1: the occlusion appears; 1→0: it disappears); "
+        "the planners' lines are offset slightly to stay apart"
+    )
+    return _save(fig, path)
+
+
+# --------------------------------------------------------------------------------- GIF
+def make_gif(
+    run: RunFolder,
+    path: Path,
+    *,
+    before_s: float = 4.0,
+    after_s: float = 6.0,
+    frame_dt_s: float = 0.1,
+    behind_m: float = 25.0,
+    ahead_m: float = 105.0,
+) -> Path:
+    """Animated top-down view around the emergence (or the middle of the run), one GIF.
+
+    A road-aligned window from ``behind_m`` [m] behind to ``ahead_m`` [m] ahead of the ego
+    follows it; frames every ``frame_dt_s`` [s] from ``before_s`` [s] before to ``after_s``
+    [s] after the emergence, played in real time. The axes, legend and labels are drawn once;
+    each frame only redraws the scene (blitting).
+    """
+    enc = run.encounter
+    if enc is None or len(enc) == 0:
+        raise ValueError(f"{run.name}: no {ENCOUNTER_FILE} recorded")
+    t = enc.time_s
+    t_e = run.emergence_s
+    who = (run.summary.get("emergence_vehicles") or ["?"])[0]
+    t_mid = t_e if t_e is not None else float(t[len(t) // 2])
+    t0 = max(float(t[0]), t_mid - before_s)
+    t1 = min(float(t[-1]), t0 + before_s + after_s)
+    dt_step = float(np.median(np.diff(t))) if len(t) > 1 else frame_dt_s
+    every = max(1, round(frame_dt_s / dt_step))
+    steps = [k for k in range(0, len(t), every) if t0 - 1e-9 <= t[k] <= t1 + 1e-9]
+    fig = Figure(figsize=(10.0, 4.0), dpi=100, layout="constrained")
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    fig.legend(
+        handles=_legend_handles(),
+        loc="outside lower center",
+        ncol=4,
+        frameon=False,
+        fontsize=8,
+    )
+    top = _TopDown(ax, enc, animated=True)
+    ax.set_xlim(-behind_m, ahead_m)
+    name = _style(run.name)["label"]
+    title = ax.set_title(f"{name}   t = 00.00 s   (placeholder)", loc="left", fontsize=10)
+    title.set_animated(True)
+    canvas.draw()  # lays the figure out once and draws everything that does not move
+    fig.set_layout_engine("none")
+    background = canvas.copy_from_bbox(fig.bbox)
+    frames: list[Image.Image] = []
+    palette: Image.Image | None = None
+    for k in steps:
+        sc = _scene(enc, k)
+        artists = top.draw(sc, top.view(sc.ego_box))
+        if t_e is None:
+            status = "no emergence"
+        elif t[k] < t_e - 1e-9:
+            status = f"'{who}' emerges at {t_e:.2f} s"
+        else:
+            status = f"{t[k] - t_e:+.2f} s after the emergence"
+        title.set_text(
+            f"{name}   t = {t[k]:5.2f} s   ({status}); vehicles coloured by what the ego perceives"
+        )
+        canvas.restore_region(background)
+        for artist in [*artists, *ax.spines.values(), title]:
+            ax.draw_artist(artist)
+        img = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba())
+        img = img.convert("RGB")
+        if palette is None:
+            palette = img.quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+        frames.append(img.quantize(palette=palette, dither=Image.Dither.NONE))
+    duration_ms = round(1000.0 * every * dt_step)
+    frames[0].save(
+        path,
+        save_all=True,
+        append_images=frames[1:],
+        duration=duration_ms,
+        loop=0,
+        optimize=False,
+    )
+    return path
+
+
+# ---------------------------------------------------------------------------- make_all
+def make_all(out_dir: Path, runs: Mapping[str, RunFolder]) -> dict[str, Path]:
+    """Write every figure of the paper (and the GIF) into ``out_dir``; key -> file path.
+
+    ``runs`` maps a planner name (``pf-cs``, ``pf-sp``, ``pf-oapp``) to its run folder, read
+    with :func:`oapp_sumo.config.run_folder.read_run_folder`.
+    The GIF is made from the PF-OAPP run (else the first with an ``encounter.npz``) and left
+    out when no run recorded one.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ref = _reference(runs)
+    changes = flag_changes(ref) if ref is not None else []
+    written: dict[str, Path] = {}
+    with matplotlib.rc_context(RC):
+        written["fig2"] = fig2_potential_field(runs, out_dir / FIGURES["fig2"])
+        written["fig3"] = fig3_scenario(runs, out_dir / FIGURES["fig3"])
+        written["fig4"] = fig4_forces_at_emergence(runs, out_dir / FIGURES["fig4"])
+        written["fig5"] = fig5_trajectories(runs, out_dir / FIGURES["fig5"])
+        written["fig6"] = fig6_vehicle_states(runs, out_dir / FIGURES["fig6"], changes)
+        written["fig7"] = fig7_virtual_forces(runs, out_dir / FIGURES["fig7"], changes)
+        written["fig8"] = fig8_alpha(runs, out_dir / FIGURES["fig8"], changes)
+        written["fig9"] = fig9_occlusion_flag(runs, out_dir / FIGURES["fig9"], changes)
+        gif_run = runs.get("pf-oapp")
+        if gif_run is None or gif_run.encounter is None:
+            gif_run = next((r for r in runs.values() if r.encounter is not None), None)
+        if gif_run is not None:
+            written["gif"] = make_gif(gif_run, out_dir / FIGURES["gif"])
+    return written
