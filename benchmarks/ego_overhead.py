@@ -24,7 +24,8 @@ from pathlib import Path
 
 import yaml
 
-from oapp_sumo.sim.runner import RunCallback, StepRecord
+from oapp_sumo.sim.callbacks import RunCallback
+from oapp_sumo.sim.step import StepRecord
 from oapp_sumo.studies.density import study
 
 ROOT = Path(__file__).resolve().parents[1]

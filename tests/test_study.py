@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from oapp_sumo.sim import sumo_files
 from oapp_sumo.studies.density import aggregate, study, traffic
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -410,11 +411,11 @@ def test_run_seeds_come_from_the_run_key_not_from_python_hash() -> None:
 
 
 def test_traffic_plan_is_seeded_and_at_the_target_density() -> None:
-    road = traffic.read_road(NETWORK, length_m=1000.0)
+    road = sumo_files.read_road(NETWORK, length_m=1000.0)
     cfg = traffic.TrafficConfig()
-    car = traffic.read_vtype(traffic.TRAFFIC_VTYPES, "traffic_car", "k")
-    truck = traffic.read_vtype(traffic.TRAFFIC_VTYPES, "traffic_truck", "k")
-    ego = traffic.read_vtype(traffic.EGO_VTYPES, "ego", "k")
+    car = sumo_files.read_vtype(traffic.TRAFFIC_VTYPES, "traffic_car", "k")
+    truck = sumo_files.read_vtype(traffic.TRAFFIC_VTYPES, "traffic_truck", "k")
+    ego = sumo_files.read_vtype(traffic.EGO_VTYPES, "ego", "k")
 
     def plan(seed: int) -> str:
         p = traffic.plan_traffic(
@@ -438,7 +439,7 @@ def test_traffic_plan_is_seeded_and_at_the_target_density() -> None:
         assert all(v.lane in cfg.truck_lanes for v in p.vehicles if v.vtype == truck.id)
         departs = [v.depart_s for v in p.vehicles]
         assert departs == sorted(departs)
-        return traffic.routes_xml(p, road)
+        return traffic.plan_routes_xml(p, road)
 
     assert plan(1) == plan(1)
     assert plan(1) != plan(2)

@@ -19,7 +19,9 @@ import numpy as np
 import pytest
 
 from oapp_sumo.config.scenario import Event, EventTrigger, load_scenario
-from oapp_sumo.sim.runner import RunCallback, RunJob, StepRecord, run_isolated
+from oapp_sumo.sim.callbacks import RunCallback
+from oapp_sumo.sim.runner import RunJob, run_isolated
+from oapp_sumo.sim.step import StepRecord
 
 pytestmark = pytest.mark.sumo
 
@@ -46,7 +48,8 @@ class Watch(RunCallback):
             self.lat.append(float(r.around.y_m[i]))
             self.labels.append(int(r.perception.labels[i]))
         self.sumo_view.append(self.run.sumo.lane_view("ego"))
-        self.sumo_pose.append(self.run.sumo.ego_pose("ego"))
+        st = self.run.sumo.ego_state("ego", 0.0)  # the front bumper
+        self.sumo_pose.append((st.x_m, st.y_m, st.yaw_rad, st.vx_mps))
         self.our_speed.append(r.ego.vx_mps)
         if "follower" in r.around.ids:
             i = r.around.ids.index("follower")

@@ -60,6 +60,9 @@ class PlannerSet:
     perception: PerceptionParams
     controller: ControllerParams
     vehicle: BicycleParams
+    #: the set's ``rss`` section: the run's ground-truth RSS check (for every planner,
+    #: a user's class included, which takes the base set's)
+    rss: RSSParams
 
     def resolved(self) -> dict[str, Any]:
         """Plain data of every parameter, for ``config.yaml`` next to the outputs."""
@@ -134,6 +137,7 @@ def load_parameter_set(path: Path) -> PlannerSet:
             ControllerParams, data.get("controller", {}), src, "controller."
         ),
         vehicle=build_dataclass(BicycleParams, data.get("vehicle", {}), src, "vehicle."),
+        rss=rss,
     )
 
 

@@ -189,7 +189,7 @@ class Planner(ABC):
         """Plan from a frozen perception snapshot."""
 
 
-SpeedMode = Literal["constant", "field"]
+SpeedRefMode = Literal["constant", "field"]
 
 
 @dataclass(frozen=True)
@@ -218,7 +218,7 @@ class PFPlannerConfig:
     """
 
     name: str = "pf-oapp"
-    speed_mode: SpeedMode = "field"
+    speed_mode: SpeedRefMode = "field"
     occlusion_aware: bool = True
     cruise_speed_mps: float | None = None
     horizon_s: float = 2.0

@@ -1,6 +1,8 @@
-"""Recording of the encounter for top-down views: ``encounter.npz`` next to a run's outputs.
+"""Recording: ``trace.csv`` (:class:`TraceWriter`) and ``encounter.npz`` (the encounter).
 
-The file is read back by :func:`oapp_sumo.config.run_folder.load_encounter`.
+Both files are read back by :mod:`oapp_sumo.config.run_folder`. The trace's rows are built
+from each :class:`~oapp_sumo.sim.step.StepRecord` by column name (:data:`TRACE_FIELDS`).
+
 
 :class:`EncounterRecorder` is a :class:`~oapp_sumo.sim.runner.RunCallback`; constructed with no
 arguments, it can be passed as a factory: ``RunJob(callbacks=(EncounterRecorder,))``. Per
@@ -37,18 +39,89 @@ key                    shape        meaning
 
 from __future__ import annotations
 
+import csv
+import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
-from oapp_sumo.config.run_folder import ENCOUNTER_FILE
-from oapp_sumo.sim.runner import RunCallback, StepRecord
+from oapp_sumo.config.run_folder import ENCOUNTER_FILE, TRACE_COLUMNS
+from oapp_sumo.sim.callbacks import RunCallback
+from oapp_sumo.sim.step import StepRecord
 
 if TYPE_CHECKING:
     from oapp_sumo.sim.runner import Run
 
-__all__ = ["EncounterRecorder"]
+__all__ = ["TRACE_FIELDS", "EncounterRecorder", "TraceWriter"]
+
+#: column of ``trace.csv`` -> its value at a step (the order is :data:`TRACE_COLUMNS`)
+TRACE_FIELDS: dict[str, Callable[[StepRecord], float | int]] = {
+    "time_s": lambda r: round(r.time_s, 6),
+    "x_m": lambda r: r.ego.x_m,
+    "y_m": lambda r: r.ego.y_m,
+    "yaw_deg": lambda r: math.degrees(r.ego.yaw_rad),
+    "sideslip_deg": lambda r: math.degrees(r.ego.sideslip_rad),
+    "yaw_rate_dps": lambda r: math.degrees(r.ego.yaw_rate_rps),
+    "steer_deg": lambda r: math.degrees(r.steer_rad),
+    "speed_mps": lambda r: r.ego.vx_mps,
+    "speed_ref_mps": lambda r: r.plan.speed_ref_mps,
+    "accel_mps2": lambda r: r.accel_mps2,
+    "fx": lambda r: r.plan.diagnostics.fx,
+    "fy": lambda r: r.plan.diagnostics.fy,
+    "alpha1": lambda r: r.plan.diagnostics.alpha1,
+    "alpha2": lambda r: r.plan.diagnostics.alpha2,
+    "occluded_count": lambda r: r.perception.occluded_count,
+    "emerged_count": lambda r: r.perception.emerged_count,
+    "lane_index": lambda r: r.lane_index,
+    "s_m": lambda r: r.s_m,
+    "d_m": lambda r: r.d_m,
+    "yaw_rel_deg": lambda r: math.degrees(r.yaw_rel_rad),
+    "force_attractive_x": lambda r: r.plan.diagnostics.force_attractive_x,
+    "force_edge_y": lambda r: r.plan.diagnostics.force_edge_y,
+    "force_divider_y": lambda r: r.plan.diagnostics.force_divider_y,
+    "force_obstacles_x": lambda r: r.plan.diagnostics.force_obstacles_x,
+    "force_obstacles_y": lambda r: r.plan.diagnostics.force_obstacles_y,
+    "accel_des_mps2": lambda r: r.plan.diagnostics.accel_des_mps2,
+    "local_minimum": lambda r: int(r.plan.diagnostics.local_minimum),
+    "rss_violation": lambda r: int(r.rss_violation),
+    "perceived_count": lambda r: r.perceived_count,
+    "cross_track_m": lambda r: r.cross_track_m,
+}
+if tuple(TRACE_FIELDS) != TRACE_COLUMNS:  # pragma: no cover - caught by the tests at import
+    raise ImportError("TRACE_FIELDS and run_folder.TRACE_COLUMNS name different columns")
+
+
+def _cell(value: float | int) -> str:
+    return repr(round(value, 9)) if isinstance(value, float) else str(value)
+
+
+class TraceWriter(RunCallback):
+    """Writes ``trace.csv`` in buffered chunks, so a crash loses at most one chunk."""
+
+    def __init__(self, path: Path, flush_every: int = 200) -> None:
+        self._file: IO[str] = path.open("w", newline="", encoding="utf-8")
+        self._csv = csv.writer(self._file)
+        self._csv.writerow(TRACE_COLUMNS)
+        self._rows: list[list[str]] = []
+        self._flush_every = flush_every
+        self._getters = tuple(TRACE_FIELDS.values())
+
+    def on_step(self, record: StepRecord) -> None:
+        self._rows.append([_cell(get(record)) for get in self._getters])
+        if len(self._rows) >= self._flush_every:
+            self.flush()
+
+    def flush(self) -> None:
+        self._csv.writerows(self._rows)
+        self._rows.clear()
+        self._file.flush()
+
+    def on_end(self, summary: dict[str, Any]) -> None:
+        self.flush()
+        self._file.close()
+
 
 MARKING_SPACING_M = 5.0
 """Spacing [m] of the samples of a lane marking polyline."""

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from oapp_sumo.core import frames
+from oapp_sumo.core import dynamics, frames
 
 if TYPE_CHECKING:
     from types import ModuleType
@@ -228,16 +228,14 @@ class SumoAdapter:
             width_m=raw[:, 6].copy(),
         )
 
-    def ego_pose(self, ego: str) -> tuple[float, float, float, float]:
-        """SUMO's view of the ego: front-bumper x, y [m], yaw [rad], speed [m/s]."""
+    def ego_state(self, ego: str, dist_cog_to_front_bumper_m: float) -> dynamics.BicycleState:
+        """SUMO's view of the ego as a bicycle state at rest laterally: CoG position [m],
+        yaw [rad], forward speed [m/s] (SUMO's front bumper converted here)."""
         v = self._sumo.vehicle
-        x, y = v.getPosition(ego)
-        return (
-            float(x),
-            float(y),
-            float(frames.sumo_angle_deg_to_yaw_rad(v.getAngle(ego))),
-            float(v.getSpeed(ego)),
-        )
+        x_fb, y_fb = v.getPosition(ego)
+        yaw = float(frames.sumo_angle_deg_to_yaw_rad(v.getAngle(ego)))
+        x, y = frames.front_bumper_to_cog(x_fb, y_fb, yaw, dist_cog_to_front_bumper_m)
+        return dynamics.BicycleState(float(x), float(y), yaw, max(float(v.getSpeed(ego)), 0.0))
 
     def lane_view(self, vid: str) -> tuple[str, int, float]:
         """(lane id, lane index, lateral offset from the lane centre [m]) as SUMO sees it."""
@@ -263,21 +261,16 @@ class SumoAdapter:
         self._sumo.vehicle.setLaneChangeMode(ego, 0)
 
     def place_ego(
-        self,
-        ego: str,
-        x_cog_m: float,
-        y_cog_m: float,
-        yaw_rad: float,
-        speed_mps: float,
-        dist_cog_to_front_bumper_m: float,
+        self, ego: str, state: dynamics.BicycleState, dist_cog_to_front_bumper_m: float
     ) -> None:
         """Put the ego at its CoG pose with moveToXY (keepRoute 2) and tell SUMO its speed."""
+        speed_mps = state.vx_mps
         if not (math.isfinite(speed_mps) and speed_mps >= 0):
             raise ValueError(f"ego speed must be finite and >= 0, got {speed_mps!r}")
         x_fb, y_fb = frames.cog_to_front_bumper(
-            x_cog_m, y_cog_m, yaw_rad, dist_cog_to_front_bumper_m
+            state.x_m, state.y_m, state.yaw_rad, dist_cog_to_front_bumper_m
         )
-        angle = float(frames.yaw_rad_to_sumo_angle_deg(yaw_rad))
+        angle = float(frames.yaw_rad_to_sumo_angle_deg(state.yaw_rad))
         self._sumo.vehicle.moveToXY(ego, "", -1, float(x_fb), float(y_fb), angle, 2)
         self._sumo.vehicle.setPreviousSpeed(ego, float(speed_mps))
 

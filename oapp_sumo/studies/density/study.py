@@ -66,7 +66,8 @@ from oapp_sumo.config.loader import (
     to_plain,
 )
 from oapp_sumo.config.scenario import SensorConfig
-from oapp_sumo.sim.runner import RunCallback
+from oapp_sumo.sim.callbacks import RunCallback
+from oapp_sumo.sim.sumo_files import read_road, read_vtype
 from oapp_sumo.studies.density.traffic import (
     EGO_ID,
     EGO_VTYPES,
@@ -76,8 +77,6 @@ from oapp_sumo.studies.density.traffic import (
     LaneChangeConfig,
     TrafficConfig,
     plan_traffic,
-    read_road,
-    read_vtype,
     write_routes,
 )
 
@@ -669,12 +668,8 @@ def execute_run(spec: RunSpec, extra_callbacks: Sequence[RunCallback] = ()) -> d
             resolve_planner(spec.planner),
             out,
             fcd_path=fcd,
-            callbacks=[
-                EgoEntry(study.warmup_s, study.ego.vtype),
-                metrics,
-                changes,
-                *extra_callbacks,
-            ],
+            callbacks=[metrics, *extra_callbacks],
+            actors=[EgoEntry(study.warmup_s, study.ego.vtype), changes],
             progress=False,
         ).run()
     except Exception as exc:

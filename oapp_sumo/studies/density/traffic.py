@@ -28,7 +28,7 @@ density actually realised is measured during the run, not assumed from these num
 
 Forced two-lane changes (:class:`ForcedLaneChanges`)
 ----------------------------------------------------
-A :class:`~oapp_sumo.sim.runner.RunCallback`, active while the ego is under control. A candidate
+An :class:`~oapp_sumo.sim.callbacks.Actor`, active while the ego is under control. A candidate
 is a human vehicle in a zone around the ego (``zone_behind_m`` .. ``zone_ahead_m`` along the
 road) that drives steadily centred in its lane, has not been forced before, and has a lane two
 to its left or right such that both lanes it enters are free for ``clearance_m`` (bumper to
@@ -51,21 +51,25 @@ lateral speed times the step length per step. The mover keeps lane-change mode 0
 
 from __future__ import annotations
 
-import itertools
 import math
-import xml.etree.ElementTree as ET
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from oapp_sumo.config.loader import UserError
 from oapp_sumo.config.resources import ROUTES_DIR
 from oapp_sumo.core.perception import Label
-from oapp_sumo.sim.runner import Run, RunCallback, StepRecord
+from oapp_sumo.sim.callbacks import Actor
+from oapp_sumo.sim.runner import Run
+from oapp_sumo.sim.step import StepRecord
+from oapp_sumo.sim.sumo_files import (
+    Road,
+    RouteVehicle,
+    VehicleType,
+    routes_xml,
+    vtype_xml,
+)
 
 TRAFFIC_VTYPES = ROUTES_DIR / "traffic-vtypes.add.xml"
 EGO_VTYPES = ROUTES_DIR / "vtypes.add.xml"
@@ -205,152 +209,6 @@ class LaneChangeConfig:
             )
 
 
-# -- network and vehicle types ----------------------------------------------------------------
-@dataclass(frozen=True)
-class Road:
-    """The road of a study: a chain of edges with the same lanes, used up to ``length_m``.
-
-    Attributes:
-        edges: edge ids along the route.
-        edge_lengths_m: their lengths [m] (SUMO lane positions run along each edge).
-        lane_count: lanes per edge.
-        lane_width_m: width of lane 0 [m].
-        speed_limit_mps: speed limit of the first edge [m/s].
-        length_m: used length from the route's start [m]; human vehicles leave there.
-    """
-
-    edges: tuple[str, ...]
-    edge_lengths_m: tuple[float, ...]
-    lane_count: int
-    lane_width_m: float
-    speed_limit_mps: float
-    length_m: float
-
-    @property
-    def route_length_m(self) -> float:
-        return float(sum(self.edge_lengths_m))
-
-    def locate(self, pos_m: float) -> tuple[int, float]:
-        """(edge index, position on that edge [m]) of a route position [m]."""
-        start = 0.0
-        for i, length in enumerate(self.edge_lengths_m):
-            if pos_m <= start + length or i == len(self.edge_lengths_m) - 1:
-                return i, pos_m - start
-            start += length
-        raise AssertionError("unreachable")  # pragma: no cover
-
-
-def read_road(
-    network: Path, edges: Sequence[str] = (), length_m: float | None = None, source: str = ""
-) -> Road:
-    """Read the study road from a SUMO network with sumolib.
-
-    Without ``edges`` the network must be one chain of edges (one edge without predecessor,
-    each with at most one successor), which is then the route.
-    """
-    import sumolib
-
-    where = f"{source}: " if source else ""
-    try:
-        net = sumolib.net.readNet(str(network))
-    except Exception as exc:  # sumolib raises plain exceptions on malformed XML
-        raise UserError(f"{where}key 'road.network': cannot read {network}: {exc}") from None
-    by_id = {e.getID(): e for e in net.getEdges() if e.getFunction() != "internal"}
-    if edges:
-        for i, eid in enumerate(edges):
-            if eid not in by_id:
-                raise UserError(
-                    f"{where}key 'road.edges[{i}]': value {eid!r} is not an edge of {network}"
-                )
-        chain = [by_id[e] for e in edges]
-        for a, b in itertools.pairwise(chain):
-            if b not in a.getOutgoing():
-                raise UserError(
-                    f"{where}key 'road.edges': {b.getID()!r} does not follow {a.getID()!r}"
-                )
-    else:
-        starts = [e for e in by_id.values() if not e.getIncoming()]
-        if len(starts) != 1:
-            raise UserError(
-                f"{where}key 'road.edges': the network has {len(starts)} start edges; "
-                "list the route's edges"
-            )
-        chain = [starts[0]]
-        while True:
-            nxt = list(chain[-1].getOutgoing())
-            if not nxt:
-                break
-            if len(nxt) > 1 or nxt[0] in chain:
-                raise UserError(
-                    f"{where}key 'road.edges': the network branches after "
-                    f"{chain[-1].getID()!r}; list the route's edges"
-                )
-            chain.append(nxt[0])
-    lanes = {e.getLaneNumber() for e in chain}
-    if len(lanes) != 1:
-        raise UserError(f"{where}key 'road.edges': all edges need the same number of lanes")
-    lengths = tuple(float(e.getLength()) for e in chain)
-    total = float(sum(lengths))
-    used = total if length_m is None else float(length_m)
-    if used > total + 1e-6:
-        raise UserError(
-            f"{where}key 'road.length_m': value {length_m!r} is not allowed; expected at most "
-            f"the route length {total:.1f} m"
-        )
-    return Road(
-        edges=tuple(e.getID() for e in chain),
-        edge_lengths_m=lengths,
-        lane_count=int(lanes.pop()),
-        lane_width_m=float(chain[0].getLanes()[0].getWidth()),
-        speed_limit_mps=float(chain[0].getSpeed()),
-        length_m=used,
-    )
-
-
-@dataclass(frozen=True)
-class VehicleType:
-    """What the generator needs of a SUMO vType (SUMO's defaults where not given).
-
-    ``attrib`` keeps every attribute of the vType element as written.
-    """
-
-    id: str
-    length_m: float = 5.0
-    width_m: float = 1.8
-    min_gap_m: float = 2.5
-    max_speed_mps: float = 55.55
-    tau_s: float = 1.0
-    attrib: tuple[tuple[str, str], ...] = ()
-
-
-def read_vtype(path: Path, vtype_id: str, key: str, source: str = "") -> VehicleType:
-    """Read vType ``vtype_id`` from a SUMO additional file."""
-    where = f"{source}: " if source else ""
-    try:
-        root = ET.parse(path).getroot()
-    except (ET.ParseError, OSError) as exc:
-        raise UserError(f"{where}key '{key}': cannot read {path}: {exc}") from None
-    for el in root.iter("vType"):
-        if el.get("id") == vtype_id:
-            a = el.attrib
-            try:
-                return VehicleType(
-                    id=vtype_id,
-                    length_m=float(a.get("length", 5.0)),
-                    width_m=float(a.get("width", 1.8)),
-                    min_gap_m=float(a.get("minGap", 2.5)),
-                    max_speed_mps=float(a.get("maxSpeed", 55.55)),
-                    tau_s=float(a.get("tau", 1.0)),
-                    attrib=tuple(a.items()),
-                )
-            except ValueError:
-                raise UserError(
-                    f"{where}key '{key}': vType {vtype_id!r} in {path.name} has a non-numeric "
-                    "size or speed"
-                ) from None
-    raise UserError(f"{where}key '{key}': vType {vtype_id!r} not found in {path.name}")
-
-
 # -- traffic plan ----------------------------------------------------------------------------
 SLOT_ID = "ego.slot"
 """The human car whose place the ego takes at the end of the warm-up (:class:`EgoEntry`)."""
@@ -368,19 +226,6 @@ _SLOT_LANE_KEEPING = {
 
 
 @dataclass(frozen=True)
-class PlannedVehicle:
-    """One vehicle of the route file (positions are front bumpers, SUMO's convention)."""
-
-    id: str
-    vtype: str
-    depart_s: float
-    lane: int
-    depart_pos_m: float | None  # route position [m]; None: the road's start ("base")
-    speed_factor: float
-    arrival_speed_mps: float | None = None  # speed to leave the road with [m/s]
-
-
-@dataclass(frozen=True)
 class TrafficPlan:
     """What :func:`write_routes` writes, plus what the generator expected.
 
@@ -393,7 +238,7 @@ class TrafficPlan:
         expected_speed_mps: the equilibrium speed per lane the inflow is based on [m/s].
     """
 
-    vehicles: tuple[PlannedVehicle, ...]
+    vehicles: tuple[RouteVehicle, ...]
     ego_lane: int
     slot_type_xml: str
     initial_count: int
@@ -444,8 +289,7 @@ def slot_vtype_xml(car: VehicleType, ego: VehicleType) -> str:
     attrib.update(_SLOT_LANE_KEEPING)
     attrib.update(id=SLOT_TYPE, length=repr(ego.length_m), width=repr(ego.width_m))
     attrib["color"] = "1.0,0.6,0.6"
-    body = " ".join(f"{k}={quoteattr(v)}" for k, v in attrib.items())
-    return f"<vType {body}/>"
+    return vtype_xml(attrib)
 
 
 def plan_traffic(
@@ -514,17 +358,17 @@ def plan_traffic(
             vt = truck if rng.random() < p_truck[lane] else car
             inflow.append((t, lane, vt.id, float(cfg.speed_factor.sample(rng, 1)[0])))
     inflow.sort(key=lambda v: (v[0], v[1]))
-    vehicles: list[PlannedVehicle] = []
+    vehicles: list[RouteVehicle] = []
     i = 0
     for pos, lane, vt_id, factor in initial:
         if vt_id == SLOT_TYPE:
-            vehicles.append(PlannedVehicle(SLOT_ID, SLOT_TYPE, 0.0, lane, pos, factor))
+            vehicles.append(RouteVehicle(SLOT_ID, SLOT_TYPE, 0.0, lane, pos, factor))
             continue
-        vehicles.append(PlannedVehicle(f"init.{i}", vt_id, 0.0, lane, pos, factor, arrival[lane]))
+        vehicles.append(RouteVehicle(f"init.{i}", vt_id, 0.0, lane, pos, factor, arrival[lane]))
         i += 1
     for j, (t, lane, vt_id, factor) in enumerate(inflow):
         vehicles.append(
-            PlannedVehicle(f"flow.{j}", vt_id, round(t, 2), lane, None, factor, arrival[lane])
+            RouteVehicle(f"flow.{j}", vt_id, round(t, 2), lane, None, factor, arrival[lane])
         )
     humans = [v for v in vehicles if v.id != SLOT_ID]
     return TrafficPlan(
@@ -539,52 +383,30 @@ def plan_traffic(
     )
 
 
-def routes_xml(plan: TrafficPlan, road: Road, comment: str = "") -> str:
+def plan_routes_xml(plan: TrafficPlan, road: Road, comment: str = "") -> str:
     """The plan as a SUMO route file (text): the slot car's type, the routes, the vehicles.
 
     Human vehicles leave at ``road.length_m`` (``arrivalPos``); the slot car and the ego use
     ``ego.route``, the whole route.
     """
-    last, arrival = road.locate(road.length_m)
-    full = abs(road.length_m - road.route_length_m) < 1e-6
-    arrival_attr = "" if full else f' arrivalPos="{arrival:.2f}"'
-    out = ['<?xml version="1.0" encoding="UTF-8"?>']
-    if comment:
-        out.append(f"<!-- {comment.replace('--', '- -')} -->")
-    out.append("<routes>")
-    out.append(f"    {plan.slot_type_xml}")
-    out.append(f'    <route id="{EGO_ROUTE}" edges="{" ".join(road.edges)}"/>')
-    for first in range(last + 1):
-        out.append(
-            f'    <route id="road.{first}" edges="{" ".join(road.edges[first : last + 1])}"/>'
-        )
-    for v in plan.vehicles:
-        first, on_edge = (0, 0.0) if v.depart_pos_m is None else road.locate(v.depart_pos_m)
-        pos_attr = "base" if v.depart_pos_m is None else f"{on_edge:.2f}"
-        if v.id == SLOT_ID:
-            route, leave = EGO_ROUTE, ""
-            pos_attr = f"{v.depart_pos_m:.2f}"
-        else:
-            route, leave = f"road.{first}", arrival_attr
-        if v.arrival_speed_mps is not None:
-            leave += f' arrivalSpeed="{v.arrival_speed_mps:.2f}"'
-        out.append(
-            f"    <vehicle id={quoteattr(v.id)} type={quoteattr(v.vtype)} route={quoteattr(route)}"
-            f' depart="{v.depart_s:.2f}" departLane="{v.lane}" departPos="{pos_attr}"'
-            f' departPosLat="center" departSpeed="max"{leave} speedFactor="{v.speed_factor:.4f}"/>'
-        )
-    out.append("</routes>")
-    return "\n".join(out) + "\n"
+    return routes_xml(
+        plan.vehicles,
+        road,
+        types_xml=(plan.slot_type_xml,),
+        whole_route_id=EGO_ROUTE,
+        whole_route_vehicles=(SLOT_ID,),
+        comment=comment,
+    )
 
 
 def write_routes(plan: TrafficPlan, road: Road, out_dir: Path, comment: str = "") -> Path:
     """Write ``traffic.rou.xml`` into ``out_dir`` and return its path."""
     path = out_dir / "traffic.rou.xml"
-    path.write_text(routes_xml(plan, road, comment), encoding="utf-8")
+    path.write_text(plan_routes_xml(plan, road, comment), encoding="utf-8")
     return path
 
 
-class EgoEntry(RunCallback):
+class EgoEntry(Actor):
     """At the end of the warm-up the ego takes the slot car's place, lane and speed.
 
     The slot car drove with the traffic since ``t = 0``, so the ego enters with normal gaps
@@ -598,7 +420,7 @@ class EgoEntry(RunCallback):
         self.ego_id = ego_id
         self.entered_s: float | None = None
 
-    def on_wait(self, run: Run, time_s: float) -> None:
+    def before_ego(self, run: Run, time_s: float) -> None:
         if self.entered_s is not None or time_s < self.at_s - 1e-9 or run.sumo is None:
             return
         if not run.sumo.has_vehicle(SLOT_ID):
@@ -609,7 +431,7 @@ class EgoEntry(RunCallback):
 
 # -- forced lane changes ---------------------------------------------------------------------
 @dataclass
-class ForcedLaneChanges(RunCallback):
+class ForcedLaneChanges(Actor):
     """Forced two-lane changes of human drivers around the ego (module docstring).
 
     ``events`` lists the changes started; ``cut_ins_unavailable`` counts events drawn as
@@ -625,18 +447,10 @@ class ForcedLaneChanges(RunCallback):
     def __post_init__(self) -> None:
         self._rng = np.random.default_rng(self.seed)
         self._forced: set[str] = set()
-        self._run: Run | None = None
         self._rate_per_s = self.cfg.rate_per_veh_h / 3600.0
 
-    def on_start(self, run: Run) -> None:
-        self._run = run
-
-    def on_end(self, summary: dict[str, Any]) -> None:
-        self._run = None
-
-    def on_step(self, r: StepRecord) -> None:
-        run = self._run
-        if run is None or self._rate_per_s == 0 or not len(r.around):
+    def act(self, run: Run, r: StepRecord) -> None:
+        if self._rate_per_s == 0 or not len(r.around):
             return
         road, line, sumo = run.road, run.centerline, run.sumo
         if road is None or line is None or sumo is None or road.lane_count < 3:

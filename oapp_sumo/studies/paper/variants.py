@@ -11,12 +11,11 @@ often. The nominal scenario is one of the 27.
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from oapp_sumo.config.loader import UserError
 from oapp_sumo.config.scenario import EventTrigger, Scenario
+from oapp_sumo.sim.sumo_files import shift_depart_speeds
 
 #: Levels of the sweep: index -1, 0, +1 of each factor.
 START_SHIFT_S = (-1.5, 0.0, 1.5)
@@ -71,23 +70,6 @@ def sweep_variants() -> tuple[Variant, ...]:
 SPEED_LIMIT_MPS = 33.33  # speed limit of the networks' lanes (departSpeed / speedFactor)
 
 
-def _shift_routes(src: Path, dst: Path, dv: dict[str, float]) -> None:
-    """Copy a route file, adding dv[vid] to each named vehicle's departSpeed (and desired speed)."""
-    tree = ET.parse(src)
-    found = set()
-    for veh in tree.getroot().iter("vehicle"):
-        vid = veh.get("id", "")
-        if vid in dv and dv[vid] != 0.0:
-            v0 = float(veh.get("departSpeed", "0")) + dv[vid]
-            veh.set("departSpeed", repr(round(v0, 6)))
-            veh.set("speedFactor", repr(round(v0 / SPEED_LIMIT_MPS, 12)))
-            found.add(vid)
-    missing = {k for k, v in dv.items() if v != 0.0} - found
-    if missing:
-        raise UserError(f"{src}: vehicles {sorted(missing)} not found for the variant")
-    tree.write(dst, encoding="UTF-8", xml_declaration=True)
-
-
 def apply_variant(
     base: Scenario,
     variant: Variant,
@@ -106,7 +88,7 @@ def apply_variant(
     routes = []
     for i, r in enumerate(base.routes):
         dst = work_dir / f"{i}-{Path(r).name}"
-        _shift_routes(Path(r), dst, dv)
+        shift_depart_speeds(Path(r), dst, dv, SPEED_LIMIT_MPS)
         routes.append(str(dst.resolve()))
     events = []
     for ev in base.events:

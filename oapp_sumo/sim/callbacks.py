@@ -1,0 +1,131 @@
+"""What hangs off the loop: callbacks that observe, actors that change the simulation.
+
+A :class:`RunCallback` only reads (records, metrics, plots); it never calls SUMO to change
+anything. An :class:`Actor` changes the simulation (scripted events, traffic that enters or
+changes lanes): the loop calls every actor before any callback sees the step, so what the
+callbacks record is the step as it was planned. Both have no-op defaults.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from oapp_sumo.sim.step import StepRecord
+
+if TYPE_CHECKING:
+    from oapp_sumo.sim.runner import Run
+    from oapp_sumo.sim.sumo_adapter import Collision
+
+
+class RunCallback:
+    """Observes the run; subclass and override what you need (defaults do nothing)."""
+
+    def on_start(self, run: Run) -> None:
+        """Called once the ego is under control."""
+
+    def on_step(self, record: StepRecord) -> None:
+        """Called after every controlled step."""
+
+    def on_end(self, summary: dict[str, Any]) -> None:
+        """Called with the summary, also after an error."""
+
+    def result(self) -> Any:
+        """What the callback hands back from an isolated run (picklable; default None)."""
+        return None
+
+
+class Actor(RunCallback):
+    """Changes the simulation through ``run.sumo``; called before the callbacks each step."""
+
+    def before_ego(self, run: Run, time_s: float) -> None:
+        """Called after every step before the ego departs (``run.sumo`` is running)."""
+
+    def act(self, run: Run, record: StepRecord) -> None:
+        """Called after every controlled step, once the ego has been placed for the next."""
+
+
+@dataclass
+class Metrics(RunCallback):
+    """Running metrics of the ego for ``summary.json``."""
+
+    step_s: float
+    steer_limit_rad: float
+    start_lane_center_d_m: float = 0.0
+    steps: int = 0
+    max_lat_dev_m: float = 0.0
+    max_abs_yaw_deg: float = 0.0
+    max_abs_sideslip_deg: float = 0.0
+    max_abs_steer_deg: float = 0.0
+    steer_saturated_s: float = 0.0
+    min_speed_mps: float = math.inf
+    rss_violation_s: float = 0.0
+    local_minimum: bool = False
+    local_minimum_first_s: float | None = None
+
+    def on_start(self, run: Run) -> None:
+        assert run.road is not None and run.start_d_m is not None
+        lane0 = run.road.lane_index(run.start_d_m)
+        self.start_lane_center_d_m = float(run.road.lane_centers_y_m[lane0])
+
+    def on_step(self, r: StepRecord) -> None:
+        self.steps += 1
+        self.max_lat_dev_m = max(self.max_lat_dev_m, abs(r.d_m - self.start_lane_center_d_m))
+        self.max_abs_yaw_deg = max(self.max_abs_yaw_deg, abs(math.degrees(r.yaw_rel_rad)))
+        self.max_abs_sideslip_deg = max(
+            self.max_abs_sideslip_deg, abs(math.degrees(r.ego.sideslip_rad))
+        )
+        self.max_abs_steer_deg = max(self.max_abs_steer_deg, abs(math.degrees(r.steer_rad)))
+        if abs(r.steer_rad) >= self.steer_limit_rad - 1e-9:
+            self.steer_saturated_s += self.step_s
+        self.min_speed_mps = min(self.min_speed_mps, r.ego.vx_mps)
+        if r.rss_violation:
+            self.rss_violation_s += self.step_s
+        if r.plan.diagnostics.local_minimum and not self.local_minimum:
+            self.local_minimum = True
+            self.local_minimum_first_s = r.time_s
+
+    def values(self) -> dict[str, Any]:
+        """The metrics as ``summary.json`` keys."""
+        return {
+            "max_lateral_deviation_m": self.max_lat_dev_m,
+            "max_abs_yaw_deg": self.max_abs_yaw_deg,
+            "max_abs_sideslip_deg": self.max_abs_sideslip_deg,
+            "max_abs_steer_deg": self.max_abs_steer_deg,
+            "steer_saturated_s": round(self.steer_saturated_s, 9),
+            "min_speed_mps": None if self.steps == 0 else self.min_speed_mps,
+        }
+
+
+class CollisionMonitor:
+    """The ego's collisions: our oriented-box check plus SUMO's lane-based one.
+
+    One event per onset: a pair that keeps overlapping is one collision.
+    """
+
+    def __init__(self, ego_id: str) -> None:
+        self.ego_id = ego_id
+        self.events: list[dict[str, Any]] = []
+        self._pairs: set[str] = set()  # vehicles overlapping the ego at the previous step
+
+    def update(self, record: StepRecord, sumo_collisions: list[Collision]) -> None:
+        """Add the collisions that start at this step."""
+        from oapp_sumo.core.geometry import boxes_overlap
+
+        around, ego = record.around, self.ego_id
+        mine = [c for c in sumo_collisions if ego in (c.collider, c.victim)]
+        overlap = boxes_overlap(record.ego_box, around.boxes()) if len(around) else []
+        boxed = {vid for vid, o in zip(around.ids, overlap, strict=True) if o}
+        now = boxed | {c.victim if c.collider == ego else c.collider for c in mine}
+        for vid in sorted(now - self._pairs):
+            kinds = sorted({c.kind for c in mine if vid in (c.collider, c.victim)})
+            self.events.append(
+                {
+                    "time_s": round(record.time_s, 6),
+                    "other": vid,
+                    "sumo_types": kinds,
+                    "box_overlap": vid in boxed,
+                }
+            )
+        self._pairs = now

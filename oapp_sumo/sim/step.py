@@ -1,0 +1,209 @@
+"""One controlled step of the ego, with no SUMO in it: perceive → plan → control → dynamics.
+
+:func:`ego_step` takes what SUMO showed at time ``t`` (the vehicles around the ego, in our
+world frame) and the ego's state, and returns the ego's state at ``t + dt`` and a
+:class:`StepRecord` of everything computed, which recording, metrics and actors read. The
+loop (:mod:`oapp_sumo.sim.runner`) puts the new state back into SUMO.
+
+Frames: world = SUMO's x/y [m], headings [rad] counter-clockwise from +x, the ego's
+reference point its centre of gravity (CoG); road = Frenet along the road frame's reference
+line (``s`` along, ``d`` positive to the left). Other vehicles are box centres.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from oapp_sumo.core import dynamics, frames, rss
+from oapp_sumo.core.control import TrackingController
+from oapp_sumo.core.perception import Perception, PerceptionFrame
+from oapp_sumo.core.potential import RoadGeometry
+from oapp_sumo.planning.planner import (
+    EgoState,
+    PerceivedObstacles,
+    Planner,
+    PlannerInput,
+    PlannerOutput,
+)
+from oapp_sumo.sim.sumo_adapter import VehicleBatch
+
+
+@dataclass(frozen=True)
+class RoadFrame:
+    """The road as the ego's pipeline sees it: reference line and cross-section."""
+
+    centerline: frames.Centerline
+    road: RoadGeometry
+
+
+@dataclass(frozen=True)
+class EgoSetup:
+    """What stays fixed over a run: the ego's vehicle, sensor mount and RSS parameters.
+
+    ``sensor_mount_m`` is the sensor's (x, y) in the ego's body frame from the CoG [m];
+    ``rss`` are the ground-truth RSS parameters of the run (for the violation metric and for
+    clearing perception labels), whatever the planner.
+    """
+
+    vehicle: dynamics.BicycleParams
+    sensor_mount_m: tuple[float, float]
+    rss: rss.RSSParams
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """Everything computed at one step (world frame unless named), for callbacks and actors."""
+
+    time_s: float
+    ego: dynamics.BicycleState
+    ego_box: np.ndarray
+    steer_rad: float
+    accel_mps2: float
+    around: VehicleBatch
+    perception: PerceptionFrame
+    plan: PlannerOutput
+    path_xy: np.ndarray
+    s_m: float
+    d_m: float
+    yaw_rel_rad: float
+    lane_index: int
+    rss_violation: bool
+    sensor_xy: np.ndarray
+    #: how many vehicles the planner was given (perceived: visible or emerged)
+    perceived_count: int
+    #: the controller's distance of the CoG from the local path [m], left positive
+    cross_track_m: float
+    #: road-frame s, d [m] of the centres of ``around`` (computed once, for every consumer)
+    around_s_m: np.ndarray
+    around_d_m: np.ndarray
+
+
+def ego_box(state: dynamics.BicycleState, veh: dynamics.BicycleParams) -> np.ndarray:
+    """The ego's box ``[x_center_m, y_center_m, length_m, width_m, heading_rad]``."""
+    off = veh.dist_cog_to_front_bumper_m - 0.5 * veh.length_m
+    c, s = math.cos(state.yaw_rad), math.sin(state.yaw_rad)
+    return np.array(
+        [state.x_m + off * c, state.y_m + off * s, veh.length_m, veh.width_m, state.yaw_rad]
+    )
+
+
+def _ground_truth_violation(
+    ego_rf: EgoState,
+    s_o: np.ndarray,
+    d_o: np.ndarray,
+    vs: np.ndarray,
+    vd: np.ndarray,
+    around: VehicleBatch,
+    setup: EgoSetup,
+) -> np.ndarray:
+    """(N,) bool: the RSS state of each vehicle around the ego is unsafe (ground truth)."""
+    if not len(around):
+        return np.zeros(0, bool)
+    gt = rss.rss_state(
+        ego_rf.x_m,
+        ego_rf.road_vx_mps,
+        ego_rf.y_m,
+        ego_rf.road_vy_mps,
+        s_o,
+        np.maximum(vs, 0.0),
+        d_o,
+        vd,
+        ego_length_m=setup.vehicle.length_m,
+        ego_width_m=setup.vehicle.width_m,
+        ob_length_m=around.length_m,
+        ob_width_m=around.width_m,
+        params=setup.rss,
+    )
+    return np.asarray(gt.violation, bool)
+
+
+def ego_step(
+    t: float,
+    dt: float,
+    state: dynamics.BicycleState,
+    around: VehicleBatch,
+    road_frame: RoadFrame,
+    setup: EgoSetup,
+    perception: Perception,
+    planner: Planner,
+    controller: TrackingController,
+) -> tuple[dynamics.BicycleState, StepRecord]:
+    """Perceive, plan, track and integrate the ego from ``t`` to ``t + dt`` [s]."""
+    line, road, veh = road_frame.centerline, road_frame.road, setup.vehicle
+    # Observe: the ego and the others in the road frame.
+    s_e, d_e, h_e = line.to_frenet(state.x_m, state.y_m)
+    yaw_rel = frames.wrap_angle_rad(state.yaw_rad - h_e)
+    ego_rf = EgoState(
+        x_m=s_e,
+        y_m=d_e,
+        yaw_rad=yaw_rel,
+        speed_mps=state.vx_mps,
+        vy_mps=state.vy_mps,
+        yaw_rate_rps=state.yaw_rate_rps,
+        length_m=veh.length_m,
+        width_m=veh.width_m,
+    )
+    s_o, d_o, h_o = (np.asarray(a, float) for a in line.to_frenet(around.x_m, around.y_m))
+    vx_w, vy_w = around.velocity_xy()
+    c, s = np.cos(h_o), np.sin(h_o)
+    vs = vx_w * c + vy_w * s
+    vd = -vx_w * s + vy_w * c
+    violation = _ground_truth_violation(ego_rf, s_o, d_o, vs, vd, around, setup)
+    # Perceive.
+    cy, sy = math.cos(state.yaw_rad), math.sin(state.yaw_rad)
+    mx, my = setup.sensor_mount_m
+    sensor_xy = np.array([state.x_m + mx * cy - my * sy, state.y_m + mx * sy + my * cy])
+    frame = perception.update(t, sensor_xy, state.yaw_rad, around.ids, around.boxes(), ~violation)
+    idx = np.flatnonzero(frame.perceived_mask)
+    obstacles = PerceivedObstacles(
+        ids=tuple(around.ids[i] for i in idx),
+        x_m=s_o[idx],
+        y_m=d_o[idx],
+        vx_mps=vs[idx],
+        vy_mps=vd[idx],
+        length_m=around.length_m[idx],
+        width_m=around.width_m[idx],
+        labels=frame.labels[idx],
+    )
+    # Plan.
+    road_now = RoadGeometry(
+        y_lower_m=road.y_lower_m,
+        y_upper_m=road.y_upper_m,
+        lane_width_m=road.lane_width_m,
+        speed_limit_mps=road.speed_limit_mps,
+        curvature_1pm=float(line.curvature_at(s_e)),
+    )
+    plan = planner.plan(PlannerInput(t, ego_rf, obstacles, road_now))
+    # Control and propagate.
+    p = plan.path
+    px, py, ph = line.to_world(p.x_m, p.y_m)
+    path_xy = np.stack([px, py], -1)
+    u = controller.command(
+        state, path_xy, np.asarray(ph) + p.yaw_rad, max(plan.speed_ref_mps, 0.0), dt
+    )
+    new_state = dynamics.step(state, u, dt, veh)
+    record = StepRecord(
+        time_s=t,
+        ego=state,
+        ego_box=ego_box(state, veh),
+        steer_rad=u.steer_rad,
+        accel_mps2=u.accel_mps2,
+        around=around,
+        perception=frame,
+        plan=plan,
+        path_xy=path_xy,
+        s_m=s_e,
+        d_m=d_e,
+        yaw_rel_rad=yaw_rel,
+        lane_index=road.lane_index(d_e),
+        rss_violation=bool(violation.any()),
+        sensor_xy=sensor_xy,
+        perceived_count=len(idx),
+        cross_track_m=controller.diagnostics.cross_track_error_m,
+        around_s_m=s_o,
+        around_d_m=d_o,
+    )
+    return new_state, record

@@ -1,0 +1,93 @@
+"""SUMO's command line for a run: the user's configuration kept, plus what the ego needs.
+
+Paths passed to SUMO are absolute (SUMO resolves relative output paths against the
+configuration file's folder, not the current directory).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from oapp_sumo.config.loader import UserError
+from oapp_sumo.config.scenario import Scenario
+
+COLLISION_ACTIONS = ("none", "warn", "teleport", "remove")
+
+
+def sumo_arguments(
+    scenario: Scenario, seed: int, out_dir: Path, fcd_path: Path | None
+) -> list[str]:
+    """SUMO's command line (without the binary) for a study-grade run."""
+    if scenario.sumocfg:
+        args = ["-c", scenario.sumocfg]
+    else:
+        args = ["-n", str(scenario.network)]
+        if scenario.routes:
+            args += ["-r", ",".join(scenario.routes)]
+        if scenario.additional:
+            args += ["-a", ",".join(scenario.additional)]
+    ego = scenario.ego.id
+    args += [
+        "--step-length",
+        repr(scenario.step_length_s),
+        "--seed",
+        str(seed),
+        "--lateral-resolution",
+        repr(scenario.lateral_resolution_m),
+        "--collision.action",
+        "warn",
+        "--collision.mingap-factor",
+        "0",
+        "--collision.check-junctions",
+        "true",
+        "--time-to-teleport",
+        "-1",
+        "--device.ssm.explicit",
+        ego,
+        "--device.ssm.measures",
+        "TTC DRAC PET",
+        "--device.ssm.file",
+        str(out_dir / "ssm.xml"),
+        "--no-step-log",
+        "true",
+        "--no-warnings",
+        "true",
+        "--duration-log.disable",
+        "true",
+        "--threads",
+        "1",
+    ]
+    if fcd_path is not None:
+        args += ["--fcd-output", str(fcd_path), "--precision", "4"]
+    extra = list(scenario.sumo_options)
+    # An option the user gives replaces ours (SUMO refuses an option set twice).
+    given = {o for o in extra if o.startswith("-")}
+    kept: list[str] = []
+    i = 0
+    while i < len(args):
+        if args[i] in given and args[i] not in ("-n", "-r", "-a", "-c"):
+            i += 2
+            continue
+        kept.append(args[i])
+        i += 1
+    args = kept
+    if "--collision.action" in extra:
+        i = extra.index("--collision.action")
+        value = extra[i + 1] if i + 1 < len(extra) else ""
+        if value not in COLLISION_ACTIONS:
+            raise UserError(
+                f"scenario '{scenario.name}': key 'sumo_options': --collision.action {value!r} "
+                f"is not allowed; expected one of {', '.join(COLLISION_ACTIONS)}"
+            )
+    return args + extra
+
+
+FCD_SUFFIXES = (".xml", ".xml.gz", ".csv", ".parquet")
+
+
+def check_fcd_path(path: Path) -> None:
+    if not str(path).endswith(FCD_SUFFIXES):
+        raise UserError(
+            f"--fcd: value '{path}' is not allowed; expected a file ending in "
+            + ", ".join(FCD_SUFFIXES)
+        )

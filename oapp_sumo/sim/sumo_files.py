@@ -1,0 +1,249 @@
+"""SUMO's files: networks read with sumolib, vehicle types and route files read and written.
+
+The one place (with the adapter and the command line of :mod:`oapp_sumo.sim.sumo_cli`) that
+knows SUMO's file formats. Positions in route files are SUMO's: lane positions of the front
+bumper along each edge [m]; speeds [m/s].
+"""
+
+from __future__ import annotations
+
+import itertools
+import xml.etree.ElementTree as ET
+from collections.abc import Collection, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+from oapp_sumo.config.loader import UserError
+
+
+@dataclass(frozen=True)
+class Road:
+    """The road of a study: a chain of edges with the same lanes, used up to ``length_m``.
+
+    Attributes:
+        edges: edge ids along the route.
+        edge_lengths_m: their lengths [m] (SUMO lane positions run along each edge).
+        lane_count: lanes per edge.
+        lane_width_m: width of lane 0 [m].
+        speed_limit_mps: speed limit of the first edge [m/s].
+        length_m: used length from the route's start [m]; human vehicles leave there.
+    """
+
+    edges: tuple[str, ...]
+    edge_lengths_m: tuple[float, ...]
+    lane_count: int
+    lane_width_m: float
+    speed_limit_mps: float
+    length_m: float
+
+    @property
+    def route_length_m(self) -> float:
+        return float(sum(self.edge_lengths_m))
+
+    def locate(self, pos_m: float) -> tuple[int, float]:
+        """(edge index, position on that edge [m]) of a route position [m]."""
+        start = 0.0
+        for i, length in enumerate(self.edge_lengths_m):
+            if pos_m <= start + length or i == len(self.edge_lengths_m) - 1:
+                return i, pos_m - start
+            start += length
+        raise AssertionError("unreachable")  # pragma: no cover
+
+
+def read_road(
+    network: Path, edges: Sequence[str] = (), length_m: float | None = None, source: str = ""
+) -> Road:
+    """Read the study road from a SUMO network with sumolib.
+
+    Without ``edges`` the network must be one chain of edges (one edge without predecessor,
+    each with at most one successor), which is then the route.
+    """
+    import sumolib
+
+    where = f"{source}: " if source else ""
+    try:
+        net = sumolib.net.readNet(str(network))
+    except Exception as exc:  # sumolib raises plain exceptions on malformed XML
+        raise UserError(f"{where}key 'road.network': cannot read {network}: {exc}") from None
+    by_id = {e.getID(): e for e in net.getEdges() if e.getFunction() != "internal"}
+    if edges:
+        for i, eid in enumerate(edges):
+            if eid not in by_id:
+                raise UserError(
+                    f"{where}key 'road.edges[{i}]': value {eid!r} is not an edge of {network}"
+                )
+        chain = [by_id[e] for e in edges]
+        for a, b in itertools.pairwise(chain):
+            if b not in a.getOutgoing():
+                raise UserError(
+                    f"{where}key 'road.edges': {b.getID()!r} does not follow {a.getID()!r}"
+                )
+    else:
+        starts = [e for e in by_id.values() if not e.getIncoming()]
+        if len(starts) != 1:
+            raise UserError(
+                f"{where}key 'road.edges': the network has {len(starts)} start edges; "
+                "list the route's edges"
+            )
+        chain = [starts[0]]
+        while True:
+            nxt = list(chain[-1].getOutgoing())
+            if not nxt:
+                break
+            if len(nxt) > 1 or nxt[0] in chain:
+                raise UserError(
+                    f"{where}key 'road.edges': the network branches after "
+                    f"{chain[-1].getID()!r}; list the route's edges"
+                )
+            chain.append(nxt[0])
+    lanes = {e.getLaneNumber() for e in chain}
+    if len(lanes) != 1:
+        raise UserError(f"{where}key 'road.edges': all edges need the same number of lanes")
+    lengths = tuple(float(e.getLength()) for e in chain)
+    total = float(sum(lengths))
+    used = total if length_m is None else float(length_m)
+    if used > total + 1e-6:
+        raise UserError(
+            f"{where}key 'road.length_m': value {length_m!r} is not allowed; expected at most "
+            f"the route length {total:.1f} m"
+        )
+    return Road(
+        edges=tuple(e.getID() for e in chain),
+        edge_lengths_m=lengths,
+        lane_count=int(lanes.pop()),
+        lane_width_m=float(chain[0].getLanes()[0].getWidth()),
+        speed_limit_mps=float(chain[0].getSpeed()),
+        length_m=used,
+    )
+
+
+@dataclass(frozen=True)
+class VehicleType:
+    """What the generator needs of a SUMO vType (SUMO's defaults where not given).
+
+    ``attrib`` keeps every attribute of the vType element as written.
+    """
+
+    id: str
+    length_m: float = 5.0
+    width_m: float = 1.8
+    min_gap_m: float = 2.5
+    max_speed_mps: float = 55.55
+    tau_s: float = 1.0
+    attrib: tuple[tuple[str, str], ...] = ()
+
+
+def read_vtype(path: Path, vtype_id: str, key: str, source: str = "") -> VehicleType:
+    """Read vType ``vtype_id`` from a SUMO additional file."""
+    where = f"{source}: " if source else ""
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise UserError(f"{where}key '{key}': cannot read {path}: {exc}") from None
+    for el in root.iter("vType"):
+        if el.get("id") == vtype_id:
+            a = el.attrib
+            try:
+                return VehicleType(
+                    id=vtype_id,
+                    length_m=float(a.get("length", 5.0)),
+                    width_m=float(a.get("width", 1.8)),
+                    min_gap_m=float(a.get("minGap", 2.5)),
+                    max_speed_mps=float(a.get("maxSpeed", 55.55)),
+                    tau_s=float(a.get("tau", 1.0)),
+                    attrib=tuple(a.items()),
+                )
+            except ValueError:
+                raise UserError(
+                    f"{where}key '{key}': vType {vtype_id!r} in {path.name} has a non-numeric "
+                    "size or speed"
+                ) from None
+    raise UserError(f"{where}key '{key}': vType {vtype_id!r} not found in {path.name}")
+
+
+@dataclass(frozen=True)
+class RouteVehicle:
+    """One vehicle of the route file (positions are front bumpers, SUMO's convention)."""
+
+    id: str
+    vtype: str
+    depart_s: float
+    lane: int
+    depart_pos_m: float | None  # route position [m]; None: the road's start ("base")
+    speed_factor: float
+    arrival_speed_mps: float | None = None  # speed to leave the road with [m/s]
+
+
+def vtype_xml(attrib: Mapping[str, str]) -> str:
+    """A ``<vType …/>`` element with these attributes, in their order."""
+    body = " ".join(f"{k}={quoteattr(v)}" for k, v in attrib.items())
+    return f"<vType {body}/>"
+
+
+def routes_xml(
+    vehicles: Sequence[RouteVehicle],
+    road: Road,
+    *,
+    types_xml: Sequence[str] = (),
+    whole_route_id: str = "route.whole",
+    whole_route_vehicles: Collection[str] = (),
+    comment: str = "",
+) -> str:
+    """A SUMO route file (text): vehicle types, the routes, the vehicles in the given order.
+
+    Vehicles in ``whole_route_vehicles`` drive the whole route (``whole_route_id``) from their
+    route position on; the others leave at ``road.length_m`` (``arrivalPos``) and start on the
+    route ``road.<i>`` beginning at the edge of their depart position.
+    """
+    last, arrival = road.locate(road.length_m)
+    full = abs(road.length_m - road.route_length_m) < 1e-6
+    arrival_attr = "" if full else f' arrivalPos="{arrival:.2f}"'
+    out = ['<?xml version="1.0" encoding="UTF-8"?>']
+    if comment:
+        out.append(f"<!-- {comment.replace('--', '- -')} -->")
+    out.append("<routes>")
+    out += [f"    {xml}" for xml in types_xml]
+    out.append(f'    <route id="{whole_route_id}" edges="{" ".join(road.edges)}"/>')
+    for first in range(last + 1):
+        out.append(
+            f'    <route id="road.{first}" edges="{" ".join(road.edges[first : last + 1])}"/>'
+        )
+    for v in vehicles:
+        first, on_edge = (0, 0.0) if v.depart_pos_m is None else road.locate(v.depart_pos_m)
+        pos_attr = "base" if v.depart_pos_m is None else f"{on_edge:.2f}"
+        if v.id in whole_route_vehicles:
+            route, leave = whole_route_id, ""
+            pos_attr = f"{v.depart_pos_m:.2f}"
+        else:
+            route, leave = f"road.{first}", arrival_attr
+        if v.arrival_speed_mps is not None:
+            leave += f' arrivalSpeed="{v.arrival_speed_mps:.2f}"'
+        out.append(
+            f"    <vehicle id={quoteattr(v.id)} type={quoteattr(v.vtype)} route={quoteattr(route)}"
+            f' depart="{v.depart_s:.2f}" departLane="{v.lane}" departPos="{pos_attr}"'
+            f' departPosLat="center" departSpeed="max"{leave} speedFactor="{v.speed_factor:.4f}"/>'
+        )
+    out.append("</routes>")
+    return "\n".join(out) + "\n"
+
+
+def shift_depart_speeds(
+    src: Path, dst: Path, dv_mps: Mapping[str, float], speed_limit_mps: float
+) -> None:
+    """Copy route file ``src`` to ``dst``, adding ``dv_mps[vid]`` [m/s] to each named vehicle's
+    ``departSpeed`` and setting its ``speedFactor`` so that it keeps that speed on lanes of
+    ``speed_limit_mps``. A named vehicle with a non-zero change that is missing is an error."""
+    tree = ET.parse(src)
+    found = set()
+    for veh in tree.getroot().iter("vehicle"):
+        vid = veh.get("id", "")
+        if vid in dv_mps and dv_mps[vid] != 0.0:
+            v0 = float(veh.get("departSpeed", "0")) + dv_mps[vid]
+            veh.set("departSpeed", repr(round(v0, 6)))
+            veh.set("speedFactor", repr(round(v0 / speed_limit_mps, 12)))
+            found.add(vid)
+    missing = {k for k, v in dv_mps.items() if v != 0.0} - found
+    if missing:
+        raise UserError(f"{src}: vehicles {sorted(missing)} not found for the variant")
+    tree.write(dst, encoding="UTF-8", xml_declaration=True)
