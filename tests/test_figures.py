@@ -24,7 +24,8 @@ from oapp_sumo.core.occlusion import contains_point, occluded
 from oapp_sumo.core.perception import Label
 from oapp_sumo.sim.recording import EncounterRecorder
 from oapp_sumo.sim.runner import RunJob, run_isolated
-from oapp_sumo.viz.figures import FIGURES, PLANNERS, make_all
+from oapp_sumo.viz.figures import FIGURES, make_all
+from oapp_sumo.viz.style import PLANNERS
 
 END_S = 20.0  # [s] long enough for the emergence (t ~ 9-14 s) and the GIF's window after it
 MIN_SIZE_PX = (600, 400)

@@ -1,15 +1,17 @@
-"""The paper's figures (Figs. 2-9) and an animated top-down view, from run folders.
+"""The paper's figures (Figs. 2-9) from run folders; :func:`make_all` writes them and the GIF.
 
 Headless: matplotlib's object API on the Agg canvas (no pyplot, no display, the global
-backend is left alone). Every run folder
-holds ``summary.json``, ``trace.csv`` (columns :data:`oapp_sumo.config.run_folder.TRACE_COLUMNS`),
-``config.yaml`` and, if the run had an :class:`~oapp_sumo.sim.recording.EncounterRecorder`,
-``encounter.npz``. :func:`make_all` writes every figure; a planner missing from ``runs``
-loses its line, a figure whose data is missing says so on the canvas.
+backend is left alone). Looks and time-plot helpers are in :mod:`oapp_sumo.viz.style`, the
+top-down view in :mod:`oapp_sumo.viz.topdown`, the GIF in :mod:`oapp_sumo.viz.animation`.
+Every run folder holds ``summary.json``, ``trace.csv`` (columns
+:data:`oapp_sumo.config.run_folder.TRACE_COLUMNS`), ``config.yaml`` and, if the run had an
+:class:`~oapp_sumo.sim.recording.EncounterRecorder`, ``encounter.npz``. :func:`make_all`
+writes every figure; a planner missing from ``runs`` loses its line, a figure whose data is
+missing says so on the canvas.
 
 Conventions: time in seconds, angles in degrees, speeds in m/s, virtual forces in field
-units per metre (the potentials are dimensionless field units). Top-down views are in the
-world frame, trajectories in the road frame (s along lane 0's centre line, d to the left).
+units per metre (the potentials are dimensionless field units). Top-down views and
+trajectories are in the road frame (s along lane 0's centre line, d to the left).
 The moments the occlusion flag (some vehicle occluded) of the reference run (PF-OAPP if
 present) changes are drawn as vertical lines on every time plot.
 """
@@ -18,30 +20,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import matplotlib
-import matplotlib.transforms
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import PolyCollection
-from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Patch, Polygon
-from PIL import Image
+from matplotlib.patches import Polygon
 
 from oapp_sumo.config.loader import build_dataclass
-from oapp_sumo.config.run_folder import (
-    CONFIG_FILE,
-    ENCOUNTER_FILE,
-    Encounter,
-    RunFolder,
-)
+from oapp_sumo.config.run_folder import CONFIG_FILE, Encounter, RunFolder
 from oapp_sumo.core import rss
-from oapp_sumo.core.blind_area import points_in_polygon, shadow_polygons
 from oapp_sumo.core.dynamics import BicycleParams
 from oapp_sumo.core.frames import Centerline
 from oapp_sumo.core.occlusion import box_corners
@@ -53,10 +42,24 @@ from oapp_sumo.core.potential import (
     ellipse_semi_axes,
     universal_potential,
 )
+from oapp_sumo.viz.animation import make_gif
+from oapp_sumo.viz.style import (
+    LINE_STYLE,
+    RC,
+    flag_changes,
+    line_style,
+    mark_flag,
+    new_figure,
+    no_data,
+    present,
+    run_style,
+    save_figure,
+    time_plot,
+)
+from oapp_sumo.viz.topdown import TopDown, legend_handles, scene_at
 
-__all__ = ["FIGURES", "PLANNERS", "make_all", "make_gif"]
+__all__ = ["FIGURES", "make_all"]
 
-PLANNERS = ("pf-cs", "pf-sp", "pf-oapp")
 FIGURES = {
     "fig2": "fig2_potential_field.png",
     "fig3": "fig3_scenario.png",
@@ -68,60 +71,10 @@ FIGURES = {
     "fig9": "fig9_occlusion_flag.png",
     "gif": "encounter.gif",
 }
-DPI = 130
-"""Resolution [dots per inch] of the PNG figures."""
 FIG3_FUTURE_S = 3.0
 """How far ahead [s] Fig. 3 draws the hidden car's track from just before its emergence."""
 FIG2_MIN_CLEARANCE_M = 0.1
 """Smallest clearance [m] between the ego's body and a road edge shown in Fig. 2."""
-
-# The paper's line styles: PF-CS red solid, PF-SP purple dotted, PF-OAPP green chain.
-LINE_STYLE: dict[str, dict[str, Any]] = {
-    "pf-cs": {"color": "#d62728", "linestyle": "-", "linewidth": 1.6, "label": "PF-CS"},
-    "pf-sp": {"color": "#7b3fa0", "linestyle": ":", "linewidth": 2.2, "label": "PF-SP"},
-    "pf-oapp": {"color": "#2ca02c", "linestyle": "-.", "linewidth": 1.8, "label": "PF-OAPP"},
-}
-EGO_COLOR = "#2ca02c"
-LABEL_STYLE: dict[int, dict[str, Any]] = {
-    int(Label.VISIBLE): {"facecolor": "#1f77b4", "edgecolor": "#0b3c61", "name": "visible"},
-    int(Label.OCCLUDED): {
-        "facecolor": "#ffffff",
-        "edgecolor": "#555555",
-        "hatch": "////",
-        "linestyle": "--",
-        "name": "occluded (hidden from the ego)",
-    },
-    int(Label.EMERGED): {
-        "facecolor": "#ff7f0e",
-        "edgecolor": "#8a3f00",
-        "name": "emerged from the blind area",
-    },
-    int(Label.OUT_OF_RANGE): {
-        "facecolor": "#c8c8c8",
-        "edgecolor": "#8c8c8c",
-        "name": "out of sensor range",
-    },
-}
-BLIND_COLOR = "#9fb3c8"
-ROAD_COLOR = "#eeeeee"
-PATH_COLOR = "#e377c2"
-FLAG_STYLE = {
-    "on": {"color": "#444444", "linestyle": (0, (1, 2)), "linewidth": 1.2},
-    "off": {"color": "#000000", "linestyle": "--", "linewidth": 1.2},
-}
-RC = {
-    "font.size": 10,
-    "axes.titlesize": 11,
-    "axes.labelsize": 10,
-    "legend.fontsize": 9,
-    "xtick.labelsize": 9,
-    "ytick.labelsize": 9,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-    "axes.spines.top": False,
-    "axes.spines.right": False,
-    "hatch.linewidth": 0.6,
-}
 
 
 # ------------------------------------------------------------------------------- data
@@ -181,125 +134,6 @@ def _reference(runs: Mapping[str, RunFolder]) -> RunFolder | None:
     return next(iter(runs.values()), None)
 
 
-def flag_changes(run: RunFolder) -> list[tuple[float, bool]]:
-    """Times [s] at which the occlusion flag (occluded_count > 0) changes, with its new value."""
-    flag = run.trace["occluded_count"] > 0
-    idx = np.flatnonzero(np.diff(flag.astype(np.int8))) + 1
-    return [(float(run.time_s[i]), bool(flag[i])) for i in idx]
-
-
-# ---------------------------------------------------------------------------- helpers
-def _new_figure(width_in: float, height_in: float) -> Figure:
-    fig = Figure(figsize=(width_in, height_in), dpi=DPI, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=DPI, facecolor="white")
-    return path
-
-
-def _mark_flag(ax: Axes, changes: Sequence[tuple[float, bool]]) -> None:
-    """Vertical lines at the occlusion flag's changes, one legend entry per direction."""
-    done: set[bool] = set()
-    for t, on in changes:
-        style = FLAG_STYLE["on" if on else "off"]
-        label = None
-        if on not in done:
-            label = (
-                f"occlusion flag 0→1 (t = {t:.2f} s)"
-                if on
-                else f"occlusion flag 1→0, emergence (t = {t:.2f} s)"
-            )
-            done.add(on)
-        ax.axvline(t, label=label, zorder=1, **style)
-
-
-def _no_data(ax: Axes, text: str) -> None:
-    ax.text(
-        0.5,
-        0.5,
-        text,
-        transform=ax.transAxes,
-        ha="center",
-        va="center",
-        fontsize=11,
-        color="#555555",
-        bbox={"boxstyle": "round", "facecolor": "#f7f7f7", "edgecolor": "#bbbbbb"},
-    )
-
-
-def _present(runs: Mapping[str, RunFolder]) -> list[str]:
-    order = [p for p in PLANNERS if p in runs]
-    return order + [p for p in runs if p not in order]
-
-
-def _style(name: str) -> dict[str, Any]:
-    return dict(LINE_STYLE.get(name, {"color": "#333333", "linestyle": "-", "label": name}))
-
-
-def _run_style(run: RunFolder) -> dict[str, Any]:
-    """Line style of a run; the label says when the run ended early (e.g. left the road)."""
-    st = _style(run.name)
-    reason = str(run.summary.get("end_reason", "end_time"))
-    if reason not in ("end_time", "end_of_road") and len(run.time_s):
-        st["label"] = f"{st['label']} ({reason.replace('_', ' ')} at {run.time_s[-1]:.1f} s)"
-    return st
-
-
-def _time_plot(
-    ax: Axes,
-    runs: Mapping[str, RunFolder],
-    column: str,
-    ylabel: str,
-    changes: Sequence[tuple[float, bool]],
-    names: Sequence[str] | None = None,
-    scale_mask: Mapping[str, np.ndarray] | None = None,
-) -> None:
-    """Time series of one trace column per planner, with the occlusion flag's changes.
-
-    With ``scale_mask`` (planner -> bool per row) the y range is set from the masked rows
-    only, and a note on the axes says that other values are clipped.
-    """
-    names = _present(runs) if names is None else names
-    drawn = False
-    scaled: list[np.ndarray] = []
-    beyond = 0.0
-    for name in names:
-        run = runs[name]
-        if column in run.trace:
-            v = run.trace[column]
-            ax.plot(run.time_s, v, **_run_style(run))
-            drawn = True
-            if scale_mask is not None and name in scale_mask:
-                keep = scale_mask[name]
-                scaled.append(v[keep])
-                if (~keep).any():
-                    beyond = max(beyond, float(np.max(np.abs(v[~keep]))))
-    _mark_flag(ax, changes)
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel(ylabel)
-    if not drawn:
-        _no_data(ax, f"no run has '{column}'")
-    if scaled and np.concatenate(scaled).size:
-        vals = np.concatenate(scaled)
-        lo, hi = float(vals.min()), float(vals.max())
-        pad = 0.08 * max(hi - lo, 1e-3)
-        if beyond > max(abs(lo), abs(hi)):
-            ax.set_ylim(lo - pad, hi + pad)
-            ax.text(
-                0.995,
-                0.97,
-                f"clipped: up to |{beyond:.3g}| near a road edge (edge term of Eq. 2)",
-                transform=ax.transAxes,
-                ha="right",
-                va="top",
-                fontsize=8,
-                color="#555555",
-            )
-
-
 def _off_edges(runs: Mapping[str, RunFolder]) -> dict[str, np.ndarray]:
     """Per planner, rows where the road-edge term of the field is zero (body beyond d_0).
 
@@ -318,234 +152,6 @@ def _off_edges(runs: Mapping[str, RunFolder]) -> dict[str, np.ndarray]:
 
 def _box_polygon(box: np.ndarray, **kw: Any) -> Polygon:
     return Polygon(box_corners(np.asarray(box, float).reshape(1, 5))[0], closed=True, **kw)
-
-
-# ------------------------------------------------------------------------ top-down view
-@dataclass
-class _Scene:
-    """One instant of a recorded encounter, ready to draw."""
-
-    time_s: float
-    ego_box: np.ndarray
-    sensor_xy: np.ndarray
-    path_xy: np.ndarray
-    ids: tuple[str, ...]
-    boxes: np.ndarray
-    labels: np.ndarray
-
-
-def _scene(enc: Encounter, step: int) -> _Scene:
-    ids, boxes, labels = enc.vehicles(step)
-    return _Scene(
-        float(enc.time_s[step]),
-        enc.ego_box[step],
-        enc.sensor_xy[step],
-        enc.path_xy[step],
-        ids,
-        boxes,
-        labels,
-    )
-
-
-class _View:
-    """The road frame around the ego: x = s - s_ego (ahead along the road), y = d [m].
-
-    s and d are the Frenet coordinates along lane 0's centre line (d positive to the left),
-    so lanes are horizontal bands whatever the road's shape. On a straight road the map is
-    rigid and :attr:`rigid` is True; on a curved one it bends shapes slightly (and is only
-    meaningful near the road).
-    """
-
-    def __init__(self, line: Centerline | None, rigid: bool, s_ego_m: float) -> None:
-        self.line = line
-        self.rigid = rigid
-        self.s_ego_m = s_ego_m
-
-    def xy(self, pts: np.ndarray) -> np.ndarray:
-        """World points ``(..., 2)`` [m] in the view."""
-        p = np.asarray(pts, float)
-        if self.line is None:
-            return p - np.array([self.s_ego_m, 0.0])
-        s, d, _ = self.line.to_frenet(p[..., 0], p[..., 1])
-        return np.stack([np.asarray(s) - self.s_ego_m, np.asarray(d)], -1)
-
-    def world(self, x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
-        """View points [m] back in the world frame, ``(..., 2)``."""
-        if self.line is None:
-            return np.stack(np.broadcast_arrays(x_m + self.s_ego_m, y_m), -1)
-        wx, wy, _ = self.line.to_world(np.asarray(x_m) + self.s_ego_m, np.asarray(y_m))
-        return np.stack([wx, wy], -1)
-
-
-def _is_straight(points_xy: np.ndarray) -> bool:
-    seg = np.diff(np.asarray(points_xy, float), axis=0)
-    if len(seg) < 2:
-        return True
-    cross = seg[:-1, 0] * seg[1:, 1] - seg[:-1, 1] * seg[1:, 0]
-    scale = np.hypot(seg[:-1, 0], seg[:-1, 1]) * np.hypot(seg[1:, 0], seg[1:, 1])
-    return bool(np.all(np.abs(cross) <= 1e-9 * scale))
-
-
-BLIND_GRID_M = (0.4, 0.08)
-"""Raster spacing [m] (along, across) of the blind area drawn on a curved road."""
-
-
-class _TopDown:
-    """Recorded scenes drawn into one axes, in the road frame around the ego (:class:`_View`).
-
-    The road, its lanes and the axes do not move (the view follows the ego); :meth:`draw`
-    places one scene. On a straight road the shadows are drawn as exact polygons; on a
-    curved one the blind area is rasterised on the road (:data:`BLIND_GRID_M`), because the
-    road frame bends straight shadow edges. With ``animated`` the scene's artists are left
-    out of full redraws, so that an animation can draw them over a saved background.
-    """
-
-    def __init__(self, ax: Axes, enc: Encounter, *, animated: bool = False) -> None:
-        self.ax = ax
-        self.enc = enc
-        self.animated = animated
-        cl = enc.centerline_xy
-        has_line = cl.ndim == 2 and cl.shape[0] >= 2
-        self.line = Centerline(cl) if has_line else None
-        self.rigid = not has_line or _is_straight(cl)
-        d = np.sort(enc.marking_d_m) if enc.marking_d_m.size >= 2 else np.array([-1.75, 8.75])
-        self.d_edges_m = (float(d[0]), float(d[-1]))
-        ax.set_facecolor("#dfe6d9")  # verge
-        ax.grid(False)
-        ax.set_autoscale_on(False)
-        ax.set_ylim(d[0] - 1.2, d[-1] + 1.2)
-        ax.set_xlabel("ahead of the ego, along the road [m]")
-        ax.set_ylabel("across the road [m]")
-        ax.axhspan(d[0], d[-1], facecolor=ROAD_COLOR, edgecolor="none", zorder=0)
-        for k, dk in enumerate(d):
-            edge = k in (0, len(d) - 1)
-            ax.axhline(
-                dk,
-                color="#333333" if edge else "#888888",
-                linewidth=1.4 if edge else 1.0,
-                linestyle="-" if edge else (0, (6, 6)),
-                zorder=2,
-            )
-        self.moving: list[Any] = []
-
-    def view(self, ego_box: np.ndarray) -> _View:
-        """The road frame with its origin abreast of the ego's box centre."""
-        if self.line is None:
-            return _View(None, True, float(ego_box[0]))
-        s_e = float(self.line.to_frenet(float(ego_box[0]), float(ego_box[1]))[0])
-        return _View(self.line, self.rigid, s_e)
-
-    def _add(self, artist: Any) -> Any:
-        artist.set_animated(self.animated)
-        self.moving.append(artist)
-        return artist
-
-    def _label(self, text: str, corners: np.ndarray) -> None:
-        self._add(
-            self.ax.annotate(
-                text,
-                (float(corners[:, 0].mean()), float(corners[:, 1].max())),
-                xytext=(0, 2),
-                textcoords="offset points",
-                ha="center",
-                va="bottom",
-                fontsize=8,
-                zorder=6,
-            )
-        )
-
-    def _blind_area(self, sc: _Scene, view: _View) -> None:
-        in_range = sc.labels != Label.OUT_OF_RANGE
-        shadows = shadow_polygons(sc.sensor_xy, sc.boxes[in_range], self.enc.sensor_range_m)
-        if not shadows:
-            return
-        ax = self.ax
-        lo, hi = self.d_edges_m
-        if view.rigid:
-            # Opaque, so overlaps do not darken; clipped to the road surface.
-            coll = PolyCollection(
-                [view.xy(p) for p in shadows], facecolors=BLIND_COLOR, edgecolors="none", zorder=1
-            )
-            ax.add_collection(coll, autolim=False)
-            x0, x1 = ax.get_xlim()
-            coll.set_clip_box(
-                matplotlib.transforms.TransformedBbox(
-                    matplotlib.transforms.Bbox([[x0, lo], [x1, hi]]), ax.transData
-                )
-            )
-            self._add(coll)
-            return
-        x0, x1 = ax.get_xlim()
-        gx = np.arange(x0, x1 + BLIND_GRID_M[0], BLIND_GRID_M[0])
-        gy = np.arange(lo, hi + 0.5 * BLIND_GRID_M[1], BLIND_GRID_M[1])
-        mx, my = np.meshgrid(gx, gy)
-        pts = view.world(mx, my).reshape(-1, 2)
-        hidden = np.zeros(pts.shape[0], bool)
-        for poly in shadows:
-            hidden |= points_in_polygon(pts, poly)
-        cs = ax.contourf(
-            gx, gy, hidden.reshape(mx.shape).astype(float), levels=[0.5, 1.5], colors=[BLIND_COLOR]
-        )
-        cs.set_zorder(1)
-        self._add(cs)
-
-    def draw(
-        self, sc: _Scene, view: _View, *, future_xy: Mapping[str, np.ndarray] | None = None
-    ) -> list[Any]:
-        """Place one scene (removing the previous one); returns its artists, by z-order."""
-        for artist in self.moving:
-            artist.remove()
-        self.moving = []
-        ax = self.ax
-        self._blind_area(sc, view)
-        x0, x1 = ax.get_xlim()
-        for vid, box, lab in zip(sc.ids, sc.boxes, sc.labels, strict=True):
-            st = {k: v for k, v in LABEL_STYLE[int(lab)].items() if k != "name"}
-            corners = view.xy(box_corners(box.reshape(1, 5))[0])
-            self._add(ax.add_artist(Polygon(corners, closed=True, linewidth=1.0, zorder=4, **st)))
-            if x0 <= corners[:, 0].mean() <= x1:
-                self._label(vid, corners)
-        for xy in (future_xy or {}).values():
-            v = view.xy(xy)
-            self._add(ax.plot(v[:, 0], v[:, 1], color="#8a3f00", linestyle=":", linewidth=1.3)[0])
-        ego = view.xy(box_corners(sc.ego_box.reshape(1, 5))[0])
-        self._add(
-            ax.add_artist(
-                Polygon(
-                    ego,
-                    closed=True,
-                    facecolor=EGO_COLOR,
-                    edgecolor="#145214",
-                    linewidth=1.0,
-                    zorder=5,
-                )
-            )
-        )
-        self._label("ego", ego)
-        p = sc.path_xy[np.all(np.isfinite(sc.path_xy), axis=1)]
-        if len(p):
-            v = view.xy(p)
-            self._add(ax.plot(v[:, 0], v[:, 1], color=PATH_COLOR, linewidth=2.0, zorder=5.5)[0])
-        sx, sy = view.xy(sc.sensor_xy)
-        self._add(ax.plot([sx], [sy], marker="o", markersize=3, color="black", zorder=6)[0])
-        return sorted(self.moving, key=lambda a: a.get_zorder())
-
-
-def _legend_handles(labels_seen: Sequence[int] = tuple(LABEL_STYLE)) -> list[Any]:
-    handles: list[Any] = [Patch(facecolor=EGO_COLOR, edgecolor="#145214", label="ego")]
-    for lab in labels_seen:
-        st = LABEL_STYLE[lab]
-        handles.append(
-            Patch(
-                facecolor=st["facecolor"],
-                edgecolor=st["edgecolor"],
-                hatch=st.get("hatch"),
-                label=st["name"],
-            )
-        )
-    handles.append(Patch(facecolor=BLIND_COLOR, edgecolor="none", label="blind area"))
-    handles.append(Line2D([], [], color=PATH_COLOR, linewidth=2.0, label="ego's local path"))
-    return handles
 
 
 # ------------------------------------------------------------------------------ Fig. 2
@@ -581,7 +187,7 @@ def fig2_potential_field(runs: Mapping[str, RunFolder], path: Path) -> Path:
     gx, gy = np.meshgrid(xs, ys)
     u = universal_potential(gx, gy, road, ego_width_m, obstacles, params)
 
-    fig = _new_figure(12.0, 8.6)
+    fig = new_figure(12.0, 8.6)
     gs = fig.add_gridspec(2, 1, height_ratios=[1.2, 1.0])
     ax3 = fig.add_subplot(gs[0, 0], projection="3d")
     surface = ax3.plot_surface(
@@ -650,7 +256,7 @@ def fig2_potential_field(runs: Mapping[str, RunFolder], path: Path) -> Path:
         f"over the positions of the ego's centre (body ≥ {FIG2_MIN_CLEARANCE_M:.1f} m from the "
         "road edges); the receding-goal attraction of Eq. 1 is constant and left out"
     )
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ------------------------------------------------------------------------------ Fig. 3
@@ -669,12 +275,12 @@ def _future_track(enc: Encounter, vid: str, step: int, horizon_s: float) -> np.n
 def fig3_scenario(runs: Mapping[str, RunFolder], path: Path) -> Path:
     """Paper Fig. 3: the scenario at the start and just before the hidden car emerges."""
     ref = _reference(runs)
-    fig = _new_figure(12.0, 6.4)
+    fig = new_figure(12.0, 6.4)
     axes = fig.subplots(2, 1)
     if ref is None or ref.encounter is None:
         for ax in axes:
-            _no_data(ax, "no encounter.npz recorded")
-        return _save(fig, path)
+            no_data(ax, "no encounter.npz recorded")
+        return save_figure(fig, path)
     enc = ref.encounter
     t_e = ref.emergence_s
     hidden = (ref.summary.get("emergence_vehicles") or [None])[0]
@@ -690,8 +296,8 @@ def fig3_scenario(runs: Mapping[str, RunFolder], path: Path) -> Path:
         title_b = f"(b) t = {enc.time_s[before]:.2f} s (no emergence in this run)"
     steps = [(0, f"(a) t = {enc.time_s[0]:.2f} s: start"), (before, title_b)]
     for ax, (step, title) in zip(axes, steps, strict=True):
-        sc = _scene(enc, step)
-        top = _TopDown(ax, enc)
+        sc = scene_at(enc, step)
+        top = TopDown(ax, enc)
         view = top.view(sc.ego_box)
         xs = [view.xy(sc.ego_box[:2])[None, :]]
         if len(sc.ids):
@@ -703,9 +309,9 @@ def fig3_scenario(runs: Mapping[str, RunFolder], path: Path) -> Path:
         x_all = np.concatenate(xs)[:, 0]
         ax.set_xlim(float(x_all.min()) - 15.0, float(x_all.max()) + 15.0)
         top.draw(sc, view, future_xy=future)
-        ax.set_title(f"{_style(ref.name)['label']} run: {title}", loc="left")
+        ax.set_title(f"{line_style(ref.name)['label']} run: {title}", loc="left")
     labels_seen = sorted({int(v) for v in enc.veh_label} | {int(Label.VISIBLE)})
-    handles = _legend_handles(labels_seen)
+    handles = legend_handles(labels_seen)
     if t_e is not None:
         handles.append(
             Line2D([], [], color="#8a3f00", linestyle=":", linewidth=1.3, label="its next move")
@@ -717,7 +323,7 @@ def fig3_scenario(runs: Mapping[str, RunFolder], path: Path) -> Path:
         frameon=False,
     )
     fig.suptitle("Fig. 3: the occlusion scenario; the blind area seen from the ego is shaded")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ------------------------------------------------------------------------------ Fig. 4
@@ -746,12 +352,12 @@ def fig4_forces_at_emergence(runs: Mapping[str, RunFolder], path: Path) -> Path:
         for n, lab in (("pf-sp", "conventional PF (PF-SP)"), ("pf-oapp", "PF-OAPP"))
         if n in runs
     ]
-    fig = _new_figure(13.0, 5.0)
+    fig = new_figure(13.0, 5.0)
     axes = fig.subplots(1, 3, width_ratios=[3.0, 4.0, 2.6])
     if not pairs or ref is None:
         for ax in axes:
-            _no_data(ax, "no PF-SP or PF-OAPP run")
-        return _save(fig, path)
+            no_data(ax, "no PF-SP or PF-OAPP run")
+        return save_figure(fig, path)
     if t_e is None:
         base = runs[pairs[0][0]]
         t_at = float(base.time_s[int(np.argmax(np.abs(base.trace["force_obstacles_y"])))])
@@ -827,7 +433,7 @@ def fig4_forces_at_emergence(runs: Mapping[str, RunFolder], path: Path) -> Path:
             va="bottom",
         )
     fig.suptitle(f"Fig. 4: virtual forces on the ego {when}")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ------------------------------------------------------------------------------ Fig. 5
@@ -835,18 +441,18 @@ def fig5_trajectories(runs: Mapping[str, RunFolder], path: Path) -> Path:
     """Paper Fig. 5: the ego's trajectories of the three planners over the lanes (road frame)."""
     road = _road(runs)
     ref = _reference(runs)
-    fig = _new_figure(12.0, 4.6)
+    fig = new_figure(12.0, 4.6)
     ax = fig.add_subplot()
     s_all: list[np.ndarray] = []
-    for name in _present(runs):
+    for name in present(runs):
         run = runs[name]
         s, d = run.trace["s_m"], run.trace["d_m"]
         s_all.append(s)
-        ax.plot(s, d, **_run_style(run))
+        ax.plot(s, d, **run_style(run))
         t_e = run.emergence_s
         if t_e is not None:
             i = run.row_at(t_e)
-            ax.plot(s[i], d[i], marker="o", color=_style(name)["color"], markersize=5, zorder=5)
+            ax.plot(s[i], d[i], marker="o", color=line_style(name)["color"], markersize=5, zorder=5)
     # The other vehicles of the reference run, in the road frame.
     enc = ref.encounter if ref is not None else None
     if enc is not None and enc.centerline_xy.shape[0] >= 2:
@@ -901,7 +507,7 @@ def fig5_trajectories(runs: Mapping[str, RunFolder], path: Path) -> Path:
     ax.grid(axis="y", visible=False)
     fig.legend(loc="outside lower center", ncol=6, frameon=False)
     ax.set_title("Fig. 5: trajectories of the ego (the y axis is stretched)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ------------------------------------------------------------------------------ Fig. 6
@@ -909,14 +515,14 @@ def fig6_vehicle_states(
     runs: Mapping[str, RunFolder], path: Path, changes: Sequence[tuple[float, bool]]
 ) -> Path:
     """Paper Fig. 6: sideslip, yaw, front steering and longitudinal speed over time."""
-    fig = _new_figure(12.0, 7.6)
+    fig = new_figure(12.0, 7.6)
     axes = fig.subplots(2, 2, sharex=True)
-    _time_plot(axes[0, 0], runs, "sideslip_deg", "sideslip angle β [deg]", changes)
+    time_plot(axes[0, 0], runs, "sideslip_deg", "sideslip angle β [deg]", changes)
     axes[0, 0].set_title("(a) sideslip angle")
-    _time_plot(axes[0, 1], runs, "yaw_rel_deg", "yaw angle ψ (to the road) [deg]", changes)
+    time_plot(axes[0, 1], runs, "yaw_rel_deg", "yaw angle ψ (to the road) [deg]", changes)
     axes[0, 1].set_title("(b) yaw angle")
     ax = axes[1, 0]
-    _time_plot(ax, runs, "steer_deg", "front tyre steering angle δ [deg]", changes)
+    time_plot(ax, runs, "steer_deg", "front tyre steering angle δ [deg]", changes)
     limit = next((r.steer_limit_deg for r in runs.values()), 10.0)
     for sign in (1.0, -1.0):
         ax.axhline(
@@ -928,7 +534,7 @@ def fig6_vehicle_states(
         )
     ax.set_ylim(-1.15 * limit, 1.15 * limit)
     ax.set_title("(c) front tyre steering angle")
-    _time_plot(axes[1, 1], runs, "speed_mps", "longitudinal speed v_x [m/s]", changes)
+    time_plot(axes[1, 1], runs, "speed_mps", "longitudinal speed v_x [m/s]", changes)
     axes[1, 1].set_title("(d) longitudinal speed")
     for a in axes[0]:
         a.set_xlabel("")
@@ -939,7 +545,7 @@ def fig6_vehicle_states(
         labels += lab
     fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False)
     fig.suptitle("Fig. 6: motion states of the ego with PF-CS, PF-SP and PF-OAPP")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ------------------------------------------------------------------------------ Fig. 7
@@ -947,18 +553,18 @@ def fig7_virtual_forces(
     runs: Mapping[str, RunFolder], path: Path, changes: Sequence[tuple[float, bool]]
 ) -> Path:
     """Paper Fig. 7: the longitudinal (a) and lateral (b) net virtual force over time."""
-    fig = _new_figure(11.0, 7.0)
+    fig = new_figure(11.0, 7.0)
     axes = fig.subplots(2, 1, sharex=True)
     on_road = _off_edges(runs)
-    _time_plot(axes[0], runs, "fx", "F_N,x [field units / m]", changes, scale_mask=on_road)
+    time_plot(axes[0], runs, "fx", "F_N,x [field units / m]", changes, scale_mask=on_road)
     axes[0].set_title("(a) longitudinal virtual force")
     axes[0].set_xlabel("")
-    _time_plot(axes[1], runs, "fy", "F_N,y [field units / m]", changes, scale_mask=on_road)
+    time_plot(axes[1], runs, "fy", "F_N,y [field units / m]", changes, scale_mask=on_road)
     axes[1].set_title("(b) lateral virtual force")
     handles, labels = axes[1].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False)
     fig.suptitle("Fig. 7: virtual forces of PF-CS, PF-SP and PF-OAPP")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ------------------------------------------------------------------------------ Fig. 8
@@ -966,11 +572,11 @@ def fig8_alpha(
     runs: Mapping[str, RunFolder], path: Path, changes: Sequence[tuple[float, bool]]
 ) -> Path:
     """Paper Fig. 8: alpha1 and alpha2 of PF-OAPP over time."""
-    fig = _new_figure(11.0, 4.6)
+    fig = new_figure(11.0, 4.6)
     ax = fig.add_subplot()
     run = runs.get("pf-oapp")
     if run is None:
-        _no_data(ax, "no PF-OAPP run")
+        no_data(ax, "no PF-OAPP run")
     else:
         t = run.time_s
         ax.plot(t, run.trace["alpha1"], color="#1f77b4", linewidth=1.8, label="α1 (longitudinal)")
@@ -999,14 +605,14 @@ def fig8_alpha(
                 )
         else:
             ax.text(0.01, 0.95, "no emergence", transform=ax.transAxes, va="top")
-    _mark_flag(ax, changes)
+    mark_flag(ax, changes)
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("weight α [-]")
     top = float(np.nanmax(run.trace["alpha1"])) if run is not None else 1.0
     ax.set_ylim(0.0, max(1.5, 1.1 * top))
     fig.legend(loc="outside lower center", ncol=4, frameon=False)
     ax.set_title("Fig. 8: α1 and α2 of PF-OAPP (1 while no obstacle is labelled emerged)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # ------------------------------------------------------------------------------ Fig. 9
@@ -1014,9 +620,9 @@ def fig9_occlusion_flag(
     runs: Mapping[str, RunFolder], path: Path, changes: Sequence[tuple[float, bool]]
 ) -> Path:
     """Paper Fig. 9: the occlusion flag (a) and the emerged label (b) over time."""
-    fig = _new_figure(11.0, 5.6)
+    fig = new_figure(11.0, 5.6)
     axes = fig.subplots(2, 1, sharex=True)
-    names = _present(runs)
+    names = present(runs)
     for ax, col, ylabel, title in (
         (
             axes[0],
@@ -1030,8 +636,8 @@ def fig9_occlusion_flag(
             run = runs[name]
             flag = (run.trace[col] > 0).astype(float)
             off = 0.03 * (k - 0.5 * (len(names) - 1))  # keep coinciding steps apart
-            ax.step(run.time_s, flag + off, where="post", **_run_style(run))
-        _mark_flag(ax, changes)
+            ax.step(run.time_s, flag + off, where="post", **run_style(run))
+        mark_flag(ax, changes)
         ax.set_yticks([0.0, 1.0])
         ax.set_ylim(-0.2, 1.25)
         ax.set_ylabel(ylabel)
@@ -1044,89 +650,7 @@ def fig9_occlusion_flag(
         "Fig. 9: occlusion flag (0→1: the occlusion appears; 1→0: it disappears); "
         "the planners' lines are offset slightly to stay apart"
     )
-    return _save(fig, path)
-
-
-# --------------------------------------------------------------------------------- GIF
-def make_gif(
-    run: RunFolder,
-    path: Path,
-    *,
-    before_s: float = 4.0,
-    after_s: float = 6.0,
-    frame_dt_s: float = 0.1,
-    behind_m: float = 25.0,
-    ahead_m: float = 105.0,
-) -> Path:
-    """Animated top-down view around the emergence (or the middle of the run), one GIF.
-
-    A road-aligned window from ``behind_m`` [m] behind to ``ahead_m`` [m] ahead of the ego
-    follows it; frames every ``frame_dt_s`` [s] from ``before_s`` [s] before to ``after_s``
-    [s] after the emergence, played in real time. The axes, legend and labels are drawn once;
-    each frame only redraws the scene (blitting).
-    """
-    enc = run.encounter
-    if enc is None or len(enc) == 0:
-        raise ValueError(f"{run.name}: no {ENCOUNTER_FILE} recorded")
-    t = enc.time_s
-    t_e = run.emergence_s
-    who = (run.summary.get("emergence_vehicles") or ["?"])[0]
-    t_mid = t_e if t_e is not None else float(t[len(t) // 2])
-    t0 = max(float(t[0]), t_mid - before_s)
-    t1 = min(float(t[-1]), t0 + before_s + after_s)
-    dt_step = float(np.median(np.diff(t))) if len(t) > 1 else frame_dt_s
-    every = max(1, round(frame_dt_s / dt_step))
-    steps = [k for k in range(0, len(t), every) if t0 - 1e-9 <= t[k] <= t1 + 1e-9]
-    fig = Figure(figsize=(10.0, 4.0), dpi=100, layout="constrained")
-    canvas = FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    fig.legend(
-        handles=_legend_handles(),
-        loc="outside lower center",
-        ncol=4,
-        frameon=False,
-        fontsize=8,
-    )
-    top = _TopDown(ax, enc, animated=True)
-    ax.set_xlim(-behind_m, ahead_m)
-    name = _style(run.name)["label"]
-    title = ax.set_title(f"{name}   t = 00.00 s   (placeholder)", loc="left", fontsize=10)
-    title.set_animated(True)
-    canvas.draw()  # lays the figure out once and draws everything that does not move
-    fig.set_layout_engine("none")
-    background = canvas.copy_from_bbox(fig.bbox)
-    frames: list[Image.Image] = []
-    palette: Image.Image | None = None
-    for k in steps:
-        sc = _scene(enc, k)
-        artists = top.draw(sc, top.view(sc.ego_box))
-        if t_e is None:
-            status = "no emergence"
-        elif t[k] < t_e - 1e-9:
-            status = f"'{who}' emerges at {t_e:.2f} s"
-        else:
-            status = f"{t[k] - t_e:+.2f} s after the emergence"
-        title.set_text(
-            f"{name}   t = {t[k]:5.2f} s   ({status}); vehicles coloured by what the ego perceives"
-        )
-        canvas.restore_region(background)
-        for artist in [*artists, *ax.spines.values(), title]:
-            ax.draw_artist(artist)
-        img = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba())
-        img = img.convert("RGB")
-        if palette is None:
-            palette = img.quantize(colors=128, method=Image.Quantize.MEDIANCUT)
-        frames.append(img.quantize(palette=palette, dither=Image.Dither.NONE))
-    duration_ms = round(1000.0 * every * dt_step)
-    frames[0].save(
-        path,
-        save_all=True,
-        append_images=frames[1:],
-        duration=duration_ms,
-        loop=0,
-        optimize=False,
-    )
-    return path
+    return save_figure(fig, path)
 
 
 # ---------------------------------------------------------------------------- make_all

@@ -11,7 +11,7 @@ Per cell (target density × planner), over the runs with status ``ok``:
 
 :func:`write_report` writes ``aggregate.csv`` (one row per cell and metric), ``summary.md``
 and one PNG per metric in ``plots/`` (the metric against the target density, one line per
-planner with its interval as a band). Plots use matplotlib's Agg canvas, only here.
+planner with its interval as a band, drawn by :mod:`oapp_sumo.viz.study_plots`).
 """
 
 from __future__ import annotations
@@ -267,32 +267,23 @@ def summary_markdown(
 
 def plot_metric(cells: Sequence[Cell], metric: MetricInfo, path: Path) -> None:
     """One PNG: the metric against the target density, a line and a band per planner."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from oapp_sumo.viz.study_plots import Curve, plot_curves
 
-    fig = Figure(figsize=(6.4, 4.0), dpi=110)
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    planners = list(dict.fromkeys(c.planner for c in cells))
-    for p in planners:
-        pc = [c for c in cells if c.planner == p]
-        x = np.array([c.density for c in pc])
-        e = [c.estimates[metric.column] for c in pc]
-        y = np.array([v.mean for v in e])
-        lo = np.array([v.low for v in e])
-        hi = np.array([v.high for v in e])
-        (line,) = ax.plot(x, y, marker="o", label=p)
-        band = np.isfinite(lo) & np.isfinite(hi)
-        if band.any():
-            ax.fill_between(x, lo, hi, where=band, color=line.get_color(), alpha=0.2, lw=0)
-    ax.set_xlabel("target traffic density [veh/km/lane]")
-    ax.set_ylabel(f"{metric.title} [{metric.unit}]")
-    ax.set_title(f"{metric.title} (mean, {CONFIDENCE:.0%} interval)", fontsize=10)
-    ax.grid(True, alpha=0.3)
-    if planners:
-        ax.legend()
-    fig.tight_layout()
-    fig.savefig(path)
+    curves = {}
+    for p in dict.fromkeys(c.planner for c in cells):
+        e = [(c.density, c.estimates[metric.column]) for c in cells if c.planner == p]
+        curves[p] = Curve(
+            x=np.array([k for k, _ in e]),
+            mean=np.array([v.mean for _, v in e]),
+            low=np.array([v.low for _, v in e]),
+            high=np.array([v.high for _, v in e]),
+        )
+    plot_curves(
+        curves,
+        path,
+        ylabel=f"{metric.title} [{metric.unit}]",
+        title=f"{metric.title} (mean, {CONFIDENCE:.0%} interval)",
+    )
 
 
 def write_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -> list[Cell]:
