@@ -6,11 +6,10 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 from PIL import Image
 
 from oapp_sumo.config.run_folder import ENCOUNTER_FILE, RunFolder
-from oapp_sumo.viz.style import line_style
+from oapp_sumo.viz.style import legend_below, line_style, new_figure
 from oapp_sumo.viz.topdown import TopDown, legend_handles, scene_at
 
 __all__ = ["make_gif"]
@@ -45,16 +44,11 @@ def make_gif(
     dt_step = float(np.median(np.diff(t))) if len(t) > 1 else frame_dt_s
     every = max(1, round(frame_dt_s / dt_step))
     steps = [k for k in range(0, len(t), every) if t0 - 1e-9 <= t[k] <= t1 + 1e-9]
-    fig = Figure(figsize=(10.0, 4.0), dpi=100, layout="constrained")
-    canvas = FigureCanvasAgg(fig)
+    fig = new_figure(10.0, 4.0, dpi=100)
+    canvas = fig.canvas
+    assert isinstance(canvas, FigureCanvasAgg)
     ax = fig.add_subplot()
-    fig.legend(
-        handles=legend_handles(),
-        loc="outside lower center",
-        ncol=4,
-        frameon=False,
-        fontsize=8,
-    )
+    legend_below(fig, legend_handles(), ncol=4, fontsize=8)
     top = TopDown(ax, enc, animated=True)
     ax.set_xlim(-behind_m, ahead_m)
     name = line_style(run.name)["label"]

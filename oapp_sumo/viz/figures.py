@@ -25,6 +25,8 @@ from typing import Any
 
 import matplotlib
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Polygon
 
@@ -47,16 +49,18 @@ from oapp_sumo.viz.style import (
     LINE_STYLE,
     RC,
     flag_changes,
+    lane_lines,
+    legend_below,
     line_style,
-    mark_flag,
     new_figure,
     no_data,
     present,
     run_style,
     save_figure,
+    time_axes,
     time_plot,
 )
-from oapp_sumo.viz.topdown import TopDown, legend_handles, scene_at
+from oapp_sumo.viz.topdown import FUTURE_LINE, TopDown, legend_handles, scene_at
 
 __all__ = ["FIGURES", "make_all"]
 
@@ -75,6 +79,8 @@ FIG3_FUTURE_S = 3.0
 """How far ahead [s] Fig. 3 draws the hidden car's track from just before its emergence."""
 FIG2_MIN_CLEARANCE_M = 0.1
 """Smallest clearance [m] between the ego's body and a road edge shown in Fig. 2."""
+OTHER_LINE = {"color": "#8c8c8c", "linewidth": 1.0, "linestyle": "--"}
+"""Style of the other vehicles' tracks in Fig. 5."""
 
 
 # ------------------------------------------------------------------------------- data
@@ -148,6 +154,19 @@ def _off_edges(runs: Mapping[str, RunFolder]) -> dict[str, np.ndarray]:
         clear = np.minimum(d - road.y_lower_m, road.y_upper_m - d) - 0.5 * width_m
         out[name] = clear >= reach
     return out
+
+
+def _nothing_to_draw(fig: Figure, axes: Sequence[Axes], text: str, path: Path) -> Path:
+    """Save ``fig`` with ``text`` on every one of its ``axes``."""
+    for ax in axes:
+        no_data(ax, text)
+    return save_figure(fig, path)
+
+
+def _emergence_row(run: RunFolder) -> int | None:
+    """The trace row of the run's first emergence, None without one."""
+    t_e = run.emergence_s
+    return None if t_e is None else run.row_at(t_e)
 
 
 def _box_polygon(box: np.ndarray, **kw: Any) -> Polygon:
@@ -278,9 +297,7 @@ def fig3_scenario(runs: Mapping[str, RunFolder], path: Path) -> Path:
     fig = new_figure(12.0, 6.4)
     axes = fig.subplots(2, 1)
     if ref is None or ref.encounter is None:
-        for ax in axes:
-            no_data(ax, "no encounter.npz recorded")
-        return save_figure(fig, path)
+        return _nothing_to_draw(fig, axes, "no encounter.npz recorded", path)
     enc = ref.encounter
     t_e = ref.emergence_s
     hidden = (ref.summary.get("emergence_vehicles") or [None])[0]
@@ -313,15 +330,8 @@ def fig3_scenario(runs: Mapping[str, RunFolder], path: Path) -> Path:
     labels_seen = sorted({int(v) for v in enc.veh_label} | {int(Label.VISIBLE)})
     handles = legend_handles(labels_seen)
     if t_e is not None:
-        handles.append(
-            Line2D([], [], color="#8a3f00", linestyle=":", linewidth=1.3, label="its next move")
-        )
-    fig.legend(
-        handles=handles,
-        loc="outside lower center",
-        ncol=min(len(handles), 8),
-        frameon=False,
-    )
+        handles.append(Line2D([], [], **FUTURE_LINE, label="its next move"))
+    legend_below(fig, handles, ncol=min(len(handles), 8))
     fig.suptitle("Fig. 3: the occlusion scenario; the blind area seen from the ego is shaded")
     return save_figure(fig, path)
 
@@ -355,9 +365,7 @@ def fig4_forces_at_emergence(runs: Mapping[str, RunFolder], path: Path) -> Path:
     fig = new_figure(13.0, 5.0)
     axes = fig.subplots(1, 3, width_ratios=[3.0, 4.0, 2.6])
     if not pairs or ref is None:
-        for ax in axes:
-            no_data(ax, "no PF-SP or PF-OAPP run")
-        return save_figure(fig, path)
+        return _nothing_to_draw(fig, axes, "no PF-SP or PF-OAPP run", path)
     if t_e is None:
         base = runs[pairs[0][0]]
         t_at = float(base.time_s[int(np.argmax(np.abs(base.trace["force_obstacles_y"])))])
@@ -365,6 +373,7 @@ def fig4_forces_at_emergence(runs: Mapping[str, RunFolder], path: Path) -> Path:
     else:
         t_at = t_e
         when = f"at the emergence of the hidden car, t = {t_e:.2f} s"
+    rows = {name: runs[name].row_at(t_at) for name, _ in pairs}
     width = 0.8 / len(pairs)
     for ax, parts, title in (
         (axes[0], FORCE_PARTS[:3], "(a) longitudinal components"),
@@ -373,9 +382,7 @@ def fig4_forces_at_emergence(runs: Mapping[str, RunFolder], path: Path) -> Path:
         x = np.arange(len(parts))
         all_vals = [0.0]
         for j, (name, label) in enumerate(pairs):
-            run = runs[name]
-            i = run.row_at(t_at)
-            vals = [float(run.trace[c][i]) for c, _ in parts]
+            vals = [float(runs[name].trace[c][rows[name]]) for c, _ in parts]
             all_vals += vals
             bars = ax.bar(
                 x + (j - 0.5 * (len(pairs) - 1)) * width,
@@ -400,17 +407,17 @@ def fig4_forces_at_emergence(runs: Mapping[str, RunFolder], path: Path) -> Path:
     ax = axes[2]
     reach = 1e-6
     for name, label in pairs:
-        run = runs[name]
-        i = run.row_at(t_at)
-        fx, fy = float(run.trace["force_obstacles_x"][i]), float(run.trace["force_obstacles_y"][i])
+        trace, i = runs[name].trace, rows[name]
+        fx, fy = float(trace["force_obstacles_x"][i]), float(trace["force_obstacles_y"][i])
         reach = max(reach, abs(fx), abs(fy))
+        color = LINE_STYLE[name]["color"]
         ax.annotate(
             "",
             (fx, fy),
             xytext=(0.0, 0.0),
-            arrowprops={"arrowstyle": "-|>", "color": LINE_STYLE[name]["color"], "linewidth": 2},
+            arrowprops={"arrowstyle": "-|>", "color": color, "linewidth": 2},
         )
-        ax.plot([], [], color=LINE_STYLE[name]["color"], linewidth=2, label=label)
+        ax.plot([], [], color=color, linewidth=2, label=label)
     lim = 1.25 * reach
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
@@ -421,13 +428,12 @@ def fig4_forces_at_emergence(runs: Mapping[str, RunFolder], path: Path) -> Path:
     ax.set_ylabel("F_OB,y [field units / m]")
     ax.set_title("(c) obstacle force vector")
     ax.legend(loc="upper left", fontsize=8)
-    if "pf-oapp" in runs:
-        r = runs["pf-oapp"]
-        i = r.row_at(t_at)
+    if "pf-oapp" in rows:
+        trace, i = runs["pf-oapp"].trace, rows["pf-oapp"]
         ax.text(
             0.02,
             0.02,
-            f"PF-OAPP: α1 = {r.trace['alpha1'][i]:.2f}, α2 = {r.trace['alpha2'][i]:.2f}",
+            f"PF-OAPP: α1 = {trace['alpha1'][i]:.2f}, α2 = {trace['alpha2'][i]:.2f}",
             transform=ax.transAxes,
             fontsize=8.5,
             va="bottom",
@@ -449,9 +455,8 @@ def fig5_trajectories(runs: Mapping[str, RunFolder], path: Path) -> Path:
         s, d = run.trace["s_m"], run.trace["d_m"]
         s_all.append(s)
         ax.plot(s, d, **run_style(run))
-        t_e = run.emergence_s
-        if t_e is not None:
-            i = run.row_at(t_e)
+        i = _emergence_row(run)
+        if i is not None:
             ax.plot(s[i], d[i], marker="o", color=line_style(name)["color"], markersize=5, zorder=5)
     # The other vehicles of the reference run, in the road frame.
     enc = ref.encounter if ref is not None else None
@@ -463,7 +468,7 @@ def fig5_trajectories(runs: Mapping[str, RunFolder], path: Path) -> Path:
                 continue
             xy = enc.veh_box[rows, :2]
             s_v, d_v, _ = line.to_frenet(xy[:, 0], xy[:, 1])
-            ax.plot(s_v, d_v, color="#8c8c8c", linewidth=1.0, linestyle="--", zorder=1)
+            ax.plot(s_v, d_v, **OTHER_LINE, zorder=1)
             ax.annotate(
                 vid,
                 (float(s_v[0]), float(d_v[0])),
@@ -472,18 +477,15 @@ def fig5_trajectories(runs: Mapping[str, RunFolder], path: Path) -> Path:
                 fontsize=8,
                 color="#555555",
             )
-        ax.plot([], [], color="#8c8c8c", linestyle="--", linewidth=1.0, label="other vehicles")
+        ax.plot([], [], **OTHER_LINE, label="other vehicles")
     if ref is not None and ref.emergence_s is not None:
         ax.plot([], [], marker="o", color="#555555", linestyle="none", label="ego at emergence")
-    for k, yk in enumerate(road.marking_y_m(include_edges=True)):
-        edge = k in (0, road.lane_count)
-        ax.axhline(
-            yk,
-            color="#333333" if edge else "#999999",
-            linewidth=1.3 if edge else 0.9,
-            linestyle="-" if edge else "--",
-            zorder=0,
-        )
+    lane_lines(
+        ax,
+        road.marking_y_m(include_edges=True),
+        {"color": "#333333", "linewidth": 1.3, "linestyle": "-", "zorder": 0},
+        {"color": "#999999", "linewidth": 0.9, "linestyle": "--", "zorder": 0},
+    )
     for k, yc in enumerate(road.lane_centers_y_m):
         ax.text(
             1.005,
@@ -505,7 +507,7 @@ def fig5_trajectories(runs: Mapping[str, RunFolder], path: Path) -> Path:
     ax.set_xlabel("s, along the road [m]")
     ax.set_ylabel("d, across the road [m]")
     ax.grid(axis="y", visible=False)
-    fig.legend(loc="outside lower center", ncol=6, frameon=False)
+    legend_below(fig, ax, ncol=6)
     ax.set_title("Fig. 5: trajectories of the ego (the y axis is stretched)")
     return save_figure(fig, path)
 
@@ -517,12 +519,14 @@ def fig6_vehicle_states(
     """Paper Fig. 6: sideslip, yaw, front steering and longitudinal speed over time."""
     fig = new_figure(12.0, 7.6)
     axes = fig.subplots(2, 2, sharex=True)
-    time_plot(axes[0, 0], runs, "sideslip_deg", "sideslip angle β [deg]", changes)
-    axes[0, 0].set_title("(a) sideslip angle")
-    time_plot(axes[0, 1], runs, "yaw_rel_deg", "yaw angle ψ (to the road) [deg]", changes)
-    axes[0, 1].set_title("(b) yaw angle")
+    for ax, column, ylabel, title in (
+        (axes[0, 0], "sideslip_deg", "sideslip angle β [deg]", "(a) sideslip angle"),
+        (axes[0, 1], "yaw_rel_deg", "yaw angle ψ (to the road) [deg]", "(b) yaw angle"),
+        (axes[1, 0], "steer_deg", "front tyre steering angle δ [deg]", None),
+        (axes[1, 1], "speed_mps", "longitudinal speed v_x [m/s]", "(d) longitudinal speed"),
+    ):
+        time_plot(ax, runs, column, ylabel, changes, title=title)
     ax = axes[1, 0]
-    time_plot(ax, runs, "steer_deg", "front tyre steering angle δ [deg]", changes)
     limit = next((r.steer_limit_deg for r in runs.values()), 10.0)
     for sign in (1.0, -1.0):
         ax.axhline(
@@ -534,16 +538,9 @@ def fig6_vehicle_states(
         )
     ax.set_ylim(-1.15 * limit, 1.15 * limit)
     ax.set_title("(c) front tyre steering angle")
-    time_plot(axes[1, 1], runs, "speed_mps", "longitudinal speed v_x [m/s]", changes)
-    axes[1, 1].set_title("(d) longitudinal speed")
     for a in axes[0]:
         a.set_xlabel("")
-    handles, labels = [], []
-    for a in (axes[1, 0],):
-        h, lab = a.get_legend_handles_labels()
-        handles += h
-        labels += lab
-    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False)
+    legend_below(fig, ax)
     fig.suptitle("Fig. 6: motion states of the ego with PF-CS, PF-SP and PF-OAPP")
     return save_figure(fig, path)
 
@@ -556,13 +553,13 @@ def fig7_virtual_forces(
     fig = new_figure(11.0, 7.0)
     axes = fig.subplots(2, 1, sharex=True)
     on_road = _off_edges(runs)
-    time_plot(axes[0], runs, "fx", "F_N,x [field units / m]", changes, scale_mask=on_road)
-    axes[0].set_title("(a) longitudinal virtual force")
+    for ax, column, ylabel, title in (
+        (axes[0], "fx", "F_N,x [field units / m]", "(a) longitudinal virtual force"),
+        (axes[1], "fy", "F_N,y [field units / m]", "(b) lateral virtual force"),
+    ):
+        time_plot(ax, runs, column, ylabel, changes, scale_mask=on_road, title=title)
     axes[0].set_xlabel("")
-    time_plot(axes[1], runs, "fy", "F_N,y [field units / m]", changes, scale_mask=on_road)
-    axes[1].set_title("(b) lateral virtual force")
-    handles, labels = axes[1].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False)
+    legend_below(fig, axes[1])
     fig.suptitle("Fig. 7: virtual forces of PF-CS, PF-SP and PF-OAPP")
     return save_figure(fig, path)
 
@@ -590,9 +587,8 @@ def fig8_alpha(
         )
         ax.axhline(1.0, color="#999999", linewidth=0.8)
         ax.axhline(0.5, color="#999999", linewidth=0.8, linestyle=":")
-        t_e = run.emergence_s
-        if t_e is not None:
-            i = run.row_at(t_e)
+        i = _emergence_row(run)
+        if i is not None:
             for col, off in (("alpha1", 8), ("alpha2", -14)):
                 v = float(run.trace[col][i])
                 ax.annotate(
@@ -605,12 +601,10 @@ def fig8_alpha(
                 )
         else:
             ax.text(0.01, 0.95, "no emergence", transform=ax.transAxes, va="top")
-    mark_flag(ax, changes)
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel("weight α [-]")
+    time_axes(ax, changes, "weight α [-]")
     top = float(np.nanmax(run.trace["alpha1"])) if run is not None else 1.0
     ax.set_ylim(0.0, max(1.5, 1.1 * top))
-    fig.legend(loc="outside lower center", ncol=4, frameon=False)
+    legend_below(fig, ax, ncol=4)
     ax.set_title("Fig. 8: α1 and α2 of PF-OAPP (1 while no obstacle is labelled emerged)")
     return save_figure(fig, path)
 
@@ -637,15 +631,12 @@ def fig9_occlusion_flag(
             flag = (run.trace[col] > 0).astype(float)
             off = 0.03 * (k - 0.5 * (len(names) - 1))  # keep coinciding steps apart
             ax.step(run.time_s, flag + off, where="post", **run_style(run))
-        mark_flag(ax, changes)
+        time_axes(ax, changes, ylabel)
         ax.set_yticks([0.0, 1.0])
         ax.set_ylim(-0.2, 1.25)
-        ax.set_ylabel(ylabel)
         ax.set_title(title)
     axes[0].set_xlabel("")
-    axes[1].set_xlabel("time t [s]")
-    handles, labels = axes[1].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), frameon=False)
+    legend_below(fig, axes[1])
     fig.suptitle(
         "Fig. 9: occlusion flag (0→1: the occlusion appears; 1→0: it disappears); "
         "the planners' lines are offset slightly to stay apart"

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -81,8 +82,9 @@ def flag_changes(run: RunFolder) -> list[tuple[float, bool]]:
     return [(float(run.time_s[i]), bool(flag[i])) for i in idx]
 
 
-def new_figure(width_in: float, height_in: float) -> Figure:
-    fig = Figure(figsize=(width_in, height_in), dpi=DPI, layout="constrained")
+def new_figure(width_in: float, height_in: float, dpi: float = DPI) -> Figure:
+    """A figure with constrained layout on its own Agg canvas (``fig.canvas``)."""
+    fig = Figure(figsize=(width_in, height_in), dpi=dpi, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
@@ -90,6 +92,39 @@ def new_figure(width_in: float, height_in: float) -> Figure:
 def save_figure(fig: Figure, path: Path) -> Path:
     fig.savefig(path, dpi=DPI, facecolor="white")
     return path
+
+
+def legend_below(
+    fig: Figure, source: Axes | Sequence[Artist], *, ncol: int | None = None, **kw: Any
+) -> None:
+    """The figure's legend under its axes, without a frame.
+
+    Its entries are those of the axes ``source``, or the artists ``source`` with their labels;
+    ``ncol`` is one row of them unless given.
+    """
+    if isinstance(source, Axes):
+        handles, labels = source.get_legend_handles_labels()
+    else:
+        handles = list(source)
+        labels = [h.get_label() for h in handles]
+    if ncol is None:
+        ncol = len(labels)
+    fig.legend(handles, labels, loc="outside lower center", ncol=ncol, frameon=False, **kw)
+
+
+def lane_lines(
+    ax: Axes, ys: Sequence[float], edge: Mapping[str, Any], inner: Mapping[str, Any]
+) -> None:
+    """Horizontal lines at ``ys``: the first and the last styled ``edge``, the others ``inner``."""
+    for k, y in enumerate(ys):
+        ax.axhline(y, **(edge if k in (0, len(ys) - 1) else inner))
+
+
+def time_axes(ax: Axes, changes: Sequence[tuple[float, bool]], ylabel: str) -> None:
+    """An axes over time: the occlusion flag's changes marked, the time and ``ylabel`` set."""
+    mark_flag(ax, changes)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(ylabel)
 
 
 def mark_flag(ax: Axes, changes: Sequence[tuple[float, bool]]) -> None:
@@ -148,6 +183,7 @@ def time_plot(
     changes: Sequence[tuple[float, bool]],
     names: Sequence[str] | None = None,
     scale_mask: Mapping[str, np.ndarray] | None = None,
+    title: str | None = None,
 ) -> None:
     """Time series of one trace column per planner, with the occlusion flag's changes.
 
@@ -169,9 +205,9 @@ def time_plot(
                 scaled.append(v[keep])
                 if (~keep).any():
                     beyond = max(beyond, float(np.max(np.abs(v[~keep]))))
-    mark_flag(ax, changes)
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel(ylabel)
+    time_axes(ax, changes, ylabel)
+    if title is not None:
+        ax.set_title(title)
     if not drawn:
         no_data(ax, f"no run has '{column}'")
     if scaled and np.concatenate(scaled).size:

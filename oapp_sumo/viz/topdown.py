@@ -28,7 +28,15 @@ from oapp_sumo.viz.style import (
     LABEL_STYLE,
     PATH_COLOR,
     ROAD_COLOR,
+    lane_lines,
 )
+
+EDGE_LINE = {"color": "#333333", "linewidth": 1.4, "linestyle": "-", "zorder": 2}
+"""Style of a road edge in the top-down view."""
+MARKING_LINE = {"color": "#888888", "linewidth": 1.0, "linestyle": (0, (6, 6)), "zorder": 2}
+"""Style of a lane marking between two lanes in the top-down view."""
+FUTURE_LINE = {"color": "#8a3f00", "linestyle": ":", "linewidth": 1.3}
+"""Style of a vehicle's future track drawn into a scene."""
 
 
 @dataclass
@@ -127,15 +135,7 @@ class TopDown:
         ax.set_xlabel("ahead of the ego, along the road [m]")
         ax.set_ylabel("across the road [m]")
         ax.axhspan(d[0], d[-1], facecolor=ROAD_COLOR, edgecolor="none", zorder=0)
-        for k, dk in enumerate(d):
-            edge = k in (0, len(d) - 1)
-            ax.axhline(
-                dk,
-                color="#333333" if edge else "#888888",
-                linewidth=1.4 if edge else 1.0,
-                linestyle="-" if edge else (0, (6, 6)),
-                zorder=2,
-            )
+        lane_lines(ax, d, EDGE_LINE, MARKING_LINE)
         self.moving: list[Any] = []
 
     def view(self, ego_box: np.ndarray) -> View:
@@ -217,7 +217,7 @@ class TopDown:
                 self._label(vid, corners)
         for xy in (future_xy or {}).values():
             v = view.xy(xy)
-            self._add(ax.plot(v[:, 0], v[:, 1], color="#8a3f00", linestyle=":", linewidth=1.3)[0])
+            self._add(ax.plot(v[:, 0], v[:, 1], **FUTURE_LINE)[0])
         ego = view.xy(box_corners(sc.ego_box.reshape(1, 5))[0])
         self._add(
             ax.add_artist(
