@@ -70,11 +70,12 @@ def run(
     fcd_path: Path | None,
     quiet: bool,
 ) -> None:
-    """Run SCENARIO (a scenario .yaml, or a .sumocfg with --ego ID)."""
+    """Run SCENARIO (a scenario .yaml, a shipped scenario's name, or a .sumocfg with --ego ID)."""
     from oapp_sumo.config.parameter_sets import resolve_planner
-    from oapp_sumo.config.scenario import load_scenario, scenario_from_sumocfg
+    from oapp_sumo.config.scenario import find_scenario, load_scenario, scenario_from_sumocfg
     from oapp_sumo.sim.runner import Simulation
 
+    scenario = find_scenario(scenario)
     if scenario.suffix == ".sumocfg":
         if ego_id is None:
             raise UserError(f"{scenario}: a .sumocfg needs --ego ID (the vehicle to control)")

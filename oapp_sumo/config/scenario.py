@@ -167,6 +167,34 @@ class Scenario:
             )
 
 
+def shipped_scenarios() -> tuple[str, ...]:
+    """Names of the scenarios that ship with the package (``oapp-sumo run NAME``)."""
+    from oapp_sumo.config.resources import SCENARIOS_DIR
+
+    return tuple(sorted(p.stem for p in SCENARIOS_DIR.glob("*.yaml") if not _is_study(p)))
+
+
+def _is_study(path: Path) -> bool:
+    """A study file (it has ``densities_veh_per_km_lane``), not a scenario."""
+    return "densities_veh_per_km_lane:" in path.read_text(encoding="utf-8")
+
+
+def find_scenario(spec: Path) -> Path:
+    """The file ``spec`` names: a path as given, else a shipped scenario of that name."""
+    from oapp_sumo.config.resources import SCENARIOS_DIR
+
+    spec = Path(spec)
+    if spec.exists() or spec.suffix or len(spec.parts) > 1:
+        return spec
+    shipped = SCENARIOS_DIR / f"{spec.name}.yaml"
+    if shipped.is_file() and spec.name in shipped_scenarios():
+        return shipped
+    raise UserError(
+        f"{spec}: file not found; expected a scenario .yaml, a SUMO configuration or one of "
+        f"the shipped scenarios: {', '.join(shipped_scenarios())}"
+    )
+
+
 def load_scenario(path: Path) -> Scenario:
     """Load and validate a scenario YAML; relative paths are resolved against its folder."""
     path = Path(path)
