@@ -1,0 +1,427 @@
+"""RouteRoad on small networks built with netconvert from plain XML."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import timeit
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sumolib
+
+from oapp_sumo.road_model import CrossSection, RouteRoad
+
+W = 3.5  # our lane width [m]
+
+
+def _netconvert(folder: Path, nodes: str, edges: str, connections: str = "") -> Path:
+    """Write plain XML into ``folder`` and build ``net.net.xml`` from it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "n.nod.xml").write_text(f"<nodes>{nodes}</nodes>")
+    (folder / "e.edg.xml").write_text(f"<edges>{edges}</edges>")
+    out = folder / "net.net.xml"
+    cmd = [
+        sumolib.checkBinary("netconvert"),
+        "--node-files",
+        str(folder / "n.nod.xml"),
+        "--edge-files",
+        str(folder / "e.edg.xml"),
+        "--output-file",
+        str(out),
+        "--no-turnarounds",
+        "--offset.disable-normalization",
+    ]
+    if connections:
+        (folder / "c.con.xml").write_text(f"<connections>{connections}</connections>")
+        cmd += ["--connection-files", str(folder / "c.con.xml")]
+    res = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    assert res.returncode == 0, res.stderr
+    return out
+
+
+def _nodes(*xy: tuple[str, float, float]) -> str:
+    return "".join(f'<node id="{n}" x="{x}" y="{y}"/>' for n, x, y in xy)
+
+
+def _shape(pts) -> str:
+    return " ".join(f"{x:.3f},{y:.3f}" for x, y in pts)
+
+
+def _dist_to_polyline(p: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Distance [m] of each point of p (n, 2) to the polyline poly (m, 2)."""
+    a = poly[:-1][None]
+    ab = (poly[1:] - poly[:-1])[None]
+    ap = p[:, None] - a
+    t = np.clip(np.sum(ap * ab, axis=2) / np.sum(ab * ab, axis=2), 0.0, 1.0)
+    r = ap - t[..., None] * ab
+    return np.hypot(r[..., 0], r[..., 1]).min(axis=1)
+
+
+def _check_against_sumolib(net_file: Path, road: RouteRoad, cs: CrossSection) -> None:
+    """Widths, permissions and lane ids of the cross-section agree with sumolib."""
+    net = sumolib.net.readNet(str(net_file), withInternal=True)
+    present = cs.lane_index >= 0
+    assert np.all(np.isnan(cs.center_d_m[~present]))
+    for r, k in zip(*np.nonzero(present), strict=True):
+        lane = net.getLane(road.lane_ids[cs.lane_index[r, k]])
+        assert cs.width_m[r, k] == pytest.approx(lane.getWidth())
+        assert bool(cs.drivable[r, k]) == lane.allows("passenger")
+    # slots are ordered right to left
+    with np.errstate(invalid="ignore"):
+        assert not np.any(np.diff(cs.center_d_m, axis=1) < 0.0)
+
+
+# ------------------------------------------------------------------ networks
+@pytest.fixture(scope="module")
+def nets(tmp_path_factory) -> dict[str, Path]:
+    base = tmp_path_factory.mktemp("nets")
+    out: dict[str, Path] = {}
+    out["straight"] = _netconvert(
+        base / "straight",
+        _nodes(("a", 0, 0), ("b", 600, 0), ("c", 1200, 0)),
+        f'<edge id="E1" from="a" to="b" numLanes="3" width="{W}" speed="33.33"/>'
+        f'<edge id="E2" from="b" to="c" numLanes="3" width="{W}" speed="33.33"/>',
+    )
+    out["default_width"] = _netconvert(
+        base / "default_width",
+        _nodes(("a", 0, 0), ("b", 500, 0)),
+        '<edge id="E" from="a" to="b" numLanes="2" speed="27.78"/>',
+    )
+    out["accel"] = _netconvert(
+        base / "accel",
+        _nodes(("a", 0, 0), ("b", 300, 0), ("c", 600, 0), ("d", 1000, 0)),
+        f'<edge id="A" from="a" to="b" numLanes="2" width="{W}"/>'
+        f'<edge id="B" from="b" to="c" numLanes="3" width="{W}"/>'
+        f'<edge id="C" from="c" to="d" numLanes="2" width="{W}"/>',
+        '<connection from="A" to="B" fromLane="0" toLane="1"/>'
+        '<connection from="A" to="B" fromLane="1" toLane="2"/>'
+        '<connection from="B" to="C" fromLane="1" toLane="0"/>'
+        '<connection from="B" to="C" fromLane="2" toLane="1"/>',
+    )
+    out["merge"] = _netconvert(
+        base / "merge",
+        _nodes(("a", 0, 0), ("b", 300, 0), ("c", 600, 0), ("d", 1000, 0)),
+        f'<edge id="A" from="a" to="b" numLanes="2" width="{W}"/>'
+        f'<edge id="B" from="b" to="c" numLanes="3" width="{W}"/>'
+        f'<edge id="C" from="c" to="d" numLanes="2" width="{W}"/>',
+        '<connection from="A" to="B" fromLane="0" toLane="1"/>'
+        '<connection from="A" to="B" fromLane="1" toLane="2"/>'
+        '<connection from="B" to="C" fromLane="0" toLane="0"/>'
+        '<connection from="B" to="C" fromLane="1" toLane="0"/>'
+        '<connection from="B" to="C" fromLane="2" toLane="1"/>',
+    )
+    out["drop"] = _netconvert(
+        base / "drop",
+        _nodes(("a", 0, 0), ("b", 500, 0), ("c", 1000, 0)),
+        f'<edge id="A" from="a" to="b" numLanes="3" width="{W}"/>'
+        f'<edge id="B" from="b" to="c" numLanes="2" width="{W}"/>',
+    )
+    out["diverge"] = _netconvert(
+        base / "diverge",
+        _nodes(("a", 0, 0), ("b", 500, 0), ("c", 1000, 0), ("r", 900, -120)),
+        f'<edge id="A" from="a" to="b" numLanes="3" width="{W}" speed="33.33"/>'
+        f'<edge id="M" from="b" to="c" numLanes="2" width="{W}" speed="33.33"/>'
+        f'<edge id="R" from="b" to="r" numLanes="1" width="{W}" speed="22.22"/>',
+        '<connection from="A" to="R" fromLane="0" toLane="0"/>'
+        '<connection from="A" to="M" fromLane="1" toLane="0"/>'
+        '<connection from="A" to="M" fromLane="2" toLane="1"/>',
+    )
+    out["median"] = _netconvert(
+        base / "median",
+        _nodes(("a", 0, 0), ("b", 800, 0)),
+        f'<edge id="E" from="a" to="b" numLanes="4" width="{W}">'
+        '<lane index="3" disallow="all" width="2.0"/></edge>',
+    )
+    out["shoulder"] = _netconvert(
+        base / "shoulder",
+        _nodes(("a", 0, 0), ("b", 800, 0)),
+        f'<edge id="E" from="a" to="b" numLanes="3" width="{W}">'
+        '<lane index="0" disallow="all" width="2.5"/></edge>',
+    )
+    # one edge whose shape has 35 degree kinks (lanes with real corners)
+    kink = math.radians(35.0)
+    headings = [0.0, kink, 0.0, -kink, 0.0]
+    pts = [(0.0, 0.0)]
+    for h in headings:
+        pts.append((pts[-1][0] + 250.0 * math.cos(h), pts[-1][1] + 250.0 * math.sin(h)))
+    out["kinks"] = _netconvert(
+        base / "kinks",
+        _nodes(("a", *pts[0]), ("b", *pts[-1])),
+        f'<edge id="K" from="a" to="b" numLanes="3" width="{W}" shape="{_shape(pts)}"/>',
+    )
+    # the same polyline as separate edges meeting at nodes (junction lanes at the kinks)
+    names = [f"n{i}" for i in range(len(pts))]
+    out["node_kinks"] = _netconvert(
+        base / "node_kinks",
+        _nodes(*[(n, x, y) for n, (x, y) in zip(names, pts, strict=True)]),
+        "".join(
+            f'<edge id="K{i}" from="{names[i]}" to="{names[i + 1]}" numLanes="3" width="{W}"/>'
+            for i in range(len(pts) - 1)
+        ),
+    )
+    # a left bend: one 3.5 m lane whose centre has radius 250 m (edge line = left border)
+    r_edge = 250.0 - 0.5 * W
+    ang = np.linspace(-math.pi / 2, -math.pi / 2 + math.radians(80.0), 141)
+    arc = [(r_edge * math.cos(a), r_edge * math.sin(a) + r_edge) for a in ang]
+    bend = [(-200.0, 0.0), *arc]
+    end = arc[-1]
+    heading = ang[-1] + math.pi / 2
+    bend.append((end[0] + 200.0 * math.cos(heading), end[1] + 200.0 * math.sin(heading)))
+    out["bend"] = _netconvert(
+        base / "bend",
+        _nodes(("a", *bend[0]), ("b", *bend[-1])),
+        f'<edge id="R" from="a" to="b" numLanes="1" width="{W}" shape="{_shape(bend)}"/>',
+    )
+    return out
+
+
+# ------------------------------------------------------------------ straight roads
+def test_straight_three_lanes_reproduces_todays_frame(nets):
+    road = RouteRoad.from_net(nets["straight"], ["E1", "E2"])
+    assert road.length_m == pytest.approx(1200.0, abs=1e-6)
+    assert road.max_slots == 3
+    s = np.linspace(0.0, road.length_m, 2401)
+    cs = road.cross_section(s)
+    np.testing.assert_allclose(cs.center_d_m, np.tile([0.0, W, 2 * W], (s.size, 1)), atol=1e-6)
+    np.testing.assert_allclose(cs.d_lower_m, -1.75, atol=1e-6)
+    np.testing.assert_allclose(cs.d_upper_m, 8.75, atol=1e-6)
+    np.testing.assert_allclose(cs.divider_d_m, np.tile([1.75, 5.25], (s.size, 1)), atol=1e-6)
+    assert cs.drivable.all() and cs.on_route.all()
+    assert np.all(np.isinf(cs.dist_to_end_m))
+    np.testing.assert_allclose(cs.speed_limit_mps[[0, -1]], 33.33)
+    assert road.speed_limit_mps(100.0) == pytest.approx(33.33)
+    _check_against_sumolib(nets["straight"], road, cs)
+    # the frame: lane 0's centre line is y = -8.75 (SUMO spreads lanes right of the edge)
+    s0, d0 = road.locate(123.0, -8.75 + 2.0)
+    assert (s0, d0) == pytest.approx((123.0, 2.0), abs=1e-9)
+    ss, dd = road.locate(np.array([10.0, 700.0]), np.array([-8.75, 0.0]))
+    np.testing.assert_allclose(ss, [10.0, 700.0], atol=1e-9)
+    np.testing.assert_allclose(dd, [0.0, 8.75], atol=1e-9)
+    assert road.lane_at(50.0, 0.1) == 0
+    assert road.lane_at(650.0, 3.6) == 1
+    assert road.lane_at(650.0, 8.7) == 2
+    assert road.lane_at(650.0, 8.8) is None
+    assert road.lane_at(650.0, -1.8) is None
+
+
+def test_depart_lane_moves_d_zero(nets):
+    road = RouteRoad.from_net(nets["straight"], ["E1", "E2"], depart_lane=2)
+    cs = road.cross_section(np.array([5.0, 900.0]))
+    np.testing.assert_allclose(cs.center_d_m, [[-2 * W, -W, 0.0]] * 2, atol=1e-6)
+    with pytest.raises(ValueError, match="depart_lane"):
+        RouteRoad.from_net(nets["straight"], ["E1"], depart_lane=3)
+
+
+def test_default_sumo_lane_width(nets):
+    net = sumolib.net.readNet(str(nets["default_width"]))
+    w = net.getLane("E_0").getWidth()
+    assert w == pytest.approx(3.2)
+    road = RouteRoad.from_net(nets["default_width"], ["E"])
+    cs = road.cross_section(np.linspace(0.0, road.length_m, 50))
+    np.testing.assert_allclose(cs.center_d_m, [[0.0, w]] * 50, atol=1e-6)
+    np.testing.assert_allclose(cs.d_lower_m, -w / 2, atol=1e-6)
+    np.testing.assert_allclose(cs.d_upper_m, 1.5 * w, atol=1e-6)
+    np.testing.assert_allclose(cs.speed_limit_mps, 27.78)
+    _check_against_sumolib(nets["default_width"], road, cs)
+
+
+def test_bad_routes_rejected(nets):
+    with pytest.raises(ValueError, match="not in the network"):
+        RouteRoad.from_net(nets["straight"], ["E1", "nope"])
+    with pytest.raises(ValueError, match="not connected"):
+        RouteRoad.from_net(nets["straight"], ["E2", "E1"])
+    with pytest.raises(ValueError, match="empty"):
+        RouteRoad.from_net(nets["straight"], [])
+
+
+# ------------------------------------------------------------------ lane counts changing
+def test_acceleration_lane(nets):
+    road = RouteRoad.from_net(nets["accel"], ["A", "B", "C"])
+    assert road.max_slots == 3
+    net = sumolib.net.readNet(str(nets["accel"]))
+    b0 = net.getLane("B_0")
+    b0_end_x = b0.getShape()[-1][0]
+    cs = road.cross_section(np.array([100.0, 450.0, 800.0]))
+    # before and after: two lanes at 0 and 3.5; on B the added lane lies right of lane 0
+    np.testing.assert_allclose(cs.center_d_m[0, :2], [0.0, W], atol=1e-6)
+    np.testing.assert_allclose(cs.center_d_m[1], [-W, 0.0, W], atol=1e-6)
+    np.testing.assert_allclose(cs.center_d_m[2, :2], [0.0, W], atol=1e-6)
+    assert np.isnan(cs.center_d_m[0, 2]) and np.isnan(cs.center_d_m[2, 2])
+    np.testing.assert_allclose(cs.d_lower_m, [-1.75, -1.75 - W, -1.75], atol=1e-6)
+    np.testing.assert_allclose(cs.d_upper_m, 1.75 + W, atol=1e-6)
+    assert road.lane_ids[cs.lane_index[1, 0]] == "B_0"
+    # B_0 has no connection to C: off-route, ends with its lane
+    assert cs.on_route[1].tolist() == [False, True, True]
+    assert cs.dist_to_end_m[1, 0] == pytest.approx(b0_end_x - 450.0, abs=0.05)
+    assert np.isinf(cs.dist_to_end_m[1, 1:]).all()
+    assert road.lane_at(450.0, -W) == 0
+    assert road.lane_at(450.0, 0.0) == 1
+    _check_against_sumolib(nets["accel"], road, road.cross_section(road.grid_s_m))
+
+
+def test_merging_lane_ends_at_the_merge(nets):
+    road = RouteRoad.from_net(nets["merge"], ["A", "B", "C"])
+    net = sumolib.net.readNet(str(nets["merge"]))
+    assert net.getLane("B_0").getConnection(net.getLane("C_0")) is not None
+    b0_end_x = net.getLane("B_0").getShape()[-1][0]
+    cs = road.cross_section(np.array([450.0]))
+    # B_0 and B_1 both feed C_0: B_0 can continue the route, but B_1 is the one lined up
+    assert cs.on_route[0].tolist() == [True, True, True]
+    assert cs.dist_to_end_m[0, 0] == pytest.approx(b0_end_x - 450.0, abs=0.05)
+    assert np.isinf(cs.dist_to_end_m[0, 1:]).all()
+
+
+def test_lane_drop(nets):
+    road = RouteRoad.from_net(nets["drop"], ["A", "B"], depart_lane=1)
+    net = sumolib.net.readNet(str(nets["drop"]))
+    a = net.getEdge("A")
+    b = net.getEdge("B")
+    assert not a.getLane(0).getOutgoing() and a.getLane(1).getConnection(b.getLane(0))
+    a0_end_x = a.getLane(0).getShape()[-1][0]
+    s = np.array([0.0, 100.0, 400.0, 490.0])
+    cs = road.cross_section(s)
+    np.testing.assert_allclose(cs.center_d_m, [[-W, 0.0, W]] * 4, atol=1e-6)
+    np.testing.assert_allclose(cs.dist_to_end_m[:, 0], a0_end_x - s, atol=0.05)
+    assert not cs.on_route[:, 0].any() and cs.on_route[:, 1:].all()
+    after = road.cross_section(np.array([700.0]))
+    assert np.sum(after.lane_index >= 0) == 2
+    np.testing.assert_allclose(after.center_d_m[0, :2], [0.0, W], atol=1e-6)
+    np.testing.assert_allclose([after.d_lower_m[0], after.d_upper_m[0]], [-1.75, 1.75 + W])
+    # s behind the end of the dropped lane: only two lanes, no gap anywhere on the route
+    grid = road.cross_section(road.grid_s_m)
+    assert np.all(np.isfinite(grid.d_lower_m)) and np.all(np.isfinite(grid.d_upper_m))
+    _check_against_sumolib(nets["drop"], road, grid)
+
+
+@pytest.mark.parametrize(
+    ("route", "expected"), [(["A", "R"], [True, False, False]), (["A", "M"], [False, True, True])]
+)
+def test_off_ramp_on_route_mask(nets, route, expected):
+    road = RouteRoad.from_net(nets["diverge"], route)
+    net = sumolib.net.readNet(str(nets["diverge"]))
+    a, nxt = net.getEdge("A"), net.getEdge(route[1])
+    by_sumolib = [
+        bool(lane.getOutgoingLanes() and a.getConnections(nxt))
+        and any(c.getTo() is nxt for c in lane.getOutgoing())
+        for lane in a.getLanes()
+    ]
+    assert by_sumolib == expected
+    cs = road.cross_section(np.array([200.0]))
+    assert cs.on_route[0].tolist() == expected
+    for k, ok in enumerate(expected):
+        if ok:
+            assert math.isinf(cs.dist_to_end_m[0, k])
+        else:
+            # ends with its lane: at the s of the lane's end point
+            end_s, _ = road.locate(*a.getLane(k).getShape()[-1])
+            assert cs.dist_to_end_m[0, k] == pytest.approx(end_s - 200.0, abs=0.02)
+    # the reference follows the route smoothly through the diverge
+    s = np.arange(0.0, road.length_m, 0.5)
+    h = np.unwrap(road.reference.heading_at(s))
+    assert np.max(np.abs(np.diff(h))) / 0.5 < 0.05
+    # the road continues without gaps, and the ego's lane is always there
+    grid = road.cross_section(road.grid_s_m)
+    assert np.all(np.isfinite(grid.d_lower_m))
+    _check_against_sumolib(nets["diverge"], road, grid)
+
+
+def test_median_lane_is_not_drivable(nets):
+    road = RouteRoad.from_net(nets["median"], ["E"])
+    cs = road.cross_section(np.array([10.0, 400.0, 790.0]))
+    assert road.max_slots == 4
+    assert cs.drivable.tolist() == [[True, True, True, False]] * 3
+    np.testing.assert_allclose(cs.center_d_m, [[0.0, W, 2 * W, 2.5 * W + 1.0]] * 3, atol=1e-6)
+    np.testing.assert_allclose(cs.d_upper_m, 8.75, atol=1e-6)
+    np.testing.assert_allclose(cs.d_lower_m, -1.75, atol=1e-6)
+    assert np.isnan(cs.divider_d_m[:, 2]).all()
+    assert road.lane_at(400.0, 9.5) is None
+    _check_against_sumolib(nets["median"], road, cs)
+
+
+def test_default_depart_lane_is_rightmost_drivable(nets):
+    road = RouteRoad.from_net(nets["shoulder"], ["E"])
+    assert road.depart_lane == 1
+    cs = road.cross_section(np.array([400.0]))
+    np.testing.assert_allclose(cs.center_d_m[0], [-1.75 - 1.25, 0.0, W], atol=1e-6)
+    assert cs.drivable[0].tolist() == [False, True, True]
+    assert cs.d_lower_m[0] == pytest.approx(-1.75, abs=1e-6)
+    assert road.lane_at(400.0, -2.5) is None
+
+
+# ------------------------------------------------------------------ curved roads
+def _lane_errors(net_file: Path, road: RouteRoad, s: np.ndarray) -> np.ndarray:
+    """Distance [m] of every queried lane centre to the nearest route lane shape, (n_s, K).
+
+    Lanes are 3.5 m apart, so a centre put into the wrong lane would show as >= 1.75 m.
+    """
+    net = sumolib.net.readNet(str(net_file), withInternal=True)
+    shapes = [np.asarray(net.getLane(i).getShape()) for i in road.lane_ids]
+    cs = road.cross_section(s)
+    err = np.full(cs.center_d_m.shape, np.nan)
+    for k in range(cs.n_slots):
+        ok = cs.lane_index[:, k] >= 0
+        x, y, _ = road.reference.to_world(s[ok], cs.center_d_m[ok, k])
+        pts = np.column_stack((x, y))
+        err[ok, k] = np.min([_dist_to_polyline(pts, shape) for shape in shapes], axis=0)
+    return err
+
+
+@pytest.mark.parametrize(
+    ("name", "route"), [("kinks", ["K"]), ("node_kinks", ["K0", "K1", "K2", "K3", "K4"])]
+)
+def test_kinks_smooth_reference_and_accurate_lanes(nets, name, route):
+    road = RouteRoad.from_net(nets[name], route)
+    s = np.arange(0.0, road.length_m, 0.25)
+    h = np.unwrap(road.reference.heading_at(s))
+    turn_per_m = np.abs(np.diff(h)) / 0.25
+    kappa = np.abs(road.reference.curvature_at(s))
+    # A 35 degree kink smoothed with sigma = 10 m: peak curvature of the smoothed left border
+    # ~ 0.61 / (10 sqrt(2 pi)) = 0.024 1/m, ~0.034 1/m on lane 0's centre 8.75 m to its right
+    # in the right-hand kinks (measured 0.034).
+    assert turn_per_m.max() < 0.04
+    assert kappa.max() < 0.04
+    # the kinks lie near s = 250, 500, 750, 1000 (node junctions shorten the route a bit)
+    kinks = np.array([250.0, 500.0, 750.0, 1000.0]) * road.length_m / 1250.0
+    near = np.min(np.abs(s[:, None] - kinks[None]), axis=1) < 20.0
+    err = _lane_errors(nets[name], road, s)
+    assert np.isfinite(err).sum() >= 3 * s.size - 10
+    far_err = np.nanmax(err[~near])
+    near_err = np.nanmax(err[near])
+    print(f"{name}: lane centre error {far_err:.4f} m (>20 m from a kink), {near_err:.4f} m near")
+    # measured: 0.0018 / 0.0016 m away from the kinks, 0.099 / 0.132 m near them (1 m grid)
+    assert far_err < 0.005, far_err
+    assert near_err < 0.2, near_err
+    # three lanes everywhere, lane widths in d stay close to 3.5 m
+    cs = road.cross_section(s)
+    assert np.all(np.sum(cs.lane_index >= 0, axis=1) == 3)
+    gaps = np.diff(cs.center_d_m, axis=1)
+    assert np.all(np.abs(gaps - W) < 0.25)
+    # d = 0 is lane 0's centre at s = 0
+    assert cs.center_d_m[0, 0] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_bend_curvature(nets):
+    road = RouteRoad.from_net(nets["bend"], ["R"])
+    arc_len = 250.0 * math.radians(80.0)
+    mid = 200.0 + np.linspace(0.3, 0.7, 20) * arc_len
+    np.testing.assert_allclose(road.reference.curvature_at(mid), 1.0 / 250.0, rtol=0.01)
+    assert road.length_m == pytest.approx(400.0 + arc_len, rel=2e-3)
+    cs = road.cross_section(np.linspace(0.0, road.length_m, 300))
+    # Gaussian smoothing pulls the reference sigma^2 / (2 R) = 0.2 m into the bend; the lane
+    # centre keeps its true place through the projection
+    assert np.max(np.abs(cs.center_d_m[:, 0])) < 0.25
+    s = np.linspace(0.0, road.length_m, 400)
+    err = _lane_errors(nets["bend"], road, s)
+    assert np.nanmax(err) < 0.01
+
+
+# ------------------------------------------------------------------ speed
+def test_query_time_for_40_points(nets):
+    road = RouteRoad.from_net(nets["accel"], ["A", "B", "C"])
+    s = np.linspace(250.0, 400.0, 40)
+    n = 2000
+    per_call = min(timeit.repeat(lambda: road.cross_section(s), number=n, repeat=5)) / n
+    print(f"cross_section(40 points): {per_call * 1e6:.1f} us")
+    assert per_call < 200e-6
