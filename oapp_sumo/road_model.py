@@ -16,12 +16,16 @@ default ``spreadType="right"``), so lanes added or dropped on the right (acceler
 lane drops, exits) move the right border of the road and leave the *left border of the
 leftmost lane* where it was. The raw reference is therefore the left border of the leftmost
 drivable lane of every route edge and of the junction (internal) lanes between consecutive
-route edges. Where that border jumps sideways between two pieces (a lane added on the left,
-a route leaving to a ramp), the jump is spread over ``blend_length_m`` with a smoothstep so
-the raw line stays continuous. The raw line is resampled every ``step_m``, smoothed with a
-Gaussian filter of standard deviation ``smoothing_sigma_m`` (odd reflection at the ends,
-which keeps both end points and straight lines exact; the curvature of a smoothed kink of
-angle θ is about θ / (σ √(2π))), resampled again and offset sideways so that d = 0 is the
+route edges. Where that border jumps sideways between two pieces (a lane added or dropped
+on the left, a route joining from an on-ramp or leaving to an exit), the rest of the raw
+line is shifted sideways by the jump: the line stays continuous and a lane that continues
+through the junction keeps its d (the ego's ramp lane stays at d = 0 into the highway's
+acceleration lane; the exit lane's d carries on along the ramp).
+
+The raw line is resampled every ``step_m``, smoothed with a Gaussian filter of standard
+deviation ``smoothing_sigma_m`` (odd reflection at the ends, which keeps both end points and
+straight lines exact; the curvature of a smoothed kink of angle θ is about
+θ / (σ √(2π))), resampled again and offset sideways so that d = 0 is the
 centre of the depart lane.
 
 Cross-section
@@ -204,12 +208,6 @@ def _gaussian_smooth(pts: FloatArray, step_m: float, sigma_m: float) -> FloatArr
     return out
 
 
-def _smoothstep_down(u: FloatArray) -> FloatArray:
-    """1 at u <= 0 falling smoothly (C1) to 0 at u >= 1."""
-    u = np.clip(u, 0.0, 1.0)
-    return 1.0 - u * u * (3.0 - 2.0 * u)
-
-
 def _cross(a: FloatArray, b: FloatArray) -> float:
     return float(a[0] * b[1] - a[1] * b[0])
 
@@ -333,7 +331,6 @@ class RouteRoad:
         *,
         step_m: float = 1.0,
         smoothing_sigma_m: float = 10.0,
-        blend_length_m: float = 100.0,
         grid_step_m: float = 1.0,
     ) -> RouteRoad:
         """Road model of ``route_edges`` in the SUMO network ``net_file``.
@@ -346,7 +343,6 @@ class RouteRoad:
                 rightmost lane allowing ``vclass``.
             step_m: sampling step [m] of the raw reference and of the projected lanes.
             smoothing_sigma_m: standard deviation [m] of the Gaussian smoothing.
-            blend_length_m: length [m] over which a sideways jump of the raw line is spread.
             grid_step_m: spacing [m] of the precomputed cross-section grid.
         """
         return _build(
@@ -356,7 +352,6 @@ class RouteRoad:
             depart_lane,
             step_m=step_m,
             sigma_m=smoothing_sigma_m,
-            blend_m=blend_length_m,
             grid_step_m=grid_step_m,
         )
 
@@ -417,11 +412,16 @@ def _collect(net, edges, vclass):
     return lanes, pieces, conns
 
 
-def _raw_reference(lanes, pieces, step_m: float, blend_m: float) -> FloatArray:
-    """Left border of the leftmost drivable lane of each piece, jumps blended out."""
+def _raw_reference(lanes, pieces, step_m: float) -> FloatArray:
+    """Left border of the leftmost drivable lane of each piece, sideways jumps taken out.
+
+    Where the border of a piece starts beside the end of the previous one (a lane added or
+    dropped on the left, a route leaving to a ramp), that piece and all after it are offset
+    sideways by the jump, so the raw line is continuous and a lane that continues through
+    the junction keeps its d.
+    """
     out: list[FloatArray] = []
-    jumps: list[tuple[float, float]] = []  # (s where the jump starts, lateral size [m])
-    s_acc = 0.0
+    shift_m = 0.0  # accumulated sideways shift [m], positive to the right
     for ids in pieces:
         cand = [lanes[i] for i in ids if _lane_length(lanes[i]) > _MIN_LANE_LENGTH_M]
         if not cand:
@@ -429,39 +429,30 @@ def _raw_reference(lanes, pieces, step_m: float, blend_m: float) -> FloatArray:
         drivable = [ln for ln in cand if ln.drivable] or cand
         if not out:
             chosen = max(drivable, key=lambda ln: ln.lane_index)
+            border = _offset_polyline(chosen.shape, 0.5 * chosen.width_m)
         else:
             last = out[-1]
             p_end = last[-1]
             t_prev = (last[-1] - last[-2]) / np.linalg.norm(last[-1] - last[-2])
 
-            def leftness(ln: _Lane, p_end=p_end, t_prev=t_prev) -> float:
-                start = _offset_polyline(ln.shape, 0.5 * ln.width_m)[0]
-                return _cross(t_prev, start - p_end)
+            def start_of(ln: _Lane, shift: float) -> FloatArray:
+                return _offset_polyline(ln.shape[:2], 0.5 * ln.width_m - shift)[0]
 
-            chosen = max(drivable, key=leftness)
-        border = _densify(_offset_polyline(chosen.shape, 0.5 * chosen.width_m), step_m)
-        if border.shape[0] < 2:
-            continue
-        s_local = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(border, axis=0).T))))
-        if out:
-            last = out[-1]
-            p_end = last[-1]
-            t_prev = (last[-1] - last[-2]) / np.linalg.norm(last[-1] - last[-2])
-            old = sum(dj * float(_smoothstep_down((s_acc - sj) / blend_m)) for sj, dj in jumps)
-            jumps.append((s_acc, _cross(t_prev, border[0] - p_end) - old))
-        s_abs = s_acc + s_local
-        shift = np.zeros(s_abs.shape)
-        for sj, dj in jumps:
-            shift += dj * _smoothstep_down((s_abs - sj) / blend_m)
-        border = border - shift[:, None] * _point_normals(border)
-        if out:
-            ahead = (border - out[-1][-1]) @ t_prev
-            first = int(np.argmax(ahead > 1e-3)) if np.any(ahead > 1e-3) else border.shape[0]
-            border = border[first:]
-            if border.shape[0] == 0:
+            chosen = max(
+                drivable,
+                key=lambda ln, p_end=p_end, t_prev=t_prev: _cross(
+                    t_prev, start_of(ln, 0.0) - p_end
+                ),
+            )
+            shift_m += _cross(t_prev, start_of(chosen, shift_m) - p_end)
+            border = _offset_polyline(chosen.shape, 0.5 * chosen.width_m - shift_m)
+            ahead = (border - p_end) @ t_prev
+            if not np.any(ahead > 1e-3):
                 continue
-        out.append(border if not out else np.vstack((out[-1][-1:], border)))
-        s_acc += float(np.sum(np.hypot(*np.diff(out[-1], axis=0).T)))
+            border = np.vstack((p_end, border[int(np.argmax(ahead > 1e-3)) :]))
+        border = _densify(border, step_m)
+        if border.shape[0] >= 2:
+            out.append(border)
     if not out:
         raise ValueError("the route has no lane geometry")
     raw = _dedupe(np.vstack([out[0], *[o[1:] for o in out[1:]]]))
@@ -575,7 +566,6 @@ def _build(
     *,
     step_m: float,
     sigma_m: float,
-    blend_m: float,
     grid_step_m: float,
 ) -> RouteRoad:
     if not route_edges:
@@ -614,9 +604,7 @@ def _build(
 
     # Reference: raw left border → resample → smooth → resample → offset to the depart lane.
     base = _resample(
-        _gaussian_smooth(
-            _resample(_raw_reference(lanes, pieces, step_m, blend_m), step_m), step_m, sigma_m
-        ),
+        _gaussian_smooth(_resample(_raw_reference(lanes, pieces, step_m), step_m), step_m, sigma_m),
         step_m,
     )
     base_line = Centerline(base)

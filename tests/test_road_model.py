@@ -128,6 +128,19 @@ def nets(tmp_path_factory) -> dict[str, Path]:
         '<connection from="A" to="M" fromLane="1" toLane="0"/>'
         '<connection from="A" to="M" fromLane="2" toLane="1"/>',
     )
+    out["onramp"] = _netconvert(
+        base / "onramp",
+        _nodes(("a", 0, 0), ("o", 150, -120), ("b", 500, 0), ("c", 800, 0), ("d", 1200, 0)),
+        f'<edge id="H1" from="a" to="b" numLanes="2" width="{W}"/>'
+        f'<edge id="O" from="o" to="b" numLanes="1" width="{W}"/>'
+        f'<edge id="H2" from="b" to="c" numLanes="3" width="{W}"/>'
+        f'<edge id="H3" from="c" to="d" numLanes="2" width="{W}"/>',
+        '<connection from="O" to="H2" fromLane="0" toLane="0"/>'
+        '<connection from="H1" to="H2" fromLane="0" toLane="1"/>'
+        '<connection from="H1" to="H2" fromLane="1" toLane="2"/>'
+        '<connection from="H2" to="H3" fromLane="1" toLane="0"/>'
+        '<connection from="H2" to="H3" fromLane="2" toLane="1"/>',
+    )
     out["median"] = _netconvert(
         base / "median",
         _nodes(("a", 0, 0), ("b", 800, 0)),
@@ -317,6 +330,10 @@ def test_off_ramp_on_route_mask(nets, route, expected):
             # ends with its lane: at the s of the lane's end point
             end_s, _ = road.locate(*a.getLane(k).getShape()[-1])
             assert cs.dist_to_end_m[0, k] == pytest.approx(end_s - 200.0, abs=0.02)
+    # the lane the route continues on keeps its d along the ramp
+    if route[1] == "R":
+        _, d_end = road.locate(*net.getLane("R_0").getShape()[-1])
+        assert d_end == pytest.approx(0.0, abs=0.02)
     # the reference follows the route smoothly through the diverge
     s = np.arange(0.0, road.length_m, 0.5)
     h = np.unwrap(road.reference.heading_at(s))
@@ -325,6 +342,24 @@ def test_off_ramp_on_route_mask(nets, route, expected):
     grid = road.cross_section(road.grid_s_m)
     assert np.all(np.isfinite(grid.d_lower_m))
     _check_against_sumolib(nets["diverge"], road, grid)
+
+
+def test_route_from_on_ramp_keeps_the_ego_lane_at_d_zero(nets):
+    road = RouteRoad.from_net(nets["onramp"], ["O", "H2", "H3"])
+    net = sumolib.net.readNet(str(nets["onramp"]))
+    h2_0 = net.getLane("H2_0")
+    end_s, end_d = road.locate(*h2_0.getShape()[-1])
+    assert end_d == pytest.approx(0.0, abs=0.02)
+    s_on_h2 = road.locate(650.0, h2_0.getShape()[0][1])[0]
+    cs = road.cross_section(np.array([s_on_h2, road.length_m - 1.0]))
+    # on H2 the ramp lane continues as the acceleration lane at d = 0, the highway beside it
+    np.testing.assert_allclose(cs.center_d_m[0], [0.0, W, 2 * W], atol=0.02)
+    assert cs.on_route[0].tolist() == [False, True, True]
+    assert cs.dist_to_end_m[0, 0] == pytest.approx(end_s - s_on_h2, abs=0.02)
+    np.testing.assert_allclose(cs.center_d_m[1, :2], [W, 2 * W], atol=0.02)
+    s = np.arange(0.0, road.length_m, 0.5)
+    assert np.max(np.abs(np.diff(np.unwrap(road.reference.heading_at(s))))) / 0.5 < 0.05
+    _check_against_sumolib(nets["onramp"], road, road.cross_section(road.grid_s_m))
 
 
 def test_median_lane_is_not_drivable(nets):
