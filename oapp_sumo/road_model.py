@@ -627,12 +627,18 @@ def _build(
     # Project every lane onto the reference.
     ref_pts = reference.points_xy
     ref_s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(ref_pts, axis=0).T))))
-    margin = 4.0 * sigma_m + 20.0
+    # Lanes are projected in chunks of ~64 samples, each on a window of the reference a
+    # little longer than the chunk (the cost grows with samples x window segments).
+    margin = 10.0 + 2.0 * step_m
     for ln in lanes.values():
         pts = _densify(ln.shape, step_m)
         if pts.shape[0] == 0:
             continue
-        s, d = _project(reference, ref_s, pts, margin)
+        parts = [
+            _project(reference, ref_s, pts[i : i + 64], margin) for i in range(0, pts.shape[0], 64)
+        ]
+        s = np.concatenate([p[0] for p in parts])
+        d = np.concatenate([p[1] for p in parts])
         keep = np.concatenate(([True], s[1:] > np.maximum.accumulate(s)[:-1]))
         ln.s_m, ln.d_m = s[keep], d[keep]
     _chain_ends(lanes, edges, conns)
