@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import sumolib
 
-from oapp_sumo.road_model import CrossSection, RouteRoad
+from oapp_sumo.sim.road_model import CrossSection, RouteRoad
 
 W = 3.5  # our lane width [m]
 

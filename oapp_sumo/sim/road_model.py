@@ -58,7 +58,7 @@ from pathlib import Path
 import numpy as np
 import sumolib
 
-from oapp_sumo.frames import Centerline
+from oapp_sumo.core.frames import Centerline
 
 __all__ = ["CrossSection", "RouteRoad"]
 
