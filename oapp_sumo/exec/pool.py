@@ -1,0 +1,371 @@
+"""Run picklable tasks, each in a fresh Python process, N at a time.
+
+A task is a top-level (importable) callable and one argument: ``fn(arg)``, or
+``fn(arg, shared)`` when the call passes ``shared`` (data every task needs). Every task gets a
+process of its own (a crash costs only that task, and libraries that hold one state per
+process, such as libsumo, start clean). :func:`run_tasks` yields a :class:`TaskResult` per
+task as it finishes:
+
+- the return value, or the failure as one line: the exception's text (its traceback kept in
+  :attr:`TaskResult.traceback`), ``crashed: signal 11 (SIGSEGV)`` when the process died of a
+  signal, ``exited with status N: <last output line>``, or ``timed out after X s`` when it
+  ran longer than ``timeout_s`` (the process is then killed);
+- on Ctrl-C, SIGTERM, an exception of the caller or a ``break`` out of the loop every child is
+  killed before the call returns; a child whose parent died (SIGKILL) ends itself.
+
+Protocol with a child: the parent writes a pickle file (its ``sys.path``, its main script if
+the callable lives there, then the callable and argument) into a temporary folder and starts
+``python -c`` on it; the child writes its result, pickled, into the same folder (renamed into
+place, so it is complete or absent) and its stdout/stderr go to a log file there.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pickle
+import queue
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import traceback
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+_NO_SHARED = object()
+_PARENT_POLL_S = 0.2
+_TASK, _RESULT, _LOG = "task.pkl", "result.pkl", "output.log"
+_CHILD_CODE = (
+    "import pickle, sys\n"
+    "with open(sys.argv[1] + '/task.pkl', 'rb') as f:\n"
+    "    sys.path[:] = pickle.load(f)\n"
+    f"from {__name__} import child_main\n"
+    "child_main(sys.argv[1], int(sys.argv[2]))\n"
+)
+
+
+def default_workers() -> int:
+    """How many tasks run at once by default: the cores available to this process."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+@dataclass(frozen=True)
+class TaskResult:
+    """What became of one task.
+
+    Attributes:
+        index: the task's position in the ``args`` given.
+        arg: the task's argument.
+        value: what the callable returned (None if it failed).
+        error: None if it succeeded, else one line saying why not.
+        traceback: the child's traceback (an exception) or the tail of its output (a crash).
+        wall_s: wall time from starting the process to its end [s].
+    """
+
+    index: int
+    arg: Any
+    value: Any = None
+    error: str | None = None
+    traceback: str | None = None
+    wall_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+
+class TaskError(RuntimeError):
+    """A task failed (:func:`run_one`); ``result`` holds the details."""
+
+    def __init__(self, result: TaskResult) -> None:
+        super().__init__(result.error)
+        self.result = result
+
+
+@dataclass(frozen=True)
+class Progress:
+    """A tqdm progress bar over the tasks (tqdm's options; ``ok`` says what counts as ok)."""
+
+    desc: str | None = None
+    initial: int = 0
+    leave: bool = True
+    ok: Callable[[TaskResult], bool] | None = None
+
+
+def with_progress(
+    results: Iterable[TaskResult], total: int, progress: Progress | None
+) -> Iterator[TaskResult]:
+    """Yield ``results`` and advance a bar (runs, ok / failed counts, rate, ETA) after each."""
+    if progress is None:
+        yield from results
+        return
+    from tqdm import tqdm
+
+    is_ok = progress.ok or (lambda r: r.ok)
+    counts = {"ok": 0, "failed": 0}
+    with tqdm(
+        total=progress.initial + total,
+        initial=progress.initial,
+        unit="run",
+        desc=progress.desc,
+        leave=progress.leave,
+        dynamic_ncols=True,
+    ) as bar:
+        for res in results:
+            yield res
+            counts["ok" if is_ok(res) else "failed"] += 1
+            bar.set_postfix(ok=counts["ok"], failed=counts["failed"], refresh=False)
+            bar.update(1)
+
+
+def run_tasks(
+    fn: Callable[..., Any],
+    args: Iterable[Any],
+    *,
+    workers: int | None = None,
+    timeout_s: float | None = None,
+    env: Mapping[str, str] | None = None,
+    shared: Any = _NO_SHARED,
+    progress: Progress | None = None,
+) -> Iterator[TaskResult]:
+    """Run ``fn(arg)`` for every ``arg``, each in a fresh process, ``workers`` at a time.
+
+    Yields the results as the tasks finish. ``env`` is added to the children's environment.
+    Interrupting the loop (Ctrl-C, SIGTERM, ``break``, an exception) kills every child.
+    """
+    tasks = list(args)
+    pool = _Pool(fn, shared, timeout_s, env)
+    return with_progress(pool.run(tasks, workers or default_workers()), len(tasks), progress)
+
+
+def run_one(
+    fn: Callable[..., Any],
+    arg: Any,
+    *,
+    timeout_s: float | None = None,
+    env: Mapping[str, str] | None = None,
+    shared: Any = _NO_SHARED,
+) -> Any:
+    """``fn(arg)`` in a fresh process: its value, or :class:`TaskError` if it failed."""
+    (res,) = run_tasks(fn, [arg], workers=1, timeout_s=timeout_s, env=env, shared=shared)
+    if not res.ok:
+        raise TaskError(res)
+    return res.value
+
+
+class _Pool:
+    """Worker threads, each starting one child at a time and waiting for it."""
+
+    def __init__(
+        self,
+        fn: Callable[..., Any],
+        shared: Any,
+        timeout_s: float | None,
+        env: Mapping[str, str] | None,
+    ) -> None:
+        self.fn = fn
+        self.shared = shared
+        self.timeout_s = timeout_s
+        self.env = {**os.environ, **(env or {})}
+        self._lock = threading.Lock()
+        self._running: set[subprocess.Popen[bytes]] = set()
+        self._cancelled = False
+
+    def run(self, tasks: list[Any], workers: int) -> Iterator[TaskResult]:
+        if not tasks:
+            return
+        todo: queue.SimpleQueue[int] = queue.SimpleQueue()
+        for i in range(len(tasks)):
+            todo.put(i)
+        done: queue.SimpleQueue[TaskResult] = queue.SimpleQueue()
+
+        def work() -> None:
+            while not self._cancelled:
+                try:
+                    i = todo.get_nowait()
+                except queue.Empty:
+                    return
+                done.put(self.run_in_child(i, tasks[i]))
+
+        threads = [
+            threading.Thread(target=work, name=f"oapp-task-{k}", daemon=True)
+            for k in range(min(workers, len(tasks)))
+        ]
+        with _sigterm_interrupts():
+            try:
+                for t in threads:
+                    t.start()
+                for _ in tasks:
+                    while True:
+                        try:
+                            res = done.get(timeout=0.1)
+                            break
+                        except queue.Empty:
+                            continue
+                    yield res
+            finally:
+                self.cancel()
+                for t in threads:
+                    if t.is_alive():
+                        t.join()
+
+    def cancel(self) -> None:
+        """Start no more children and kill the running ones."""
+        with self._lock:
+            self._cancelled = True
+            for proc in self._running:
+                with contextlib.suppress(OSError):
+                    proc.kill()
+
+    def run_in_child(self, index: int, arg: Any) -> TaskResult:
+        t0 = time.perf_counter()
+        with tempfile.TemporaryDirectory(prefix="oapp-task-") as tmp:
+            folder = Path(tmp)
+            try:
+                _write_task(folder / _TASK, self.fn, arg, self.shared)
+            except Exception as exc:
+                return _failure(index, arg, exc, t0)
+            with open(folder / _LOG, "wb") as log, self._lock:
+                if self._cancelled:
+                    return TaskResult(index, arg, error="cancelled")
+                proc = subprocess.Popen(
+                    [sys.executable, "-c", _CHILD_CODE, tmp, str(os.getpid())],
+                    stdin=subprocess.DEVNULL,
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                    env=self.env,
+                )
+                self._running.add(proc)
+            try:
+                proc.wait(timeout=self.timeout_s)
+                timed_out = False
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+                timed_out = True
+            finally:
+                with self._lock:
+                    self._running.discard(proc)
+            wall = time.perf_counter() - t0
+            if timed_out:
+                return TaskResult(
+                    index, arg, error=f"timed out after {self.timeout_s:g} s", wall_s=wall
+                )
+            return _read_result(folder, index, arg, proc.returncode, wall)
+
+
+def _write_task(path: Path, fn: Callable[..., Any], arg: Any, shared: Any) -> None:
+    main = sys.modules.get("__main__")
+    main_file = getattr(main, "__file__", None) if fn.__module__ == "__main__" else None
+    with open(path, "wb") as f:
+        pickle.dump(list(sys.path), f)
+        pickle.dump(main_file, f)
+        has_shared = shared is not _NO_SHARED
+        payload = (fn, arg, has_shared, shared if has_shared else None)
+        pickle.dump(payload, f, protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def _read_result(folder: Path, index: int, arg: Any, returncode: int, wall: float) -> TaskResult:
+    result = folder / _RESULT
+    if returncode == 0 and result.is_file():
+        status, value, text, tb = pickle.loads(result.read_bytes())
+        if status == "ok":
+            return TaskResult(index, arg, value=value, wall_s=wall)
+        return TaskResult(index, arg, error=text, traceback=tb, wall_s=wall)
+    output = (folder / _LOG).read_bytes().decode(errors="replace")
+    lines = [ln for ln in output.splitlines() if ln.strip()]
+    if returncode < 0:
+        error = f"crashed: signal {-returncode} ({_signal_name(-returncode)})"
+    else:
+        error = f"exited with status {returncode}" + (f": {lines[-1].strip()}" if lines else "")
+    return TaskResult(index, arg, error=error, traceback="\n".join(lines[-40:]), wall_s=wall)
+
+
+def _signal_name(number: int) -> str:
+    try:
+        return signal.Signals(number).name
+    except ValueError:
+        return "unknown signal"
+
+
+def _one_line(exc: BaseException) -> str:
+    text = "".join(traceback.format_exception_only(type(exc), exc)).strip()
+    return " ".join(line.strip() for line in text.splitlines()) or type(exc).__name__
+
+
+def _failure(index: int, arg: Any, exc: BaseException, t0: float) -> TaskResult:
+    return TaskResult(
+        index,
+        arg,
+        error=_one_line(exc),
+        traceback=traceback.format_exc(),
+        wall_s=time.perf_counter() - t0,
+    )
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """While the pool runs (in the main thread), SIGTERM raises KeyboardInterrupt."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    old = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+# -- the child --------------------------------------------------------------------------------
+def _exit_with_parent(parent: int) -> None:
+    """End this process soon after its parent died (SIGKILL leaves it no other way to know)."""
+
+    def watch() -> None:
+        while True:
+            time.sleep(_PARENT_POLL_S)
+            if os.getppid() != parent:
+                os._exit(3)
+
+    threading.Thread(target=watch, daemon=True, name="parent-watch").start()
+
+
+def _load_main(path: str) -> None:
+    """Make the parent's main script importable as ``__main__`` (its callables pickle so)."""
+    import runpy
+    import types
+
+    module = types.ModuleType("__mp_main__")
+    module.__dict__.update(runpy.run_path(path, run_name="__mp_main__"))
+    sys.modules["__main__"] = sys.modules["__mp_main__"] = module
+
+
+def child_main(folder: str, parent: int) -> None:
+    """Entry point of a child: run the task in ``folder`` and write its result there."""
+    _exit_with_parent(parent)
+    root = Path(folder)
+    with open(root / _TASK, "rb") as f:
+        pickle.load(f)  # sys.path, already set
+        main_file = pickle.load(f)
+        if main_file:
+            _load_main(main_file)
+        fn, arg, has_shared, shared = pickle.load(f)
+    try:
+        value = fn(arg, shared) if has_shared else fn(arg)
+        data = pickle.dumps(("ok", value, None, None), protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception as exc:
+        data = pickle.dumps(("error", None, _one_line(exc), traceback.format_exc()))
+    tmp = root / f".{_RESULT}.tmp"
+    tmp.write_bytes(data)
+    os.replace(tmp, root / _RESULT)

@@ -1,0 +1,220 @@
+"""The process pool (oapp_sumo.exec) with real child processes: results, failures, crashes,
+timeouts, cancellation, and the Dask twin."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from oapp_sumo.exec import pool
+
+
+def square(x: int) -> int:
+    return x * x
+
+
+def sleep_then(arg: tuple[float, int]) -> int:
+    time.sleep(arg[0])
+    return arg[1]
+
+
+def fail_on(x: int) -> int:
+    if x == 2:
+        raise ValueError(f"bad value {x}")
+    return x
+
+
+def segfault_on(x: int) -> int:
+    if x == 1:
+        os.kill(os.getpid(), signal.SIGSEGV)
+    return x
+
+
+def pid_and_shared(x: int, shared: dict[str, int]) -> tuple[int, int]:
+    return os.getpid(), x + shared["add"]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        import psutil
+    except ImportError:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return Path(f"/proc/{pid}").exists()
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+def test_results_come_back_with_their_index_each_from_a_fresh_process() -> None:
+    results = list(pool.run_tasks(pid_and_shared, range(5), workers=2, shared={"add": 10}))
+    assert sorted(r.index for r in results) == list(range(5))
+    by_index = {r.index: r for r in results}
+    assert [by_index[i].value[1] for i in range(5)] == [10, 11, 12, 13, 14]
+    pids = {r.value[0] for r in results}
+    assert len(pids) == 5 and os.getpid() not in pids
+    assert all(r.ok and r.error is None and r.wall_s > 0 for r in results)
+
+
+def test_results_are_yielded_as_they_finish() -> None:
+    args = [(1.5, 0), (0.0, 1)]
+    order = [r.value for r in pool.run_tasks(sleep_then, args, workers=2)]
+    assert order == [1, 0]
+
+
+def test_an_exception_is_one_line_with_the_traceback_kept() -> None:
+    results = {r.index: r for r in pool.run_tasks(fail_on, range(4), workers=2)}
+    assert [results[i].value for i in (0, 1, 3)] == [0, 1, 3]
+    bad = results[2]
+    assert not bad.ok and bad.error == "ValueError: bad value 2"
+    assert "Traceback" in bad.traceback and "fail_on" in bad.traceback
+
+
+def test_a_segfault_is_reported_as_a_crash_and_the_others_finish() -> None:
+    results = {r.index: r for r in pool.run_tasks(segfault_on, range(3), workers=3)}
+    assert results[1].error == "crashed: signal 11 (SIGSEGV)"
+    assert results[0].value == 0 and results[2].value == 2
+
+
+def test_a_task_past_its_timeout_is_killed() -> None:
+    t0 = time.perf_counter()
+    results = {
+        r.index: r
+        for r in pool.run_tasks(sleep_then, [(60.0, 0), (0.0, 1)], workers=2, timeout_s=1.5)
+    }
+    assert time.perf_counter() - t0 < 30
+    assert results[0].error == "timed out after 1.5 s"
+    assert results[1].value == 1
+
+
+def test_run_one_returns_the_value_or_raises() -> None:
+    assert pool.run_one(square, 7) == 49
+    with pytest.raises(pool.TaskError, match="bad value 2") as info:
+        pool.run_one(fail_on, 2)
+    assert "ValueError" in info.value.result.traceback
+
+
+def test_leaving_the_loop_kills_every_child() -> None:
+    results = pool.run_tasks(sleep_then, [(0.0, 0), (60.0, 1), (60.0, 2)], workers=3)
+    assert next(results).value == 0
+    children = _children(os.getpid(), 2)
+    assert len(children) == 2, children
+    results.close()  # a break out of the loop does this
+    assert not [pid for pid in children if _alive(pid)]
+
+
+def test_ctrl_c_and_sigterm_kill_every_child(tmp_path: Path) -> None:
+    """A parent process with two 60 s tasks is interrupted; no child outlives it."""
+    script = tmp_path / "parent.py"
+    script.write_text(
+        textwrap.dedent(
+            f"""
+            import os, sys, time
+            sys.path[:0] = {[str(Path(__file__).parent), *sys.path]!r}
+            from oapp_sumo.exec import pool
+            from test_exec import sleep_then
+
+            try:
+                for _ in pool.run_tasks(sleep_then, [(60.0, 0), (60.0, 1)], workers=2):
+                    pass
+            except KeyboardInterrupt:
+                print("interrupted", flush=True)
+                sys.exit(130)
+            """
+        )
+    )
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+        children = _children(proc.pid, 2)
+        assert len(children) == 2, children
+        os.kill(proc.pid, sig)
+        out, _ = proc.communicate(timeout=30)
+        assert proc.returncode == 130 and "interrupted" in out
+        time.sleep(0.2)
+        assert not [pid for pid in children if _alive(pid)]
+
+
+def test_children_end_when_their_parent_is_killed(tmp_path: Path) -> None:
+    script = tmp_path / "parent.py"
+    script.write_text(
+        textwrap.dedent(
+            f"""
+            import sys
+            sys.path[:0] = {[str(Path(__file__).parent), *sys.path]!r}
+            from oapp_sumo.exec import pool
+            from test_exec import sleep_then
+            list(pool.run_tasks(sleep_then, [(60.0, 0)], workers=1))
+            """
+        )
+    )
+    proc = subprocess.Popen([sys.executable, str(script)])
+    children = _children(proc.pid, 1)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(_alive(p) for p in children):
+        time.sleep(0.1)
+    assert not [pid for pid in children if _alive(pid)]
+
+
+def _children(pid: int, n: int) -> list[int]:
+    """The pids of ``pid``'s first ``n`` children, once they run."""
+    deadline = time.monotonic() + 30
+    found: list[int] = []
+    while time.monotonic() < deadline and len(found) < n:
+        time.sleep(0.1)
+        found = []
+        for entry in Path("/proc").iterdir():
+            if entry.name.isdigit():
+                try:
+                    stat = (entry / "stat").read_text()
+                    cmd = (entry / "cmdline").read_bytes()
+                except OSError:
+                    continue
+                if int(stat.rpartition(")")[2].split()[1]) == pid and b"child_main" in cmd:
+                    found.append(int(entry.name))
+    time.sleep(0.5)  # let them start their tasks
+    return found
+
+
+def test_default_workers_is_the_cores_available() -> None:
+    assert pool.default_workers() == len(os.sched_getaffinity(0))
+
+
+@pytest.mark.parametrize("processes", [False, True])
+def test_dask_twin_on_a_local_cluster(processes: bool) -> None:
+    distributed = pytest.importorskip("dask.distributed")
+    from oapp_sumo.exec import dask as exec_dask
+
+    with (
+        distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=processes,
+            protocol="tcp",
+            host="127.0.0.1",
+            dashboard_address=None,
+        ) as cluster,
+        distributed.Client(cluster, set_as_default=False) as client,
+    ):
+        results = {
+            r.index: r
+            for r in exec_dask.run_tasks(pid_and_shared, range(4), client=client, shared={"add": 1})
+        }
+        assert [results[i].value[1] for i in range(4)] == [1, 2, 3, 4]
+        assert len({r.value[0] for r in results.values()}) == 4
+        assert results[2].arg == 2
+        bad = {r.index: r for r in exec_dask.run_tasks(segfault_on, range(2), client=client)}
+        assert bad[1].error == "crashed: signal 11 (SIGSEGV)" and bad[0].value == 0
+        by_address = list(exec_dask.run_tasks(square, [3], client=cluster.scheduler_address))
+        assert by_address[0].value == 9
