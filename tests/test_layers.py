@@ -3,7 +3,7 @@ rules of the package's folders; the repo is ruff clean.
 
 Layers, bottom up: ``core`` (pure maths) < ``planning`` < ``config`` < ``sim`` (the only
 SUMO code) < ``studies`` < ``cli``; ``viz`` reads outputs and sits beside ``sim``; ``exec``
-(processes) knows nothing of ours.
+(processes) knows nothing of ours, and ``sim`` and above may use it.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ ALLOWED: dict[str, set[str]] = {
     "core": {"core"},
     "planning": {"core", "planning"},
     "config": {"core", "planning", "config"},
-    "sim": {"core", "planning", "config", "sim"},
+    "sim": {"core", "planning", "config", "exec", "sim"},
     "exec": {"exec"},
     "viz": {"core", "planning", "config", "viz"},
     "studies": {"core", "planning", "config", "sim", "exec", "viz", "studies"},

@@ -16,10 +16,8 @@ from __future__ import annotations
 import csv
 import json
 import math
-import multiprocessing
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -735,8 +733,8 @@ def run_isolated(job: RunJob) -> tuple[dict[str, Any], list[Any]]:
 
     libsumo runs one simulation per process, and with the SSM device a second ``start()`` in
     the same process crashes SUMO 1.28; so every run beyond the first of a process goes
-    through here.
+    through here. A failed run raises :class:`oapp_sumo.exec.pool.TaskError`.
     """
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=1, mp_context=ctx, max_tasks_per_child=1) as pool:
-        return pool.submit(run_job, job).result()
+    from oapp_sumo.exec.pool import run_one
+
+    return run_one(run_job, job)
