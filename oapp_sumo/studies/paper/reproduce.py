@@ -13,11 +13,7 @@ from __future__ import annotations
 
 import csv
 import math
-import multiprocessing
-import os
-import traceback
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,6 +21,7 @@ from typing import Any
 from oapp_sumo.config.resources import SCENARIOS_DIR
 from oapp_sumo.config.run_folder import RunFolder, is_run_folder, read_run_folder
 from oapp_sumo.config.scenario import Scenario, load_scenario
+from oapp_sumo.exec.pool import Progress, default_workers, run_tasks
 from oapp_sumo.studies.paper.variants import Variant, apply_variant, sweep_variants
 
 PAPER_SCENARIO = SCENARIOS_DIR / "paper-occlusion.yaml"
@@ -168,7 +165,7 @@ def _run_task(task: _Task) -> dict[str, Any]:
     return summary
 
 
-def run_tasks(
+def _run_all(
     tasks: Sequence[_Task], workers: int, progress: bool, desc: str
 ) -> dict[Path, str | None]:
     """Run tasks, one fresh process each; returns folder -> error text (None: success).
@@ -176,30 +173,12 @@ def run_tasks(
     A failed run is recorded (``error.txt`` in its folder) and the others go on.
     """
     errors: dict[Path, str | None] = {}
-    ctx = multiprocessing.get_context("spawn")
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(tasks), unit="run", desc=desc, leave=False)
-    with ProcessPoolExecutor(
-        max_workers=max(1, workers), mp_context=ctx, max_tasks_per_child=1
-    ) as pool:
-        futures = {pool.submit(_run_task, t): t for t in tasks}
-        for fut in as_completed(futures):
-            t = futures[fut]
-            try:
-                fut.result()
-                errors[t.out_dir] = None
-            except Exception as exc:  # recorded, the study goes on
-                text = "".join(traceback.format_exception_only(type(exc), exc)).strip()
-                t.out_dir.mkdir(parents=True, exist_ok=True)
-                (t.out_dir / "error.txt").write_text(text + "\n", encoding="utf-8")
-                errors[t.out_dir] = text
-            if bar is not None:
-                bar.update(1)
-    if bar is not None:
-        bar.close()
+    bar = Progress(desc=desc, leave=False) if progress else None
+    for res in run_tasks(_run_task, tasks, workers=workers, progress=bar):
+        errors[res.arg.out_dir] = res.error
+        if res.error is not None:  # recorded, the study goes on
+            res.arg.out_dir.mkdir(parents=True, exist_ok=True)
+            (res.arg.out_dir / "error.txt").write_text(res.error + "\n", encoding="utf-8")
     return errors
 
 
@@ -237,11 +216,11 @@ def reproduce(
     """Run the reproduction into ``out_dir``; returns where the report is and its verdicts."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    workers = workers or os.cpu_count() or 1
+    workers = workers or default_workers()
     base = load_scenario(scenario_path)
     runs_dir = out_dir / "runs"
     tasks = [_Task(base, p, runs_dir / p, True) for p in PLANNERS]
-    errors = run_tasks(tasks, workers, progress, "reproduce")
+    errors = _run_all(tasks, workers, progress, "reproduce")
     runs = _read_set(runs_dir)
 
     figures: dict[str, Path] = {}
@@ -261,7 +240,7 @@ def reproduce(
         for v in variants:
             sc = apply_variant(base, v, sweep_dir / v.name / "inputs")
             vtasks += [_Task(sc, p, sweep_dir / v.name / p, False) for p in PLANNERS]
-        errors.update(run_tasks(vtasks, workers, progress, "sweep"))
+        errors.update(_run_all(vtasks, workers, progress, "sweep"))
         sweep_rows = []
         for v in variants:
             vr = _read_set(sweep_dir / v.name)
