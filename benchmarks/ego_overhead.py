@@ -16,7 +16,6 @@ machine; docs/performance.md records them with the command.
 from __future__ import annotations
 
 import argparse
-import multiprocessing
 import statistics
 import tempfile
 import time
@@ -24,8 +23,11 @@ from pathlib import Path
 
 import yaml
 
+from oapp_sumo.exec.pool import run_one
 from oapp_sumo.sim.runner import RunCallback, StepRecord
-from oapp_sumo.studies.density import study
+from oapp_sumo.studies.density.run import execute_run
+from oapp_sumo.studies.density.schema import load_study
+from oapp_sumo.studies.density.specs import expand_runs
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -44,9 +46,11 @@ class StepTimer(RunCallback):
         self.in_range.append(len(record.around))
 
 
-def _pure_sumo(args: list[str], n_steps: int, first: int) -> list[float]:
-    """Per-step wall times of SUMO alone for steps ``first .. n_steps - 1``."""
+def _pure_sumo(job: tuple[list[str], int, int]) -> list[float]:
+    """Per-step wall times of SUMO alone for steps ``first .. n_steps - 1`` (args, n, first)."""
     from oapp_sumo.sim.sumo_adapter import SumoAdapter
+
+    args, n_steps, first = job
 
     sumo = SumoAdapter()
     sumo.start(args)
@@ -69,11 +73,11 @@ def main() -> None:
     ap.add_argument("--planner", default=str(ROOT / "controllers/traffic/pf-oapp.yaml"))
     ap.add_argument("--seed-index", type=int, default=0)
     args = ap.parse_args()
-    st = study.load_study(args.study)
+    st = load_study(args.study)
     with tempfile.TemporaryDirectory(prefix="oapp-ego-") as tmp:
         specs = [
             s
-            for s in study.expand_runs(st, Path(tmp))
+            for s in expand_runs(st, Path(tmp))
             if s.density_veh_per_km_lane == args.density
             and s.seed_index == args.seed_index
             and Path(s.planner).stem == Path(args.planner).stem
@@ -82,16 +86,14 @@ def main() -> None:
             raise SystemExit(f"no run with density {args.density} and planner {args.planner}")
         spec = specs[0]
         timer = StepTimer()
-        row = study.execute_run(spec, extra_callbacks=[timer])
+        row = execute_run(spec, extra_callbacks=[timer])
         if row.get("status") != "ok":
             raise SystemExit(f"the run failed: {row.get('error')}")
         ours = [b - a for a, b in zip(timer.stamps, timer.stamps[1:], strict=False)]
         dt = st.step_length_s
         first_step = round(timer.times_s[1] / dt) + 1  # SUMO step index of ours[0]
         sumo_args = yaml.safe_load((spec.out_dir / "config.yaml").read_text())["sumo_args"]
-        ctx = multiprocessing.get_context("spawn")
-        with ctx.Pool(1, maxtasksperchild=1) as pool:
-            pure = pool.apply(_pure_sumo, (sumo_args, first_step + len(ours), first_step))
+        pure = run_one(_pure_sumo, (sumo_args, first_step + len(ours), first_step))
     m_ours, m_pure = statistics.median(ours), statistics.median(pure)
     print(
         f"density {args.density:g} veh/km/lane, planner {Path(args.planner).stem}, "

@@ -4,7 +4,7 @@
     python benchmarks/study_throughput.py --study FILE --quick --workers 1 2 4
 
 Runs the same study once per worker count into a temporary folder through
-:func:`oapp_sumo.studies.density.study.run_study` (the report is not timed), checks that
+:func:`oapp_sumo.studies.density.run.run_study` (the report is not timed), checks that
 every count gave the
 same rows (apart from wall times) and prints a Markdown table with runs/min, the speed-up
 over the first count, the CPU time of the run processes and the load average before each
@@ -23,13 +23,15 @@ import tempfile
 import time
 from pathlib import Path
 
-from oapp_sumo.studies.density import study
+from oapp_sumo.studies.density.columns import WALL_TIME_COLUMNS
+from oapp_sumo.studies.density.run import run_study
+from oapp_sumo.studies.density.schema import load_study
 
 HERE = Path(__file__).resolve().parent
 
 
 def _comparable(rows: list[dict]) -> list[dict]:
-    return [{k: v for k, v in r.items() if k not in study.WALL_TIME_COLUMNS} for r in rows]
+    return [{k: v for k, v in r.items() if k not in WALL_TIME_COLUMNS} for r in rows]
 
 
 def main() -> None:
@@ -38,7 +40,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="use the study's quick variant")
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     args = ap.parse_args()
-    st = study.load_study(args.study, quick=args.quick)
+    st = load_study(args.study, quick=args.quick)
     results = []
     reference = None
     with tempfile.TemporaryDirectory(prefix="oapp-bench-") as tmp:
@@ -46,7 +48,7 @@ def main() -> None:
             load = os.getloadavg()[0]
             cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
-            outcome = study.run_study(st, Path(tmp) / f"w{n}", workers=n, progress=False)
+            outcome = run_study(st, Path(tmp) / f"w{n}", workers=n, progress=False)
             wall = time.perf_counter() - t0
             cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
             cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)

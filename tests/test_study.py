@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from oapp_sumo.studies.density import aggregate, study, traffic
+from oapp_sumo.studies.density import aggregate, columns, specs, traffic
 
 ROOT = Path(__file__).resolve().parents[1]
 NETWORK = ROOT / "networks" / "straight" / "straight.net.xml"
@@ -65,7 +65,8 @@ def _rows(folder: Path) -> dict[str, dict[str, str]]:
 
 def _without_wall_times(rows: dict[str, dict[str, str]]) -> dict[str, dict[str, str]]:
     return {
-        k: {c: v for c, v in r.items() if c not in study.WALL_TIME_COLUMNS} for k, r in rows.items()
+        k: {c: v for c, v in r.items() if c not in columns.WALL_TIME_COLUMNS}
+        for k, r in rows.items()
     }
 
 
@@ -92,7 +93,7 @@ def test_small_study_end_to_end_through_the_cli(two_workers: Path) -> None:
     assert set(rows) == RUN_IDS
     with (two_workers / "results.csv").open() as f:
         header = next(csv.reader(f))
-    assert header == list(study.COLUMNS)
+    assert header == list(columns.COLUMNS)
     for r in rows.values():
         assert r["status"] == "ok", r["error"]
         assert float(r["density_realised_veh_per_km_lane"]) > 0
@@ -109,7 +110,7 @@ def test_small_study_end_to_end_through_the_cli(two_workers: Path) -> None:
 
     table = pq.read_table(two_workers / "results.parquet")
     assert table.num_rows == 12
-    assert table.column_names == list(study.COLUMNS)
+    assert table.column_names == list(columns.COLUMNS)
     summary = (two_workers / "summary.md").read_text()
     for p in ("pf-cs", "pf-sp", "pf-oapp"):
         assert p in summary
@@ -125,7 +126,7 @@ def test_small_study_end_to_end_through_the_cli(two_workers: Path) -> None:
 
 def test_every_result_column_is_documented() -> None:
     doc = (ROOT / "docs" / "study-format.md").read_text()
-    missing = [c for c in study.COLUMNS if f"`{c}`" not in doc]
+    missing = [c for c in columns.COLUMNS if f"`{c}`" not in doc]
     assert not missing
 
 
@@ -396,10 +397,10 @@ def test_missing_study_file_and_report_folder(tmp_path: Path) -> None:
 
 # -- pieces without SUMO ----------------------------------------------------------------------
 def test_run_seeds_come_from_the_run_key_not_from_python_hash() -> None:
-    assert study.derive_seed(0, "traffic", 10.0, 0) == study.derive_seed(0, "traffic", 10, 0)
-    assert study.derive_seed(0, "traffic", 10.0, 0) == 1_999_244_345
+    assert specs.derive_seed(0, "traffic", 10.0, 0) == specs.derive_seed(0, "traffic", 10, 0)
+    assert specs.derive_seed(0, "traffic", 10.0, 0) == 1_999_244_345
     seeds = {
-        study.derive_seed(s, t, k, i)
+        specs.derive_seed(s, t, k, i)
         for s in (0, 1)
         for t in ("traffic", "sumo")
         for k in (10.0, 20.0)

@@ -63,7 +63,10 @@ def study_cmd(
     study, --report DIR redraws summary.md and the plots from DIR/results.csv. The file
     format is in docs/study-format.md.
     """
-    from oapp_sumo.studies.density import aggregate, study
+    from oapp_sumo.studies.density import aggregate
+    from oapp_sumo.studies.density.run import run_study
+    from oapp_sumo.studies.density.schema import load_study
+    from oapp_sumo.studies.density.store import ResultStore, read_table
 
     if report_dir is not None:
         if study_file is not None:
@@ -73,8 +76,8 @@ def study_cmd(
             rows_dir = report_dir / "results"
             if not rows_dir.is_dir():
                 raise UserError(f"--report: {report_dir} has no results.csv (not a study folder)")
-            study.ResultStore(report_dir).consolidate()
-        rows = study.read_table(table)
+            ResultStore(report_dir).consolidate()
+        rows = read_table(table)
         if not rows:
             raise UserError(f"--report: {table} has no rows")
         aggregate.write_report(report_dir, rows, rows[0].get("study") or report_dir.name)
@@ -91,9 +94,9 @@ def study_cmd(
         raise UserError("--workers: only with --executor local (Dask workers set their threads)")
     if retry_failed and not resume:
         raise UserError("--retry-failed: only with --resume")
-    st = study.load_study(study_file, quick=quick)
+    st = load_study(study_file, quick=quick)
     out = out_dir or Path("runs") / st.name
-    outcome = study.run_study(
+    outcome = run_study(
         st,
         out,
         workers=workers,
@@ -103,7 +106,7 @@ def study_cmd(
         retry_failed=retry_failed,
         progress=not quiet,
     )
-    rows = study.read_table(out / "results.csv")
+    rows = read_table(out / "results.csv")
     if rows:
         aggregate.write_report(out, rows, st.name)
     if not quiet:

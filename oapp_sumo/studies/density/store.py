@@ -1,0 +1,234 @@
+"""The study folder: one JSON row per run (written atomically the moment it ends), the
+consolidated ``results.csv`` / ``results.parquet``, the run folders, and
+:func:`prepare_folder` (create, or reopen for ``--resume`` after checking it holds the same
+study).
+
+Study folder::
+
+    study.yaml               the resolved study (what was run; --resume checks it)
+    results/<run_id>.json    one row per finished run, written atomically the moment it ends
+    results.csv              all rows in study order (and results.parquet with pyarrow),
+                             rewritten atomically after a finished run (at most every
+                             CONSOLIDATE_EVERY_S) and at the end
+    runs/<run_id>/           summary.json, config.yaml, traffic.rou.xml, lane_changes.json,
+                             on request trace.csv, ssm.xml, fcd.xml.gz / fcd.parquet
+    aggregate.csv, summary.md, plots/*.png   (oapp_sumo.studies.density.aggregate)
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import math
+import os
+import re
+import shutil
+import tempfile
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from oapp_sumo.config.loader import (
+    UserError,
+    to_plain,
+)
+from oapp_sumo.studies.density.columns import (
+    BOOL_COLUMNS,
+    INT_COLUMNS,
+    STR_COLUMNS,
+    csv_cell,
+    ordered_columns,
+    parse_cell,
+)
+from oapp_sumo.studies.density.schema import Study
+
+CONSOLIDATE_EVERY_S = 2.0
+"""[s] shortest time between two rebuilds of results.csv / results.parquet during a study."""
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``path`` so that it is either the old or the new file, never a partial one."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+class ResultStore:
+    """The study folder: one JSON row per run, consolidated CSV/Parquet, run folders."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = Path(root)
+        self.rows_dir = self.root / "results"
+        self.runs_dir = self.root / "runs"
+        self._last_consolidated = -math.inf
+        self._cache: dict[str, dict[str, Any]] | None = None
+
+    def clean_partial(self) -> None:
+        """Remove temporary files a killed study left behind."""
+        for folder in (self.rows_dir, self.runs_dir):
+            if folder.is_dir():
+                for p in folder.glob(".*.tmp"):
+                    p.unlink(missing_ok=True)
+                for p in folder.glob(".*.row.json"):
+                    p.unlink(missing_ok=True)
+
+    def rows(self) -> dict[str, dict[str, Any]]:
+        """Every stored row by run id (read from ``results/`` once, then kept up to date)."""
+        if self._cache is None:
+            self._cache = self._read_rows()
+        return dict(self._cache)
+
+    def _read_rows(self) -> dict[str, dict[str, Any]]:
+        out = {}
+        if self.rows_dir.is_dir():
+            for p in sorted(self.rows_dir.glob("*.json")):
+                if p.name.startswith("."):
+                    continue
+                row = json.loads(p.read_text(encoding="utf-8"))
+                out[row["run_id"]] = row
+        return out
+
+    def write_row(self, row: Mapping[str, Any]) -> None:
+        data = json.dumps(dict(row), indent=1, allow_nan=False, default=_json_default)
+        atomic_write_bytes(self.rows_dir / f"{row['run_id']}.json", (data + "\n").encode())
+        if self._cache is not None:
+            self._cache[row["run_id"]] = json.loads(data)
+
+    def write_run_files(self, rid: str, files: Mapping[str, bytes]) -> None:
+        folder = self.runs_dir / rid
+        if folder.exists():
+            shutil.rmtree(folder)
+        for name, data in files.items():
+            p = folder / name
+            p.parent.mkdir(parents=True, exist_ok=True)
+            p.write_bytes(data)
+
+    def consolidate(self, order: Sequence[str] | None = None, force: bool = True) -> list[dict]:
+        """Rebuild results.csv (and results.parquet) from the rows, in ``order`` of run ids."""
+        now = time.monotonic()
+        if not force and now - self._last_consolidated < CONSOLIDATE_EVERY_S:
+            return []
+        self._last_consolidated = now
+        by_id = self.rows()
+        ids = [r for r in order if r in by_id] if order else sorted(by_id, key=_row_sort_key)
+        ids += sorted(set(by_id) - set(ids))
+        rows = [by_id[r] for r in ids]
+        write_table(self.root, rows)
+        return rows
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def _row_sort_key(rid: str) -> tuple[float, str, int]:
+    m = re.match(r"^k([^-]+)-(.*)-s(\d+)$", rid)
+    if not m:
+        return (math.inf, rid, 0)
+    return (float(m.group(1)), m.group(2), int(m.group(3)))
+
+
+def _clean_float(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def write_table(root: Path, rows: Sequence[Mapping[str, Any]]) -> None:
+    """Write ``results.csv`` and, with pyarrow, ``results.parquet`` atomically."""
+    columns = ordered_columns(rows)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    for r in rows:
+        writer.writerow([csv_cell(r.get(c)) for c in columns])
+    atomic_write_bytes(root / "results.csv", buf.getvalue().encode())
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return
+    arrays = {}
+    for c in columns:
+        values = [_clean_float(r.get(c)) for r in rows]
+        if c in STR_COLUMNS:
+            typ = pa.string()
+        elif c in BOOL_COLUMNS:
+            typ = pa.bool_()
+        elif c in INT_COLUMNS:
+            typ = pa.int64()
+        elif all(v is None or isinstance(v, int | float) for v in values):
+            typ = pa.float64()
+            values = [None if v is None else float(v) for v in values]
+        else:
+            typ = pa.string()
+            values = [None if v is None else str(v) for v in values]
+        arrays[c] = pa.array(values, type=typ)
+    sink = pa.BufferOutputStream()
+    pq.write_table(pa.table(arrays), sink)
+    atomic_write_bytes(root / "results.parquet", sink.getvalue().to_pybytes())
+
+
+def read_table(path: Path) -> list[dict[str, Any]]:
+    """Rows of a ``results.csv`` (typed as documented)."""
+    with path.open(newline="", encoding="utf-8") as f:
+        return [{k: parse_cell(k, v) for k, v in r.items()} for r in csv.DictReader(f)]
+
+
+def _study_record(study: Study) -> dict[str, Any]:
+    return to_plain(study)
+
+
+def _first_difference(a: Any, b: Any, prefix: str = "") -> str | None:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b)):
+            d = _first_difference(a.get(k), b.get(k), f"{prefix}{k}.")
+            if d:
+                return d
+        return None
+    return None if a == b else prefix.rstrip(".") or "(top level)"
+
+
+def prepare_folder(study: Study, out_dir: Path, resume: bool) -> ResultStore:
+    """Create or reopen the study folder; refuse to mix two studies in one folder."""
+    store = ResultStore(out_dir)
+    record = _study_record(study)
+    meta = out_dir / "study.yaml"
+    has_rows = store.rows_dir.is_dir() and any(store.rows_dir.glob("*.json"))
+    if resume:
+        if meta.is_file():
+            old = yaml.safe_load(meta.read_text(encoding="utf-8"))
+            diff = _first_difference(old, record)
+            if diff:
+                raise UserError(
+                    f"--resume: {out_dir} holds a different study (key '{diff}' differs); "
+                    "use another --out"
+                )
+        elif has_rows:
+            raise UserError(f"--resume: {out_dir} has results but no study.yaml")
+    elif has_rows or meta.is_file():
+        raise UserError(
+            f"--out: {out_dir} already holds a study; add --resume to continue it, or choose "
+            "another --out"
+        )
+    out_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(meta, yaml.safe_dump(record, sort_keys=False).encode())
+    store.clean_partial()
+    return store
