@@ -12,6 +12,7 @@ from pathlib import Path
 
 import click
 
+from oapp_sumo.cli.options import out_option, quiet_option, workers_option
 from oapp_sumo.config.loader import UserError
 
 
@@ -43,13 +44,7 @@ def cli() -> None:
 @click.option(
     "--ego", "ego_id", default=None, help="Vehicle to control (required with a .sumocfg)."
 )
-@click.option(
-    "--out",
-    "out_dir",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="Output folder (default: a new folder under runs/).",
-)
+@out_option()
 @click.option("--seed", type=int, default=None, help="Random seed (default: the scenario's).")
 @click.option("--end", "end_s", type=float, default=None, help="Simulated seconds to run.")
 @click.option(
@@ -59,7 +54,7 @@ def cli() -> None:
     default=None,
     help="SUMO FCD output of every vehicle: .xml, .xml.gz, .csv or .parquet.",
 )
-@click.option("--quiet", is_flag=True, help="No progress bar and no summary line.")
+@quiet_option
 def run(
     scenario: Path,
     planner_spec: str | None,
@@ -112,23 +107,12 @@ def run(
 
 
 @cli.command()
-@click.option(
-    "--out",
-    "out_dir",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="Output folder (default: a new folder under runs/).",
-)
+@out_option()
 @click.option(
     "--sweep", is_flag=True, help="Also rerun the scenario over 27 variants (robustness)."
 )
-@click.option(
-    "--workers",
-    type=click.IntRange(min=1),
-    default=None,
-    help="Parallel runs, one process each (default: the number of cores).",
-)
-@click.option("--quiet", is_flag=True, help="No progress bar and no summary line.")
+@workers_option("Parallel runs, one process each (default: the number of cores).")
+@quiet_option
 def reproduce(out_dir: Path | None, sweep: bool, workers: int | None, quiet: bool) -> None:
     """Reproduce the paper: PF-CS, PF-SP and PF-OAPP, figures and report.md."""
     from oapp_sumo.studies.paper.reproduce import reproduce as run_reproduction

@@ -6,26 +6,15 @@ from pathlib import Path
 
 import click
 
+from oapp_sumo.cli.options import out_option, quiet_option, workers_option
 from oapp_sumo.config.loader import UserError
 
 
 @click.command("study")
 @click.argument("study_file", required=False, type=click.Path(path_type=Path))
 @click.option("--quick", is_flag=True, help="Run the study file's small 'quick' variant.")
-@click.option(
-    "--out",
-    "out_dir",
-    type=click.Path(path_type=Path),
-    default=None,
-    metavar="DIR",
-    help="Study folder (default: runs/<study name>).",
-)
-@click.option(
-    "--workers",
-    type=click.IntRange(min=1),
-    default=None,
-    help="Runs at a time on this machine (default: the number of cores).",
-)
+@out_option("Study folder (default: runs/<study name>).", metavar="DIR")
+@workers_option("Runs at a time on this machine (default: the number of cores).")
 @click.option(
     "--executor",
     type=click.Choice(["local", "dask"]),
@@ -44,7 +33,7 @@ from oapp_sumo.config.loader import UserError
     metavar="DIR",
     help="Only redraw summary.md, aggregate.csv and plots/ of the study folder DIR.",
 )
-@click.option("--quiet", is_flag=True, help="No progress bar and no summary line.")
+@quiet_option
 def study_cmd(
     study_file: Path | None,
     quick: bool,
