@@ -113,25 +113,28 @@ def test_leaving_the_loop_kills_every_child() -> None:
     assert not [pid for pid in children if _alive(pid)]
 
 
+def _parent_script(tmp_path: Path, body: str) -> Path:
+    """A script that imports the pool and this module's tasks, then runs ``body``."""
+    script = tmp_path / "parent.py"
+    path = [str(Path(__file__).parent), *sys.path]
+    head = f"import sys\nsys.path[:0] = {path!r}\n"
+    head += "from oapp_sumo.exec import pool\nfrom test_exec import sleep_then\n"
+    script.write_text(head + textwrap.dedent(body))
+    return script
+
+
 def test_ctrl_c_and_sigterm_kill_every_child(tmp_path: Path) -> None:
     """A parent process with two 60 s tasks is interrupted; no child outlives it."""
-    script = tmp_path / "parent.py"
-    script.write_text(
-        textwrap.dedent(
-            f"""
-            import os, sys, time
-            sys.path[:0] = {[str(Path(__file__).parent), *sys.path]!r}
-            from oapp_sumo.exec import pool
-            from test_exec import sleep_then
-
-            try:
-                for _ in pool.run_tasks(sleep_then, [(60.0, 0), (60.0, 1)], workers=2):
-                    pass
-            except KeyboardInterrupt:
-                print("interrupted", flush=True)
-                sys.exit(130)
-            """
-        )
+    script = _parent_script(
+        tmp_path,
+        """
+        try:
+            for _ in pool.run_tasks(sleep_then, [(60.0, 0), (60.0, 1)], workers=2):
+                pass
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+            sys.exit(130)
+        """,
     )
     for sig in (signal.SIGINT, signal.SIGTERM):
         proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
@@ -145,18 +148,7 @@ def test_ctrl_c_and_sigterm_kill_every_child(tmp_path: Path) -> None:
 
 
 def test_children_end_when_their_parent_is_killed(tmp_path: Path) -> None:
-    script = tmp_path / "parent.py"
-    script.write_text(
-        textwrap.dedent(
-            f"""
-            import sys
-            sys.path[:0] = {[str(Path(__file__).parent), *sys.path]!r}
-            from oapp_sumo.exec import pool
-            from test_exec import sleep_then
-            list(pool.run_tasks(sleep_then, [(60.0, 0)], workers=1))
-            """
-        )
-    )
+    script = _parent_script(tmp_path, "list(pool.run_tasks(sleep_then, [(60.0, 0)], workers=1))\n")
     proc = subprocess.Popen([sys.executable, str(script)])
     children = _children(proc.pid, 1)
     os.kill(proc.pid, signal.SIGKILL)
