@@ -1,0 +1,7 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- 3 lanes narrowing to 2 at n1 (the right lane ends) -->
+<nodes xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/nodes_file.xsd">
+    <node id="n0" x="0.00" y="0.00" type="dead_end"/>
+    <node id="n1" x="1000.00" y="0.00" type="priority"/>
+    <node id="n2" x="2000.00" y="0.00" type="dead_end"/>
+</nodes>
