@@ -211,3 +211,28 @@ def test_sumo_driver_arrives(case: str, tmp_path: Path) -> None:
     assert ref["arrived"], f"{case}: SUMO's driver did not bring the ego to the end"
     assert ref["distance_m"] == pytest.approx(route_length(case), rel=0.01)
     assert ref["route_length_m"] == pytest.approx(ref["distance_m"], rel=0.01)
+
+
+PUBLIC = Path(__file__).resolve().parent / "data" / "public"
+PUBLIC_EGOS = {"sumo-game-highway": ("highway.sumocfg", "highway.0")}
+
+
+@pytest.mark.parametrize("name", sorted(PUBLIC_EGOS))
+def test_public_scenario_documented(name: str) -> None:
+    origin = (PUBLIC / name / "ORIGIN.md").read_text()
+    cfg, ego_id = PUBLIC_EGOS[name]
+    assert "licence" in origin.lower() and "commit" in origin.lower()
+    assert ego_id in origin
+    root = ET.parse(PUBLIC / name / cfg).getroot()
+    assert root.find("output") is None
+    assert root.find("gui_only") is None
+
+
+@pytest.mark.sumo
+@pytest.mark.parametrize("name", sorted(PUBLIC_EGOS))
+def test_public_scenario_runs(name: str, tmp_path: Path) -> None:
+    cfg, ego_id = PUBLIC_EGOS[name]
+    ref = sumo_driver_reference(PUBLIC / name / cfg, ego_id, 120.0, tmp_path)
+    assert ref["errors"] == []
+    assert ref["departed"]
+    assert ref["distance_m"] > 1000.0
