@@ -214,7 +214,11 @@ def test_sumo_driver_arrives(case: str, tmp_path: Path) -> None:
 
 
 PUBLIC = Path(__file__).resolve().parent / "data" / "public"
-PUBLIC_EGOS = {"sumo-game-highway": ("highway.sumocfg", "highway.0")}
+PUBLIC_EGOS = {
+    "flow-i210": ("i210.sumocfg", "ego"),
+    "flow-i24": ("i24.sumocfg", "ego"),
+    "sumo-game-highway": ("highway.sumocfg", "highway.0"),
+}
 
 
 @pytest.mark.parametrize("name", sorted(PUBLIC_EGOS))
