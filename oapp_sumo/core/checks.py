@@ -1,0 +1,117 @@
+"""Validators of numbers: one per kind of value, shared by every parameter set and function.
+
+Each validator takes the name to report (``"BicycleParams.mass_kg"``, ``"dt_s"``) and the
+value, and returns the value as a ``float``. With ``array=True`` it also takes array-likes of
+numbers and returns them as a float ``np.ndarray`` (a scalar still gives a ``float``); every
+element must pass. Booleans, strings and other non-numbers are refused.
+
+A refused value raises :class:`ValueError` whose message names the parameter, what is
+allowed and the value, e.g. ``BicycleParams.mass_kg must be finite and > 0, got -1``. A
+value that is not a number at all raises :class:`NotANumberError`, a ``ValueError`` that is
+also a ``TypeError``.
+
+:func:`check_fields` applies one validator to several fields of a dataclass (in
+``__post_init__``), naming each field ``Owner.field``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Callable, Iterable
+
+import numpy as np
+
+__all__ = [
+    "NotANumberError",
+    "check_fields",
+    "finite",
+    "in_range",
+    "nonnegative",
+    "positive",
+]
+
+
+class NotANumberError(ValueError, TypeError):
+    """A value that should be a real number (or an array of them) is something else."""
+
+
+def _number(name: str, value: object, array: bool) -> float | np.ndarray:
+    """``value`` as a float (scalar) or a float array (``array=True``); NaN and inf kept."""
+    if isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_):
+        try:
+            return float(value)
+        except OverflowError:
+            return math.inf if value > 0 else -math.inf
+    if array and not isinstance(value, str | bytes):
+        arr = np.asarray(value)
+        if arr.dtype.kind in "iuf":
+            return arr.astype(float)
+        raise NotANumberError(f"{name} must be real numbers, got {value!r}")
+    raise NotANumberError(f"{name} must be a real number, got {value!r}")
+
+
+def _all(ok: bool | np.ndarray) -> bool:
+    return bool(np.all(ok))
+
+
+def finite(name: str, value: object, *, array: bool = False) -> float | np.ndarray:
+    """``value`` if it is a finite real number (every element, with ``array=True``)."""
+    v = _number(name, value, array)
+    if not _all(np.isfinite(v)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+def positive(
+    name: str, value: object, *, array: bool = False, allow_inf: bool = False
+) -> float | np.ndarray:
+    """``value`` if it is finite and > 0 (``allow_inf``: +inf is also accepted)."""
+    v = _number(name, value, array)
+    if allow_inf:
+        if not _all(v > 0.0):
+            raise ValueError(f"{name} must be > 0, got {value!r}")
+    elif not _all(np.isfinite(v) & (v > 0.0)):
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return v
+
+
+def nonnegative(name: str, value: object, *, array: bool = False) -> float | np.ndarray:
+    """``value`` if it is finite and >= 0."""
+    v = _number(name, value, array)
+    if not _all(np.isfinite(v) & (v >= 0.0)):
+        raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+    return v
+
+
+def in_range(
+    name: str,
+    value: object,
+    lo: float,
+    hi: float,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    array: bool = False,
+) -> float | np.ndarray:
+    """``value`` if it lies in the interval from ``lo`` to ``hi`` (closed unless ``*_open``)."""
+    v = _number(name, value, array)
+    above = v > lo if lo_open else v >= lo
+    below = v < hi if hi_open else v <= hi
+    if not _all(np.isfinite(v) & above & below):
+        interval = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+        raise ValueError(f"{name} must be in {interval}, got {value!r}")
+    return v
+
+
+def check_fields(
+    obj: object, check: Callable[..., object], names: Iterable[str], **options: object
+) -> None:
+    """Apply ``check`` (one of the validators above) to the fields ``names`` of ``obj``.
+
+    Each field is reported as ``TypeName.field``; ``options`` go to ``check``
+    (e.g. ``lo=0, hi=1`` for :func:`in_range`).
+    """
+    owner = type(obj).__name__
+    for name in names:
+        check(f"{owner}.{name}", getattr(obj, name), **options)
