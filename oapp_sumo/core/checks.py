@@ -38,6 +38,8 @@ class NotANumberError(ValueError, TypeError):
 
 def _number(name: str, value: object, array: bool) -> float | np.ndarray:
     """``value`` as a float (scalar) or a float array (``array=True``); NaN and inf kept."""
+    if type(value) is float:  # the common case, without the ABC check below
+        return value
     if isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_):
         try:
             return float(value)
@@ -51,14 +53,19 @@ def _number(name: str, value: object, array: bool) -> float | np.ndarray:
     raise NotANumberError(f"{name} must be a real number, got {value!r}")
 
 
-def _all(ok: bool | np.ndarray) -> bool:
-    return bool(np.all(ok))
+def _ok(v: float | np.ndarray, lo: float, hi: float, lo_open: bool, hi_open: bool) -> bool:
+    """All of ``v`` within the bounds (NaN never is; ±inf only at a closed infinite bound)."""
+    above = v > lo if lo_open else v >= lo
+    below = v < hi if hi_open else v <= hi
+    if isinstance(v, float):
+        return above and below
+    return bool(np.all(above & below))
 
 
 def finite(name: str, value: object, *, array: bool = False) -> float | np.ndarray:
     """``value`` if it is a finite real number (every element, with ``array=True``)."""
     v = _number(name, value, array)
-    if not _all(np.isfinite(v)):
+    if not _ok(v, -math.inf, math.inf, True, True):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return v
 
@@ -68,18 +75,15 @@ def positive(
 ) -> float | np.ndarray:
     """``value`` if it is finite and > 0 (``allow_inf``: +inf is also accepted)."""
     v = _number(name, value, array)
-    if allow_inf:
-        if not _all(v > 0.0):
-            raise ValueError(f"{name} must be > 0, got {value!r}")
-    elif not _all(np.isfinite(v) & (v > 0.0)):
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    if not _ok(v, 0.0, math.inf, True, not allow_inf):
+        raise ValueError(f"{name} must be {'' if allow_inf else 'finite and '}> 0, got {value!r}")
     return v
 
 
 def nonnegative(name: str, value: object, *, array: bool = False) -> float | np.ndarray:
     """``value`` if it is finite and >= 0."""
     v = _number(name, value, array)
-    if not _all(np.isfinite(v) & (v >= 0.0)):
+    if not _ok(v, 0.0, math.inf, False, True):
         raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
     return v
 
@@ -94,11 +98,9 @@ def in_range(
     hi_open: bool = False,
     array: bool = False,
 ) -> float | np.ndarray:
-    """``value`` if it lies in the interval from ``lo`` to ``hi`` (closed unless ``*_open``)."""
+    """``value`` if it lies between ``lo`` and ``hi`` (closed unless ``*_open``)."""
     v = _number(name, value, array)
-    above = v > lo if lo_open else v >= lo
-    below = v < hi if hi_open else v <= hi
-    if not _all(np.isfinite(v) & above & below):
+    if not _ok(v, lo, hi, lo_open, hi_open):
         interval = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
         raise ValueError(f"{name} must be in {interval}, got {value!r}")
     return v

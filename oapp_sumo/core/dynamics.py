@@ -62,6 +62,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from oapp_sumo.core.checks import check_fields, finite, nonnegative, positive
+
 __all__ = [
     "GRAVITY_MPS2",
     "BicycleInput",
@@ -78,31 +80,6 @@ _TYRE_MODELS = ("linear", "saturated")
 _RK4_STABILITY_FRACTION = 1.5
 """substep_s may be at most this multiple of the smallest lateral time constant at v_lo
 (RK4's real stability limit is about 2.79)."""
-
-
-def _check_finite_positive(obj: object, names: tuple[str, ...]) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"{name} must be a number, got {value!r}")
-        if not math.isfinite(value) or value <= 0.0:
-            raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-
-
-def _check_finite(obj: object, names: tuple[str, ...], values: tuple) -> None:
-    """Raise ValueError naming the first field that is not a finite real number."""
-    try:
-        if all(math.isfinite(v) for v in values):
-            return
-    except TypeError:
-        pass
-    for name, value in zip(names, values, strict=True):
-        try:
-            ok = math.isfinite(value)
-        except TypeError:
-            ok = False
-        if not ok or isinstance(value, complex):
-            raise ValueError(f"{type(obj).__name__}.{name} must be a finite number, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -141,7 +118,7 @@ class BicycleParams:
 
     def __post_init__(self) -> None:
         names = tuple(f.name for f in fields(self) if f.name != "tyre_model")
-        _check_finite_positive(self, names)
+        check_fields(self, positive, names)
         if self.tyre_model not in _TYRE_MODELS:
             raise ValueError(f"tyre_model must be one of {_TYRE_MODELS}, got {self.tyre_model!r}")
         if self.dist_cog_to_front_bumper_m < self.lf_m:
@@ -214,11 +191,7 @@ class BicycleState:
     """Yaw rate [rad/s], counter-clockwise positive."""
 
     def __post_init__(self) -> None:
-        _check_finite(
-            self,
-            ("x_m", "y_m", "yaw_rad", "vx_mps", "vy_mps", "yaw_rate_rps"),
-            (self.x_m, self.y_m, self.yaw_rad, self.vx_mps, self.vy_mps, self.yaw_rate_rps),
-        )
+        check_fields(self, finite, ("x_m", "y_m", "yaw_rad", "vx_mps", "vy_mps", "yaw_rate_rps"))
         if self.vx_mps < 0.0:
             raise ValueError(f"vx_mps must be >= 0 (no reversing), got {self.vx_mps!r}")
 
@@ -243,7 +216,7 @@ class BicycleInput:
     """Longitudinal acceleration along the body x axis [m/s²] (negative = braking)."""
 
     def __post_init__(self) -> None:
-        _check_finite(self, ("steer_rad", "accel_mps2"), (self.steer_rad, self.accel_mps2))
+        check_fields(self, finite, ("steer_rad", "accel_mps2"))
         if abs(self.steer_rad) >= 0.5 * math.pi:
             raise ValueError(f"steer_rad must satisfy |steer_rad| < pi/2, got {self.steer_rad!r}")
 
@@ -339,8 +312,7 @@ def step(
     RK4 with sub-steps of ``params.substep_s``; the last sub-step is shorter when ``dt_s``
     is not a multiple. ``dt_s == 0`` returns ``state`` unchanged.
     """
-    if not isinstance(dt_s, (int, float)) or not math.isfinite(dt_s) or dt_s < 0.0:
-        raise ValueError(f"dt_s must be finite and >= 0, got {dt_s!r}")
+    nonnegative("dt_s", dt_s)
     f = _make_deriv(inputs, params)
     accel = inputs.accel_mps2
     v_lo = 0.5 * params.kinematic_below_mps
