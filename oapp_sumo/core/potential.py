@@ -31,18 +31,9 @@ from enum import Enum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from oapp_sumo.core.checks import check_fields, finite, in_range, nonnegative, positive
+
 FloatArray = NDArray[np.float64]
-
-
-def _check_finite(owner: str, name: str, value: float) -> None:
-    if not math.isfinite(value):
-        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
-
-
-def _check_positive(owner: str, name: str, value: float) -> None:
-    _check_finite(owner, name, value)
-    if value <= 0.0:
-        raise ValueError(f"{owner}.{name} must be > 0, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -86,26 +77,12 @@ class FieldParams:
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if value is None or isinstance(value, bool):
-                continue
-            if f.name in ("edge_gain", "divider_amplitude"):
-                _check_finite(owner, f.name, value)
-                if value < 0.0:
-                    raise ValueError(f"{owner}.{f.name} must be >= 0, got {value!r}")
-            elif f.name == "epsilon":
-                _check_finite(owner, f.name, value)
-                if not 0.0 < value < 1.0:
-                    raise ValueError(f"{owner}.epsilon must be in (0, 1), got {value!r}")
-            elif f.name == "local_minimum_ratio":
-                _check_finite(owner, f.name, value)
-                if not 0.0 <= value < 1.0:
-                    raise ValueError(
-                        f"{owner}.local_minimum_ratio must be in [0, 1), got {value!r}"
-                    )
-            else:
-                _check_positive(owner, f.name, value)
+        check_fields(self, nonnegative, ("edge_gain", "divider_amplitude"))
+        check_fields(self, in_range, ("epsilon",), lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+        check_fields(self, in_range, ("local_minimum_ratio",), lo=0.0, hi=1.0, hi_open=True)
+        special = ("edge_gain", "divider_amplitude", "epsilon", "local_minimum_ratio")
+        rest = [f.name for f in fields(self) if f.name not in special and f.name != "edge_markings"]
+        check_fields(self, positive, [n for n in rest if getattr(self, n) is not None])
         if self.edge_cutoff_m is not None and self.edge_cutoff_m <= self.edge_min_clearance_m:
             raise ValueError(
                 f"{owner}.edge_cutoff_m must exceed edge_min_clearance_m "
@@ -138,11 +115,8 @@ class RoadGeometry:
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
-        _check_finite(owner, "y_lower_m", self.y_lower_m)
-        _check_finite(owner, "y_upper_m", self.y_upper_m)
-        _check_positive(owner, "lane_width_m", self.lane_width_m)
-        _check_positive(owner, "speed_limit_mps", self.speed_limit_mps)
-        _check_finite(owner, "curvature_1pm", self.curvature_1pm)
+        check_fields(self, finite, ("y_lower_m", "y_upper_m", "curvature_1pm"))
+        check_fields(self, positive, ("lane_width_m", "speed_limit_mps"))
         if self.y_upper_m - self.y_lower_m < self.lane_width_m - 1e-9:
             raise ValueError(
                 f"{owner}.y_upper_m must be at least one lane width above y_lower_m, "
