@@ -39,12 +39,12 @@ numpy rules and give arrays. Non-finite inputs and negative longitudinal speeds 
 
 from __future__ import annotations
 
-import math
-import numbers
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
+
+from oapp_sumo.core.checks import check_fields, finite, nonnegative, positive
 
 __all__ = [
     "DEFAULT_RSS_PARAMS",
@@ -80,17 +80,9 @@ class RSSParams:
     lat_margin_m: float = 0.1
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                raise TypeError(f"RSSParams.{f.name} must be a real number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"RSSParams.{f.name} must be finite, got {value!r}")
-            if f.name == "lat_margin_m":
-                if value < 0:
-                    raise ValueError(f"RSSParams.{f.name} must be >= 0, got {value!r}")
-            elif value <= 0:
-                raise ValueError(f"RSSParams.{f.name} must be > 0, got {value!r}")
+        names = [f.name for f in fields(self)]
+        check_fields(self, positive, [n for n in names if n != "lat_margin_m"])
+        check_fields(self, nonnegative, ("lat_margin_m",))
         if self.brake_max_mps2 < self.brake_min_mps2:
             raise ValueError(
                 "RSSParams.brake_max_mps2 must be >= brake_min_mps2 "
@@ -111,21 +103,6 @@ class RSSState(NamedTuple):
     lon_unsafe: np.ndarray | bool
     lat_unsafe: np.ndarray | bool
     violation: np.ndarray | bool
-
-
-def _finite(name: str, value, *, nonnegative: bool = False) -> np.ndarray | float:
-    if isinstance(value, float | int) and not isinstance(value, bool):
-        if not math.isfinite(value):
-            raise ValueError(f"{name} must be finite, got {value!r}")
-        if nonnegative and value < 0:
-            raise ValueError(f"{name} must be >= 0, got {value!r}")
-        return float(value)
-    arr = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    if nonnegative and np.any(arr < 0):
-        raise ValueError(f"{name} must be >= 0, got {value!r}")
-    return arr
 
 
 def _out(arr: np.ndarray, *inputs):
@@ -165,8 +142,8 @@ def longitudinal_safe_distance(v_rear_mps, v_front_mps, params: RSSParams = DEFA
         v_front_mps: longitudinal speed of the front car [m/s], >= 0.
         params: RSS dynamics (rear uses rho, accel_max, brake_min; front uses brake_max).
     """
-    vr = _finite("v_rear_mps", v_rear_mps, nonnegative=True)
-    vf = _finite("v_front_mps", v_front_mps, nonnegative=True)
+    vr = nonnegative("v_rear_mps", v_rear_mps, array=True)
+    vf = nonnegative("v_front_mps", v_front_mps, array=True)
     return _out(_lon(vr, vf, params), v_rear_mps, v_front_mps)
 
 
@@ -178,8 +155,8 @@ def lateral_safe_distance(u1_mps, u2_mps, params: RSSParams = DEFAULT_RSS_PARAMS
             moving apart. Any finite value.
         params: RSS dynamics (rho, lat_accel_max, lat_brake_min, lat_margin).
     """
-    u1 = _finite("u1_mps", u1_mps)
-    u2 = _finite("u2_mps", u2_mps)
+    u1 = finite("u1_mps", u1_mps, array=True)
+    u2 = finite("u2_mps", u2_mps, array=True)
     return _out(_lat(u1, u2, params), u1_mps, u2_mps)
 
 
@@ -225,14 +202,14 @@ def safe_distances(
 
 def _check_kinematics(ex, evx, ey, evy, ox, ovx, oy, ovy):
     return (
-        _finite("ego_x_m", ex),
-        _finite("ego_vx_mps", evx, nonnegative=True),
-        _finite("ego_y_m", ey),
-        _finite("ego_vy_mps", evy),
-        _finite("ob_x_m", ox),
-        _finite("ob_vx_mps", ovx, nonnegative=True),
-        _finite("ob_y_m", oy),
-        _finite("ob_vy_mps", ovy),
+        finite("ego_x_m", ex, array=True),
+        nonnegative("ego_vx_mps", evx, array=True),
+        finite("ego_y_m", ey, array=True),
+        finite("ego_vy_mps", evy, array=True),
+        finite("ob_x_m", ox, array=True),
+        nonnegative("ob_vx_mps", ovx, array=True),
+        finite("ob_y_m", oy, array=True),
+        finite("ob_vy_mps", ovy, array=True),
     )
 
 
@@ -260,10 +237,10 @@ def rss_state(
     ex, evx, ey, evy, ox, ovx, oy, ovy = _check_kinematics(
         ego_x_m, ego_vx_mps, ego_y_m, ego_vy_mps, ob_x_m, ob_vx_mps, ob_y_m, ob_vy_mps
     )
-    le = _finite("ego_length_m", ego_length_m, nonnegative=True)
-    we = _finite("ego_width_m", ego_width_m, nonnegative=True)
-    lo = _finite("ob_length_m", ob_length_m, nonnegative=True)
-    wo = _finite("ob_width_m", ob_width_m, nonnegative=True)
+    le = nonnegative("ego_length_m", ego_length_m, array=True)
+    we = nonnegative("ego_width_m", ego_width_m, array=True)
+    lo = nonnegative("ob_length_m", ob_length_m, array=True)
+    wo = nonnegative("ob_width_m", ob_width_m, array=True)
     sigma_x, sigma_y = _side_aware(ex, evx, ey, evy, ox, ovx, oy, ovy, params)
     gap_x = np.maximum(np.abs(ox - ex) - 0.5 * (le + lo), 0.0)
     gap_y = np.maximum(np.abs(oy - ey) - 0.5 * (we + wo), 0.0)
