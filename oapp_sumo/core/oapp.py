@@ -46,12 +46,13 @@ receding-goal attractive potential).
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
+
+from oapp_sumo.core.checks import check_fields, finite, nonnegative, positive
 
 __all__ = [
     "Alpha2Filter",
@@ -67,13 +68,6 @@ __all__ = [
 _TWO_OVER_PI = 2.0 / math.pi
 
 
-def _finite(name: str, value) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return arr
-
-
 def _out(arr: np.ndarray, *inputs):
     """Float for all-scalar inputs, else an ndarray of the inputs' broadcast shape."""
     if all(np.ndim(x) == 0 for x in inputs):
@@ -82,10 +76,9 @@ def _out(arr: np.ndarray, *inputs):
 
 
 def _ratios(gap_m, sigma_m, sigma_min_m: float, gap_name: str, sigma_name: str) -> np.ndarray:
-    if not (math.isfinite(sigma_min_m) and sigma_min_m > 0):
-        raise ValueError(f"sigma_min_m must be finite and > 0, got {sigma_min_m!r}")
-    gap = np.maximum(_finite(gap_name, gap_m), 0.0)
-    sigma = np.maximum(_finite(sigma_name, sigma_m), sigma_min_m)
+    positive("sigma_min_m", sigma_min_m)
+    gap = np.maximum(finite(gap_name, gap_m, array=True), 0.0)
+    sigma = np.maximum(finite(sigma_name, sigma_m, array=True), sigma_min_m)
     return gap / sigma
 
 
@@ -124,8 +117,7 @@ def alpha2_smooth(gap_y_m, sigma_y_m, blend_width: float = 0.1, sigma_min_m: flo
     ``alpha2 = clip((1 - s)*inner + s*outer, 0, 1)`` with ``inner``/``outer`` the two branches.
     ``blend_width`` (> 0, dimensionless) is the width of the blend in units of ``sigma_y``.
     """
-    if not (math.isfinite(blend_width) and blend_width > 0):
-        raise ValueError(f"blend_width must be finite and > 0, got {blend_width!r}")
+    positive("blend_width", blend_width)
     r = _ratios(gap_y_m, sigma_y_m, sigma_min_m, "gap_y_m", "sigma_y_m")
     s = 0.5 * (1.0 + np.tanh((r - 1.0) / blend_width))
     inner, outer = _alpha2_branches(r)
@@ -142,21 +134,18 @@ class Alpha2Filter:
     """
 
     def __init__(self, max_rate_per_s: float = 2.0) -> None:
-        if not (math.isfinite(max_rate_per_s) and max_rate_per_s > 0):
-            raise ValueError(f"max_rate_per_s must be finite and > 0, got {max_rate_per_s!r}")
-        self.max_rate_per_s = float(max_rate_per_s)
+        self.max_rate_per_s = positive("max_rate_per_s", max_rate_per_s)
         self._state: dict[Hashable, float] = {}
 
     def update(self, ids: Sequence[Hashable], alpha2_raw, dt_s: float) -> np.ndarray:
         """Rate-limited alpha2 for obstacles ``ids`` (same order) after a step of ``dt_s`` [s]."""
-        raw = _finite("alpha2_raw", alpha2_raw).reshape(-1)
+        raw = np.reshape(finite("alpha2_raw", alpha2_raw, array=True), -1)
         ids = list(ids)
         if raw.shape[0] != len(ids):
             raise ValueError(f"alpha2_raw has {raw.shape[0]} values for {len(ids)} ids")
         if len(set(ids)) != len(ids):
             raise ValueError("ids must be unique")
-        if not (math.isfinite(dt_s) and dt_s >= 0):
-            raise ValueError(f"dt_s must be finite and >= 0, got {dt_s!r}")
+        nonnegative("dt_s", dt_s)
         prev = np.array([self._state.get(i, np.nan) for i in ids], dtype=float)
         step = self.max_rate_per_s * dt_s
         new = np.isnan(prev)
@@ -217,17 +206,9 @@ class SpeedRefParams:
     sample_time_s: float = 0.1
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                raise TypeError(f"SpeedRefParams.{f.name} must be a real number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"SpeedRefParams.{f.name} must be finite, got {value!r}")
-            if f.name == "criterion_force":
-                if value < 0:
-                    raise ValueError(f"SpeedRefParams.{f.name} must be >= 0, got {value!r}")
-            elif value <= 0:
-                raise ValueError(f"SpeedRefParams.{f.name} must be > 0, got {value!r}")
+        names = [f.name for f in fields(self)]
+        check_fields(self, positive, [n for n in names if n != "criterion_force"])
+        check_fields(self, nonnegative, ("criterion_force",))
 
 
 class SpeedReference(NamedTuple):
@@ -247,11 +228,9 @@ def speed_command(fx, speed_mps, curvature_1pm, params: SpeedRefParams) -> Speed
         curvature_1pm: path curvature kappa [1/m] (sign ignored).
         params: :class:`SpeedRefParams`.
     """
-    f = _finite("fx", fx)
-    v = _finite("speed_mps", speed_mps)
-    if np.any(v < 0):
-        raise ValueError(f"speed_mps must be >= 0, got {speed_mps!r}")
-    k = np.abs(_finite("curvature_1pm", curvature_1pm))
+    f = finite("fx", fx, array=True)
+    v = nonnegative("speed_mps", speed_mps, array=True)
+    k = np.abs(finite("curvature_1pm", curvature_1pm, array=True))
     p = params
     a_des = np.clip((f - p.criterion_force) / p.virtual_mass, -p.brake_max_mps2, p.accel_max_mps2)
     curved = k >= p.curvature_eps_1pm
