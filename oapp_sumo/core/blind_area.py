@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from oapp_sumo.core.checks import positive
 from oapp_sumo.core.occlusion import box_corners, contains_point
 
 __all__ = ["ARC_STEP_RAD", "points_in_polygon", "shadow_polygon", "shadow_polygons"]
@@ -38,8 +39,7 @@ def shadow_polygon(sensor_xy: np.ndarray, box: np.ndarray, range_m: float) -> np
     """
     sensor = np.asarray(sensor_xy, dtype=float).reshape(2)
     b = np.asarray(box, dtype=float).reshape(1, 5)
-    if not math.isfinite(range_m) or range_m <= 0.0:
-        raise ValueError(f"range_m must be finite and > 0, got {range_m!r}")
+    positive("range_m", range_m)
     if bool(contains_point(sensor, b)[0]):
         return None
     corners = box_corners(b)[0]  # (4, 2), counter-clockwise

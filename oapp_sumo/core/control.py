@@ -63,6 +63,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from .checks import check_fields, finite, in_range, nonnegative, positive
 from .dynamics import BicycleInput, BicycleParams, BicycleState
 from .frames import wrap_angle_rad as _wrap
 
@@ -120,17 +121,9 @@ class ControllerParams:
             "preview_time_s",
             "speed_ki_1ps2",
         }
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{f.name} must be a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"{f.name} must be finite, got {value!r}")
-            if f.name in may_be_zero:
-                if value < 0.0:
-                    raise ValueError(f"{f.name} must be >= 0, got {value!r}")
-            elif value <= 0.0:
-                raise ValueError(f"{f.name} must be > 0, got {value!r}")
+        names = [f.name for f in fields(self)]
+        check_fields(self, positive, [n for n in names if n not in may_be_zero])
+        check_fields(self, nonnegative, sorted(may_be_zero))
         if self.steer_max_rad >= 0.5 * math.pi:
             raise ValueError(f"steer_max_rad must be < pi/2, got {self.steer_max_rad!r}")
         if self.schedule_max_speed_mps <= self.schedule_min_speed_mps:
@@ -178,8 +171,7 @@ def lateral_error_model(
     State [e₁ (m), ė₁ (m/s), e₂ (rad), ė₂ (rad/s)], inputs δ (B₁, (4, 1)) and the path's
     heading rate ψ̇_path (B₂, (4, 1)); see the module docstring.
     """
-    if not math.isfinite(vx_mps) or vx_mps <= 0.0:
-        raise ValueError(f"vx_mps must be finite and > 0, got {vx_mps!r}")
+    positive("vx_mps", vx_mps)
     m = vehicle.mass_kg
     iz = vehicle.yaw_inertia_kgm2
     lf = vehicle.lf_m
@@ -324,11 +316,8 @@ class TrackingController:
 
     def reset(self, steer_rad: float = 0.0) -> None:
         """Forget the controller's memory; the next rate limit starts from ``steer_rad``."""
-        if not math.isfinite(steer_rad) or abs(steer_rad) > self._params.steer_max_rad:
-            raise ValueError(
-                f"steer_rad must be finite and within ±steer_max_rad="
-                f"{self._params.steer_max_rad!r}, got {steer_rad!r}"
-            )
+        limit = self._params.steer_max_rad
+        in_range("steer_rad", steer_rad, -limit, limit)
         self._steer = float(steer_rad)
         self._integral = 0.0
         self._diag = TrackingDiagnostics(
@@ -365,12 +354,9 @@ class TrackingController:
         before the limits (e.g. the planner's desired acceleration).
         """
         p = self._params
-        if not math.isfinite(dt_s) or dt_s <= 0.0:
-            raise ValueError(f"dt_s must be finite and > 0, got {dt_s!r}")
-        if not math.isfinite(speed_ref_mps) or speed_ref_mps < 0.0:
-            raise ValueError(f"speed_ref_mps must be finite and >= 0, got {speed_ref_mps!r}")
-        if not math.isfinite(accel_ff_mps2):
-            raise ValueError(f"accel_ff_mps2 must be finite, got {accel_ff_mps2!r}")
+        positive("dt_s", dt_s)
+        nonnegative("speed_ref_mps", speed_ref_mps)
+        finite("accel_ff_mps2", accel_ff_mps2)
         pts = np.asarray(path_xy, dtype=float)
         yaws = np.asarray(path_yaw_rad, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:

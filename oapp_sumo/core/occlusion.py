@@ -54,6 +54,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from oapp_sumo.core.checks import check_fields, finite, in_range, nonnegative, positive
+
 __all__ = [
     "CONTAIN_TOL_M",
     "DEFAULT_ANGLE_TOL_RAD",
@@ -120,15 +122,6 @@ def _as_point(sensor_xy: np.ndarray, name: str = "sensor_xy") -> tuple[float, fl
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ValueError(f"{name} must be finite")
     return x, y
-
-
-def _real(value: object, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    v = float(value)
-    if math.isnan(v):
-        raise ValueError(f"{name} must not be NaN")
-    return v
 
 
 # ------------------------------------------------------------------------------- geometry
@@ -206,9 +199,7 @@ def compute_occlusion(
     """
     sx, sy = _as_point(sensor_xy)
     b = _as_boxes(boxes)
-    tol = _real(angle_tol_rad, "angle_tol_rad")
-    if not 0.0 <= tol < math.inf:
-        raise ValueError(f"angle_tol_rad must be finite and >= 0, got {angle_tol_rad}")
+    tol = nonnegative("angle_tol_rad", angle_tol_rad)
     n = b.shape[0]
     if n == 0:
         return OcclusionResult(np.zeros(0, bool), np.zeros(0), np.zeros(0, bool))
@@ -393,12 +384,8 @@ class SensorParams:
     fov_rad: float = TWO_PI
 
     def __post_init__(self) -> None:
-        r = _real(self.range_m, "range_m")
-        if r <= 0.0:
-            raise ValueError(f"range_m must be > 0, got {self.range_m}")
-        f = _real(self.fov_rad, "fov_rad")
-        if not 0.0 < f <= TWO_PI:
-            raise ValueError(f"fov_rad must be in (0, 2*pi], got {self.fov_rad}")
+        check_fields(self, positive, ("range_m",), allow_inf=True)
+        check_fields(self, in_range, ("fov_rad",), lo=0.0, hi=TWO_PI, lo_open=True)
 
 
 def in_sensor_range(
@@ -417,9 +404,7 @@ def in_sensor_range(
     cone) or the entry point of one of the cone's two boundary rays, so both are checked.
     """
     sx, sy = _as_point(sensor_xy)
-    heading = _real(sensor_heading_rad, "sensor_heading_rad")
-    if not math.isfinite(heading):
-        raise ValueError("sensor_heading_rad must be finite")
+    heading = finite("sensor_heading_rad", sensor_heading_rad)
     if not isinstance(params, SensorParams):
         raise ValueError("params must be a SensorParams")
     b = _as_boxes(boxes)

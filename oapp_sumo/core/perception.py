@@ -42,7 +42,6 @@ id comes back it is treated as new. The event log is kept. Time comparisons allo
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
@@ -50,6 +49,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from oapp_sumo.core.checks import check_fields, finite, nonnegative
 from oapp_sumo.core.occlusion import (
     DEFAULT_ANGLE_TOL_RAD,
     SensorParams,
@@ -86,15 +86,6 @@ _EMG = np.int8(Label.EMERGED)
 _OUT = np.int8(Label.OUT_OF_RANGE)
 
 
-def _nonneg_finite(value: object, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v) or v < 0.0:
-        raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
-    return v
-
-
 @dataclass(frozen=True)
 class PerceptionParams:
     """Timing of the labels.
@@ -113,9 +104,8 @@ class PerceptionParams:
     occlusion_angle_tol_rad: float = DEFAULT_ANGLE_TOL_RAD
 
     def __post_init__(self) -> None:
-        _nonneg_finite(self.emerged_clear_after_s, "emerged_clear_after_s")
-        _nonneg_finite(self.min_occluded_s, "min_occluded_s")
-        _nonneg_finite(self.occlusion_angle_tol_rad, "occlusion_angle_tol_rad")
+        names = ("emerged_clear_after_s", "min_occluded_s", "occlusion_angle_tol_rad")
+        check_fields(self, nonnegative, names)
 
 
 class EmergenceEvent(NamedTuple):
@@ -259,12 +249,7 @@ class Perception:
         Returns:
             The :class:`PerceptionFrame` of this update.
         """
-        try:
-            t = float(time_s)
-        except (TypeError, ValueError):
-            raise ValueError(f"time_s must be a number, got {time_s!r}") from None
-        if not math.isfinite(t):
-            raise ValueError(f"time_s must be finite, got {time_s!r}")
+        t = finite("time_s", time_s)
         if self._time is not None and t < self._time:
             raise ValueError(f"time_s must not decrease: {t} after {self._time}")
         ids = tuple(ids)
