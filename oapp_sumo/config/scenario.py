@@ -7,17 +7,12 @@ scripted events and extra SUMO options. :func:`load_scenario` validates it stric
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
 
 from oapp_sumo.config.loader import UserError, build_dataclass, load_yaml, resolve_file
-
-
-def _positive(owner: str, name: str, value: float) -> None:
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{owner}.{name} must be > 0, got {value!r}")
+from oapp_sumo.core.checks import check_fields, in_range, nonnegative, positive
 
 
 @dataclass(frozen=True)
@@ -37,9 +32,8 @@ class SensorConfig:
     mount_y_m: float = 0.0
 
     def __post_init__(self) -> None:
-        _positive("SensorConfig", "range_m", self.range_m)
-        if not (0.0 < self.fov_deg <= 360.0):
-            raise ValueError(f"SensorConfig.fov_deg must be in (0, 360], got {self.fov_deg!r}")
+        check_fields(self, positive, ("range_m",))
+        check_fields(self, in_range, ("fov_deg",), lo=0.0, hi=360.0, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -58,10 +52,10 @@ class EventTrigger:
     def __post_init__(self) -> None:
         if (self.at_s is None) == (self.ahead_of_ego_below_m is None):
             raise ValueError("EventTrigger.at_s or ahead_of_ego_below_m: give exactly one")
-        if self.at_s is not None and not (math.isfinite(self.at_s) and self.at_s >= 0):
-            raise ValueError(f"EventTrigger.at_s must be >= 0, got {self.at_s!r}")
+        if self.at_s is not None:
+            check_fields(self, nonnegative, ("at_s",))
         if self.ahead_of_ego_below_m is not None:
-            _positive("EventTrigger", "ahead_of_ego_below_m", self.ahead_of_ego_below_m)
+            check_fields(self, positive, ("ahead_of_ego_below_m",))
 
 
 @dataclass(frozen=True)
@@ -90,14 +84,11 @@ class Event:
         if self.action == "lane_change":
             if self.to_lane is None or self.to_lane < 0:
                 raise ValueError(f"Event.to_lane must be a lane index >= 0, got {self.to_lane!r}")
-            if not (0.1 <= self.lateral_speed_mps <= 10.0):
-                raise ValueError(
-                    f"Event.lateral_speed_mps must be in [0.1, 10], got {self.lateral_speed_mps!r}"
-                )
-        if self.action == "set_speed" and (
-            self.speed_mps is None or not (self.speed_mps >= 0 and math.isfinite(self.speed_mps))
-        ):
-            raise ValueError(f"Event.speed_mps must be >= 0, got {self.speed_mps!r}")
+            check_fields(self, in_range, ("lateral_speed_mps",), lo=0.1, hi=10.0)
+        if self.action == "set_speed":
+            if self.speed_mps is None:
+                raise ValueError("Event.speed_mps must be given for set_speed, got None")
+            check_fields(self, nonnegative, ("speed_mps",))
 
 
 @dataclass(frozen=True)
@@ -149,11 +140,8 @@ class Scenario:
     sumo_options: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        _positive("Scenario", "step_length_s", self.step_length_s)
-        if self.step_length_s > 1.0:
-            raise ValueError(f"Scenario.step_length_s must be <= 1, got {self.step_length_s!r}")
-        _positive("Scenario", "duration_s", self.duration_s)
-        _positive("Scenario", "lateral_resolution_m", self.lateral_resolution_m)
+        check_fields(self, in_range, ("step_length_s",), lo=0.0, hi=1.0, lo_open=True)
+        check_fields(self, positive, ("duration_s", "lateral_resolution_m"))
         if self.seed < 0:
             raise ValueError(f"Scenario.seed must be >= 0, got {self.seed!r}")
         if self.sumocfg is None and self.network is None:
