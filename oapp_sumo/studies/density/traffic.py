@@ -59,6 +59,7 @@ from typing import Any
 import numpy as np
 
 from oapp_sumo.config.resources import ROUTES_DIR
+from oapp_sumo.core.checks import in_range
 from oapp_sumo.core.perception import Label
 from oapp_sumo.sim.callbacks import Actor
 from oapp_sumo.sim.runner import Run
@@ -118,11 +119,6 @@ class TruncatedNormal:
         return out
 
 
-def _check_range(owner: str, name: str, value: float, lo: float, hi: float) -> None:
-    if not (lo <= value <= hi):
-        raise ValueError(f"{owner}.{name} must be in [{lo}, {hi}], got {value!r}")
-
-
 @dataclass(frozen=True)
 class TrafficConfig:
     """The human traffic of a study (the ``traffic`` section of a study file).
@@ -147,7 +143,7 @@ class TrafficConfig:
     )
 
     def __post_init__(self) -> None:
-        _check_range("TrafficConfig", "truck_share", self.truck_share, 0.0, 1.0)
+        in_range("TrafficConfig.truck_share", self.truck_share, 0.0, 1.0)
         if self.truck_share > 0 and not self.truck_lanes:
             raise ValueError("TrafficConfig.truck_lanes must name at least one lane")
         if any(lane < 0 for lane in self.truck_lanes) or len(set(self.truck_lanes)) != len(
@@ -192,8 +188,8 @@ class LaneChangeConfig:
     clearance_m: float = 3.0
 
     def __post_init__(self) -> None:
-        _check_range("LaneChangeConfig", "rate_per_veh_h", self.rate_per_veh_h, 0.0, 3600.0)
-        _check_range("LaneChangeConfig", "cut_in_share", self.cut_in_share, 0.0, 1.0)
+        in_range("LaneChangeConfig.rate_per_veh_h", self.rate_per_veh_h, 0.0, 3600.0)
+        in_range("LaneChangeConfig.cut_in_share", self.cut_in_share, 0.0, 1.0)
         ls = self.lateral_speed_mps
         if not (ls.min >= 0.1 and ls.max <= 10.0):
             raise ValueError(
@@ -201,7 +197,7 @@ class LaneChangeConfig:
                 f"got [{ls.min}, {ls.max}]"
             )
         for name in ("zone_ahead_m", "zone_behind_m", "cut_in_min_gap_m", "clearance_m"):
-            _check_range("LaneChangeConfig", name, getattr(self, name), 0.0, 10_000.0)
+            in_range(f"LaneChangeConfig.{name}", getattr(self, name), 0.0, 10_000.0)
         if not self.cut_in_max_gap_m >= self.cut_in_min_gap_m:
             raise ValueError(
                 "LaneChangeConfig.cut_in_max_gap_m must be >= cut_in_min_gap_m, "
