@@ -105,6 +105,16 @@ def test_pf_sp_swerves_by_a_lane(repro: Path) -> None:
     assert _summary(repro, "pf-sp")["max_lateral_deviation_m"] >= 3.5
 
 
+RECALIBRATE = pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="since other cars' lateral speed is counted once (it was counted twice), the paper "
+    "set's parameters, fitted with the error, no longer hold PF-OAPP in lane: it deviates "
+    "3.93 m, yaw 9.8 deg; recalibration on held-out variants is its own issue",
+)
+
+
+@RECALIBRATE
 def test_pf_oapp_stays_in_its_lane(repro: Path) -> None:
     assert _summary(repro, "pf-oapp")["max_lateral_deviation_m"] <= 0.5
 
@@ -113,19 +123,22 @@ def test_pf_oapp_stays_in_its_lane(repro: Path) -> None:
 # test fails loudly the day the claim starts to hold and the marker must go.
 @pytest.mark.xfail(
     strict=True,
-    reason="PF-OAPP's largest yaw is 0.51 deg, just above the paper's 0.5 deg, while the "
-    "cut-in car settles in front of it",
+    raises=AssertionError,
+    reason="PF-OAPP's largest yaw is 9.8 deg (0.51 deg before other cars' lateral speed was "
+    "counted once), above the paper's 0.5 deg",
 )
 def test_pf_oapp_yaw_stays_under_half_a_degree(repro: Path) -> None:
     tr = _trace(repro, "pf-oapp")
     assert np.max(np.abs(tr["yaw_rel_deg"])) <= 0.5
 
 
+@RECALIBRATE
 def test_pf_oapp_yaw_stays_under_one_degree(repro: Path) -> None:
     tr = _trace(repro, "pf-oapp")
     assert np.max(np.abs(tr["yaw_rel_deg"])) <= 1.0
 
 
+@RECALIBRATE
 def test_pf_oapp_sideslip_and_steering_stay_small(repro: Path) -> None:
     tr = _trace(repro, "pf-oapp")
     assert np.max(np.abs(tr["sideslip_deg"])) <= 0.2
@@ -140,8 +153,9 @@ def test_pf_cs_reaches_the_steering_limit(repro: Path) -> None:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="PF-SP swerves into lane 1 behind the occluder and brakes for it (17.98 m/s); "
-    "PF-OAPP stays behind the hidden car and bottoms out at 23.98 m/s",
+    raises=AssertionError,
+    reason="PF-SP swerves behind the occluder and brakes for it (17.82 m/s); PF-OAPP, "
+    "which swerves too since the lateral-speed fix, bottoms out at 18.37 m/s",
 )
 def test_pf_oapp_slows_more_than_pf_sp(repro: Path) -> None:
     oapp, sp = _summary(repro, "pf-oapp"), _summary(repro, "pf-sp")

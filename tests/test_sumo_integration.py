@@ -362,3 +362,38 @@ def test_sumo_options_replace_ours_and_set_speed_raises_a_cars_speed(
 
     args = yaml.safe_load((tmp_path / "config.yaml").read_text())["sumo_args"]
     assert args.count("--threads") == 1
+
+
+class HiddenVelocity(RunCallback):
+    """The hidden car's world velocity as the loop sees it (the road runs along +x)."""
+
+    def __init__(self) -> None:
+        self.v: list[tuple[float, float]] = []
+
+    def on_step(self, r: StepRecord) -> None:
+        if "hidden" in r.around.ids:
+            i = r.around.ids.index("hidden")
+            vx, vy = r.around.velocity_xy()
+            self.v.append((float(vx[i]), float(vy[i])))
+
+    def result(self) -> list[tuple[float, float]]:
+        return self.v
+
+
+def test_lateral_speed_is_counted_once(paper_scenario, tmp_path) -> None:
+    # The hidden car changes lanes at 2.5 m/s (the scenario's event) while driving 27 m/s:
+    # its lateral velocity must be -2.5 m/s, not about -5 (SUMO's angle already holds it).
+    _, (v,) = run_isolated(
+        RunJob(
+            load_scenario(paper_scenario),
+            "pf-oapp",
+            tmp_path,
+            end_s=14.0,
+            callbacks=(HiddenVelocity,),
+        )
+    )
+    vy = np.array([p[1] for p in v])
+    vx = np.array([p[0] for p in v])
+    assert -2.6 < vy.min() < -2.4
+    moving = vy < -2.4
+    assert np.all(np.abs(vx[moving] - 27.0) < 0.3)

@@ -64,11 +64,15 @@ class VehicleBatch:
         return np.stack([self.x_m, self.y_m, self.length_m, self.width_m, self.yaw_rad], -1)
 
     def velocity_xy(self) -> tuple[FloatArray, FloatArray]:
-        """World-frame velocity [m/s] from speed, lateral speed and heading."""
-        c, s = np.cos(self.yaw_rad), np.sin(self.yaw_rad)
-        return self.speed_mps * c - self.lat_speed_mps * s, self.speed_mps * s + (
-            self.lat_speed_mps * c
-        )
+        """World-frame velocity [m/s].
+
+        SUMO's angle already contains the lateral motion (the heading is the lane's direction
+        plus ``atan(lat_speed / speed)``), so the velocity is the whole speed
+        ``hypot(speed, lat_speed)`` along the heading; rotating (speed, lat_speed) by the
+        heading would count the lateral part twice.
+        """
+        v = np.hypot(self.speed_mps, self.lat_speed_mps)
+        return v * np.cos(self.yaw_rad), v * np.sin(self.yaw_rad)
 
 
 @dataclass(frozen=True)
