@@ -3,6 +3,7 @@ virtual environment, it runs a shipped scenario from an empty folder."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import zipfile
@@ -61,9 +62,12 @@ def test_an_installed_wheel_runs_from_an_empty_folder(wheel: Path, tmp_path: Pat
     )
     empty = tmp_path / "empty"
     empty.mkdir()
+    # a PYTHONPATH pointing at the checkout would shadow the installed wheel
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     where = subprocess.run(
         [str(py), "-c", "import oapp_sumo; print(oapp_sumo.__file__)"],
         cwd=empty,
+        env=env,
         check=True,
         capture_output=True,
         text=True,
@@ -81,6 +85,7 @@ def test_an_installed_wheel_runs_from_an_empty_folder(wheel: Path, tmp_path: Pat
             "--quiet",
         ],
         cwd=empty,
+        env=env,
         capture_output=True,
         text=True,
     )
