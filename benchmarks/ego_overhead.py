@@ -6,7 +6,7 @@
 One study run (``scenarios/density-study.yaml``, one seed) is carried out with a timer on the
 loop: the time between consecutive controlled steps is SUMO's step plus everything the ego
 adds (reading, occlusion, perception, planner, controller, dynamics, moveToXY, recording,
-the study's own callbacks). Then, in a fresh process, SUMO alone replays the same command
+the study's own callbacks and actors). Then, in a fresh process, SUMO alone replays the same command
 line (same network, routes, options; the ego's slot car stays a SUMO car) and its steps are
 timed over the same window. Prints medians, the ratio, the difference (the ego's cost per
 step) and the number of vehicles in the sensor's range. Not a test: the figures depend on the

@@ -3,11 +3,11 @@
 Frames and units
 ----------------
 World frame: SUMO's network coordinates (x, y) [m]. Road frame: Frenet coordinates (s, d) of
-:attr:`RouteRoad.reference` (a :class:`oapp_sumo.frames.Centerline`): s [m] is the arc
+:attr:`RouteRoad.reference` (a :class:`oapp_sumo.core.frames.Centerline`): s [m] is the arc
 length along the reference from the start of the route, d [m] the lateral offset, positive
 to the left of the direction of travel. d = 0 is the centre of the lane the ego departs in
 (on the first route edge, at s = 0), so on a straight road of equal lanes lane i's centre
-lies at d = i * lane width, as in :class:`oapp_sumo.potential.RoadGeometry`.
+lies at d = i * lane width, as in :class:`oapp_sumo.core.potential.RoadGeometry`.
 
 Reference line
 --------------
