@@ -261,7 +261,4 @@ def rss_state(
         ob_width_m,
     )
     results = (gap_x, gap_y, sigma_x, sigma_y, lon_unsafe, lat_unsafe, lon_unsafe & lat_unsafe)
-    shape = np.broadcast_shapes(*(np.shape(x) for x in raw))
-    if shape == ():
-        return RSSState(*(a.item() for a in results))
-    return RSSState(*(a if a.shape == shape else np.broadcast_to(a, shape).copy() for a in results))
+    return RSSState(*(_out(a, *raw) for a in results))
