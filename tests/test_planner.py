@@ -189,3 +189,16 @@ def test_rss_proper_response_brakes_for_a_close_leader() -> None:
     behind = _obstacles(-10.0, 0.0, 35.0, 0.0, Label.VISIBLE)
     back = pl.pf_oapp(rss_proper_response=True).plan(_input(behind))
     assert back.diagnostics.accel_des_mps2 > -b_min
+
+
+def test_the_yaml_planner_section_mirrors_the_config() -> None:
+    """``planner:`` of a parameter set has PFPlannerConfig's scalar fields and defaults."""
+    import dataclasses
+
+    from oapp_sumo.config.parameter_sets import PlannerSection
+
+    section = dataclasses.asdict(PlannerSection())
+    config = pl.PFPlannerConfig()
+    nested = {"field", "rss", "speed"}
+    assert set(section) == {f.name for f in dataclasses.fields(config)} - nested
+    assert section == {name: getattr(config, name) for name in section}

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +36,11 @@ SECTIONS = ("planner", "field", "rss", "speed", "perception", "controller", "veh
 
 @dataclass(frozen=True)
 class PlannerSection:
-    """The ``planner`` section: the switches and path settings of :class:`PFPlannerConfig`."""
+    """The ``planner`` section: the switches and path settings of :class:`PFPlannerConfig`.
+
+    Its fields are PFPlannerConfig's scalar fields with the same defaults (a test checks it);
+    ``speed_mode`` is a plain string here so that PFPlannerConfig's own check reports it.
+    """
 
     name: str = "pf-oapp"
     speed_mode: str = "field"
@@ -109,20 +113,7 @@ def load_parameter_set(path: Path) -> PlannerSet:
     speed = build_dataclass(SpeedRefParams, speed_data, src, "speed.")
     rss = build_dataclass(RSSParams, data.get("rss", {}), src, "rss.")
     try:
-        cfg = PFPlannerConfig(
-            name=section.name,
-            speed_mode=section.speed_mode,  # type: ignore[arg-type]
-            occlusion_aware=section.occlusion_aware,
-            cruise_speed_mps=section.cruise_speed_mps,
-            horizon_s=section.horizon_s,
-            path_dt_s=section.path_dt_s,
-            alpha2_rate_per_s=section.alpha2_rate_per_s,
-            max_lateral_accel_mps2=section.max_lateral_accel_mps2,
-            rss_proper_response=section.rss_proper_response,
-            field=field,
-            rss=rss,
-            speed=speed,
-        )
+        cfg = PFPlannerConfig(**asdict(section), field=field, rss=rss, speed=speed)
     except ValueError as exc:
         raise UserError(f"{src}: key 'planner': {exc}") from None
     return PlannerSet(
