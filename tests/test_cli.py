@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import assert_user_error
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -31,65 +32,56 @@ def _scenario(tmp_path: Path, body: str) -> Path:
     return path
 
 
-def _assert_user_error(proc: subprocess.CompletedProcess[str], *words: str) -> None:
-    assert proc.returncode == 2, proc.stdout + proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert "Traceback" not in proc.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
-
-
 def test_missing_file(tmp_path: Path) -> None:
-    _assert_user_error(_cli("run", str(tmp_path / "nope.yaml")), "nope.yaml", "not found")
+    assert_user_error(_cli("run", str(tmp_path / "nope.yaml")), "nope.yaml", "not found")
 
 
 def test_unknown_key(tmp_path: Path) -> None:
     p = _scenario(tmp_path, "step_lenght_s: 0.05\n")
-    _assert_user_error(_cli("run", str(p)), "bad.yaml", "step_lenght_s", "allowed keys")
+    assert_user_error(_cli("run", str(p)), "bad.yaml", "step_lenght_s", "allowed keys")
 
 
 def test_wrong_type(tmp_path: Path) -> None:
     p = _scenario(tmp_path, "duration_s: fast\n")
-    _assert_user_error(_cli("run", str(p)), "bad.yaml", "duration_s", "'fast'", "a number")
+    assert_user_error(_cli("run", str(p)), "bad.yaml", "duration_s", "'fast'", "a number")
 
 
 def test_negative_step_length(tmp_path: Path) -> None:
     p = _scenario(tmp_path, "step_length_s: -0.05\n")
-    _assert_user_error(_cli("run", str(p)), "bad.yaml", "step_length_s", "-0.05")
+    assert_user_error(_cli("run", str(p)), "bad.yaml", "step_length_s", "-0.05")
 
 
 def test_nested_out_of_range(tmp_path: Path) -> None:
     p = _scenario(tmp_path, "sensor: {fov_deg: 400}\n")
-    _assert_user_error(_cli("run", str(p)), "bad.yaml", "sensor.fov_deg", "400")
+    assert_user_error(_cli("run", str(p)), "bad.yaml", "sensor.fov_deg", "400")
 
 
 def test_unknown_planner(tmp_path: Path) -> None:
     p = _scenario(tmp_path, "")
-    _assert_user_error(_cli("run", str(p), "--planner", "pf-magic"), "pf-magic", "pf-oapp")
+    assert_user_error(_cli("run", str(p), "--planner", "pf-magic"), "pf-magic", "pf-oapp")
 
 
 def test_bad_planner_file(tmp_path: Path) -> None:
     planner = tmp_path / "p.yaml"
     planner.write_text(f"extends: {ROOT / 'controllers/pf-oapp.yaml'}\nfield: {{epsilon: 2}}\n")
     p = _scenario(tmp_path, "")
-    _assert_user_error(_cli("run", str(p), "--planner", str(planner)), "field.epsilon", "2")
+    assert_user_error(_cli("run", str(p), "--planner", str(planner)), "field.epsilon", "2")
 
 
 def test_ego_absent_from_routes(tmp_path: Path) -> None:
     p = _scenario(tmp_path, "ego: {id: ghost}\nduration_s: 5\n")
-    _assert_user_error(_cli("run", str(p), "--out", str(tmp_path / "o")), "ghost", "ego.id")
+    assert_user_error(_cli("run", str(p), "--out", str(tmp_path / "o")), "ghost", "ego.id")
 
 
 def test_bad_fcd_extension(tmp_path: Path) -> None:
     p = _scenario(tmp_path, "")
-    _assert_user_error(_cli("run", str(p), "--fcd", str(tmp_path / "f.txt")), "--fcd", ".parquet")
+    assert_user_error(_cli("run", str(p), "--fcd", str(tmp_path / "f.txt")), "--fcd", ".parquet")
 
 
 def test_sumocfg_needs_ego(tmp_path: Path) -> None:
     cfg = tmp_path / "x.sumocfg"
     cfg.write_text("<configuration/>")
-    _assert_user_error(_cli("run", str(cfg)), "--ego")
+    assert_user_error(_cli("run", str(cfg)), "--ego")
 
 
 def test_usage_error_is_exit_2() -> None:
@@ -126,7 +118,7 @@ def test_lane_change_to_a_lane_the_road_lacks(tmp_path: Path) -> None:
         "events:\n  - {vehicle: hidden, action: lane_change, when: {at_s: 0.5}, to_lane: 5}\n",
     )
     proc = _cli("run", str(path), "--end", "2", "--quiet", "--out", str(tmp_path / "o"))
-    _assert_user_error(proc, "events", "to_lane 5", "0..2")
+    assert_user_error(proc, "events", "to_lane 5", "0..2")
 
 
 @pytest.mark.parametrize(
@@ -143,13 +135,13 @@ def test_bad_value_in_a_parameter_section_names_the_key(
     proc = _cli(
         "run", str(ROOT / "scenarios/paper-occlusion.yaml"), "--planner", str(planner), "--quiet"
     )
-    _assert_user_error(proc, str(planner), f"'{section}.{key}'", "-1")
+    assert_user_error(proc, str(planner), f"'{section}.{key}'", "-1")
 
 
 def test_unknown_planner_in_the_scenario_file_names_file_and_key(tmp_path: Path) -> None:
     path = _scenario(tmp_path, "ego: {id: ego, planner: pf-bogus}\n")
     proc = _cli("run", str(path), "--quiet", "--out", str(tmp_path / "o"))
-    _assert_user_error(proc, str(path), "'ego.planner'", "pf-bogus")
+    assert_user_error(proc, str(path), "'ego.planner'", "pf-bogus")
 
 
 def test_end_shorter_than_one_step(tmp_path: Path) -> None:
@@ -162,7 +154,7 @@ def test_end_shorter_than_one_step(tmp_path: Path) -> None:
         "--out",
         str(tmp_path / "o"),
     )
-    _assert_user_error(proc, "--end", "0.01", "step length")
+    assert_user_error(proc, "--end", "0.01", "step length")
 
 
 def test_additional_files_with_a_sumocfg(tmp_path: Path) -> None:
@@ -171,4 +163,4 @@ def test_additional_files_with_a_sumocfg(tmp_path: Path) -> None:
     path = tmp_path / "s.yaml"
     path.write_text(f"sumocfg: {cfg}\nadditional: [{ROOT / 'routes/vtypes.add.xml'}]\n")
     proc = _cli("run", str(path), "--quiet", "--out", str(tmp_path / "o"))
-    _assert_user_error(proc, str(path), "additional")
+    assert_user_error(proc, str(path), "additional")

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from helpers import local_cluster
 
 from oapp_sumo.exec import pool
 
@@ -189,14 +190,7 @@ def test_dask_twin_on_a_local_cluster(processes: bool) -> None:
     from oapp_sumo.exec import dask as exec_dask
 
     with (
-        distributed.LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=processes,
-            protocol="tcp",
-            host="127.0.0.1",
-            dashboard_address=None,
-        ) as cluster,
+        local_cluster(distributed, processes=processes) as cluster,
         distributed.Client(cluster, set_as_default=False) as client,
     ):
         results = {

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import assert_user_error, local_cluster
 
 from oapp_sumo.sim import sumo_files
 from oapp_sumo.studies.density import aggregate, columns, specs, traffic
@@ -184,14 +185,7 @@ def test_dask_local_cluster_gives_the_same_results(
 ) -> None:
     distributed = pytest.importorskip("dask.distributed")
     out = tmp_path / "dask"
-    with distributed.LocalCluster(
-        n_workers=2,
-        threads_per_worker=1,
-        processes=False,
-        protocol="tcp",
-        host="127.0.0.1",
-        dashboard_address=None,
-    ) as cluster:
+    with local_cluster(distributed, processes=False) as cluster:
         address = cluster.scheduler_address
         assert address.startswith("tcp://127.0.0.1:")
         proc = _cli(
@@ -228,11 +222,11 @@ def test_a_folder_with_results_needs_resume_and_the_same_study(
     study_file: Path, two_workers: Path, tmp_path: Path
 ) -> None:
     proc = _cli(str(study_file), "--out", str(two_workers))
-    _assert_user_error(proc, "already holds a study", "--resume")
+    assert_user_error(proc, "already holds a study", "--resume")
     other = tmp_path / "other.yaml"
     other.write_text(SMALL_STUDY.replace("seeds: 2", "seeds: 3"))
     proc = _cli(str(other), "--out", str(two_workers), "--resume")
-    _assert_user_error(proc, "different study", "seeds")
+    assert_user_error(proc, "different study", "seeds")
 
 
 # -- failures, forced lane changes ------------------------------------------------------------
@@ -331,15 +325,6 @@ outputs: {{fcd: xml.gz, trace: true}}
 
 
 # -- bad study files --------------------------------------------------------------------------
-def _assert_user_error(proc: subprocess.CompletedProcess[str], *words: str) -> None:
-    assert proc.returncode == 2, proc.stdout + proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert "Traceback" not in proc.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
-
-
 BAD = [
     ("densities_veh_per_km_lane: [10, 25]", "densities_veh_per_km_lane: []", "at least one"),
     ("[pf-cs, pf-sp, pf-oapp]", "[pf-cs, pf-fast]", "planners[1]"),
@@ -371,7 +356,7 @@ def test_bad_study_files_are_rejected_with_one_line(
     assert old in SMALL_STUDY
     path = tmp_path / "bad.yaml"
     path.write_text(SMALL_STUDY.replace(old, new, 1))
-    _assert_user_error(_cli(str(path), "--out", str(tmp_path / "out")), "bad.yaml", word)
+    assert_user_error(_cli(str(path), "--out", str(tmp_path / "out")), "bad.yaml", word)
     assert not (tmp_path / "out").exists()
 
 
@@ -387,13 +372,13 @@ def test_bad_study_files_are_rejected_with_one_line(
 def test_bad_command_lines_are_rejected_with_one_line(
     study_file: Path, tmp_path: Path, args: list[str], word: str
 ) -> None:
-    _assert_user_error(_cli(str(study_file), "--out", str(tmp_path / "o"), *args), word)
+    assert_user_error(_cli(str(study_file), "--out", str(tmp_path / "o"), *args), word)
 
 
 def test_missing_study_file_and_report_folder(tmp_path: Path) -> None:
-    _assert_user_error(_cli(str(tmp_path / "nope.yaml")), "nope.yaml", "not found")
-    _assert_user_error(_cli("--report", str(tmp_path)), "no results.csv")
-    _assert_user_error(_cli(), "give a study file")
+    assert_user_error(_cli(str(tmp_path / "nope.yaml")), "nope.yaml", "not found")
+    assert_user_error(_cli("--report", str(tmp_path)), "no results.csv")
+    assert_user_error(_cli(), "give a study file")
 
 
 # -- pieces without SUMO ----------------------------------------------------------------------
