@@ -196,8 +196,7 @@ def safe_distances(
         ego_x_m, ego_vx_mps, ego_y_m, ego_vy_mps, ob_x_m, ob_vx_mps, ob_y_m, ob_vy_mps
     )
     sigma_x, sigma_y = _side_aware(*args, params)
-    raw = (ego_x_m, ego_vx_mps, ego_y_m, ego_vy_mps, ob_x_m, ob_vx_mps, ob_y_m, ob_vy_mps)
-    return _out(sigma_x, *raw), _out(sigma_y, *raw)
+    return _out(sigma_x, *args), _out(sigma_y, *args)
 
 
 def _check_kinematics(ex, evx, ey, evy, ox, ovx, oy, ovy):
@@ -246,19 +245,6 @@ def rss_state(
     gap_y = np.maximum(np.abs(oy - ey) - 0.5 * (we + wo), 0.0)
     lon_unsafe = gap_x <= sigma_x
     lat_unsafe = gap_y <= sigma_y
-    raw = (
-        ego_x_m,
-        ego_vx_mps,
-        ego_y_m,
-        ego_vy_mps,
-        ob_x_m,
-        ob_vx_mps,
-        ob_y_m,
-        ob_vy_mps,
-        ego_length_m,
-        ego_width_m,
-        ob_length_m,
-        ob_width_m,
-    )
+    checked = (ex, evx, ey, evy, ox, ovx, oy, ovy, le, we, lo, wo)  # the inputs' shapes
     results = (gap_x, gap_y, sigma_x, sigma_y, lon_unsafe, lat_unsafe, lon_unsafe & lat_unsafe)
-    return RSSState(*(_out(a, *raw) for a in results))
+    return RSSState(*(_out(a, *checked) for a in results))
