@@ -1,7 +1,7 @@
 """What the ego costs per step: our co-simulation against pure SUMO on the same traffic.
 
     python benchmarks/ego_overhead.py                       # 40 veh/km/lane, PF-OAPP
-    python benchmarks/ego_overhead.py --density 20 --planner controllers/traffic/pf-sp.yaml
+    python benchmarks/ego_overhead.py --density 20 --planner controllers/pf-sp.yaml
 
 One study run (``scenarios/density-study.yaml``, one seed) is carried out with a timer on the
 loop: the time between consecutive controlled steps is SUMO's step plus everything the ego
@@ -71,7 +71,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--study", type=Path, default=ROOT / "scenarios/density-study.yaml")
     ap.add_argument("--density", type=float, default=40.0)
-    ap.add_argument("--planner", default=str(ROOT / "controllers/traffic/pf-oapp.yaml"))
+    ap.add_argument("--planner", default=str(ROOT / "controllers/pf-oapp.yaml"))
     ap.add_argument("--seed-index", type=int, default=0)
     args = ap.parse_args()
     st = load_study(args.study)

@@ -43,7 +43,7 @@ def test_the_wheel_ships_the_data(wheel: Path) -> None:
         "oapp_sumo/data/networks/straight/straight.net.xml",
         "oapp_sumo/data/routes/vtypes.add.xml",
         "oapp_sumo/data/controllers/pf-oapp.yaml",
-        "oapp_sumo/data/controllers/traffic/pf-oapp.yaml",
+        "oapp_sumo/data/controllers/paper/pf-oapp.yaml",
     ):
         assert needed in names, needed
 

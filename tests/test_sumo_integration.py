@@ -68,7 +68,7 @@ def _run(scenario_path: Path, planner: str, out: Path, **kw) -> tuple[dict, Watc
 
 @pytest.mark.parametrize("planner", ["pf-cs", "pf-sp", "pf-oapp"])
 def test_paper_scenario_runs_with_each_planner(paper_scenario, tmp_path, planner) -> None:
-    summary, watch = _run(paper_scenario, planner, tmp_path)
+    summary, watch = _run(paper_scenario, f"paper-{planner}", tmp_path)
     # PF-CS cannot brake: pushed right by the cut-in it leaves the road (docs/reproduction.md),
     # which ends its run; the others run to the end.
     expected_end = "left_road" if planner == "pf-cs" else "end_time"
@@ -143,7 +143,7 @@ def test_paper_scenario_runs_with_each_planner(paper_scenario, tmp_path, planner
 
 def test_straight_ego_stays_in_its_lane_in_sumos_view(paper_scenario, tmp_path) -> None:
     sc = replace(load_scenario(paper_scenario), events=(), duration_s=10.0)
-    summary, watch = _run(paper_scenario, "pf-cs", tmp_path, scenario=sc)
+    summary, watch = _run(paper_scenario, "paper-pf-cs", tmp_path, scenario=sc)
     assert summary["max_lateral_deviation_m"] < 1e-6
     # SUMO sees the ego where we put it: lane 0, centred, heading east (90 deg).
     for lane_id, index, lat in watch.sumo_view:
@@ -155,7 +155,7 @@ def test_straight_ego_stays_in_its_lane_in_sumos_view(paper_scenario, tmp_path) 
 
 def test_sumo_sees_the_true_ego_speed(paper_scenario, tmp_path) -> None:
     # PF-SP brakes for the merged car; SUMO must report the ego's speed as we drive it.
-    _, watch = _run(paper_scenario, "pf-sp", tmp_path)
+    _, watch = _run(paper_scenario, "paper-pf-sp", tmp_path)
     # At step k the ego has already been placed for t_{k+1} (moveToXY + setPreviousSpeed,
     # effective at once), so SUMO's speed at step k is our speed of step k + 1.
     sumo_speed = np.array([p[3] for p in watch.sumo_pose[:-1]])
@@ -255,7 +255,7 @@ def test_user_sumocfg_with_ego(tmp_path, root) -> None:
 def test_fcd_export_by_extension(paper_scenario, tmp_path, suffix) -> None:
     fcd = tmp_path / f"fcd{suffix}"
     sc = replace(load_scenario(paper_scenario), duration_s=3.0)
-    _run(paper_scenario, "pf-oapp", tmp_path / "out", scenario=sc, fcd_path=fcd)
+    _run(paper_scenario, "paper-pf-oapp", tmp_path / "out", scenario=sc, fcd_path=fcd)
     assert fcd.is_file() and fcd.stat().st_size > 0
     if suffix == ".xml.gz":
         with gzip.open(fcd, "rt") as fh:
@@ -272,8 +272,8 @@ def test_fcd_export_by_extension(paper_scenario, tmp_path, suffix) -> None:
 
 
 def test_same_seed_same_results(paper_scenario, tmp_path) -> None:
-    a, _ = _run(paper_scenario, "pf-oapp", tmp_path / "a", seed=7)
-    b, _ = _run(paper_scenario, "pf-oapp", tmp_path / "b", seed=7)
+    a, _ = _run(paper_scenario, "paper-pf-oapp", tmp_path / "a", seed=7)
+    b, _ = _run(paper_scenario, "paper-pf-oapp", tmp_path / "b", seed=7)
     assert (tmp_path / "a" / "trace.csv").read_bytes() == (
         tmp_path / "b" / "trace.csv"
     ).read_bytes()
@@ -352,7 +352,7 @@ def test_sumo_options_replace_ours_and_set_speed_raises_a_cars_speed(
         ),
     )
     summary, (speed,) = run_isolated(
-        RunJob(sc, "pf-oapp", tmp_path, end_s=8.0, callbacks=(OccluderSpeed,))
+        RunJob(sc, "paper-pf-oapp", tmp_path, end_s=8.0, callbacks=(OccluderSpeed,))
     )
     assert summary["end_reason"] == "end_time"
     assert summary["events_fired"][0]["action"] == "set_speed"

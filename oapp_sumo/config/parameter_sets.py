@@ -30,7 +30,9 @@ from oapp_sumo.core.potential import FieldParams
 from oapp_sumo.core.rss import RSSParams
 from oapp_sumo.planning.planner import PFPlanner, PFPlannerConfig, Planner
 
-BUILTIN = ("pf-cs", "pf-sp", "pf-oapp")
+BUILTIN = ("pf-cs", "pf-sp", "pf-oapp", "paper-pf-cs", "paper-pf-sp", "paper-pf-oapp")
+"""Built-in ``--planner`` names: the drivable defaults (``controllers/pf-*.yaml``) and the
+paper's exact sets (``controllers/paper/pf-*.yaml``)."""
 SECTIONS = ("planner", "field", "rss", "speed", "perception", "controller", "vehicle")
 
 
@@ -51,6 +53,8 @@ class PlannerSection:
     alpha2_rate_per_s: float = 2.0
     max_lateral_accel_mps2: float | None = None
     rss_proper_response: bool = False
+    desired_speed_gain_per_s: float | None = None
+    rss_floor: bool = False
 
 
 @dataclass(frozen=True)
@@ -151,7 +155,8 @@ def _user_class(spec: str) -> PlannerSet:
 def resolve_planner(spec: str, base_dir: Path | None = None) -> PlannerSet:
     """Resolve ``--planner`` (a built-in name, a YAML path, or ``module:Class``)."""
     if spec in BUILTIN:
-        return load_parameter_set(CONTROLLERS_DIR / f"{spec}.yaml")
+        sub = "paper/" if spec.startswith("paper-") else ""
+        return load_parameter_set(CONTROLLERS_DIR / f"{sub}{spec.removeprefix('paper-')}.yaml")
     if spec.endswith((".yaml", ".yml")):
         p = Path(spec)
         if not p.is_absolute() and base_dir is not None and not p.exists():

@@ -24,6 +24,7 @@ axis) without a Python loop per obstacle.
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from dataclasses import dataclass, fields
 from enum import Enum
@@ -58,6 +59,10 @@ class FieldParams:
         local_minimum_ratio: the net force counts as collapsed (a local minimum) when F_x is
             below this fraction of the attractive force, i.e. the field no longer drives the ego
             forward.
+        route_force: our extension for route following, not in the paper (0 turns it off):
+            the largest lateral pull towards ``RoadGeometry.target_y_m`` [field units / m],
+            ``F_route = route_pull * route_force * tanh((Y_target - Y) / route_width_m)``.
+        route_width_m: the lateral distance over which that pull saturates [m].
     """
 
     attraction_gain: float = 0.29
@@ -74,13 +79,21 @@ class FieldParams:
     fx_floor: float = 1e-3
     heading_max_rad: float = math.radians(30.0)
     local_minimum_ratio: float = 0.1
+    route_force: float = 0.0
+    route_width_m: float = 1.0
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
-        check_fields(self, nonnegative, ("edge_gain", "divider_amplitude"))
+        check_fields(self, nonnegative, ("edge_gain", "divider_amplitude", "route_force"))
         check_fields(self, in_range, ("epsilon",), lo=0.0, hi=1.0, lo_open=True, hi_open=True)
         check_fields(self, in_range, ("local_minimum_ratio",), lo=0.0, hi=1.0, hi_open=True)
-        special = ("edge_gain", "divider_amplitude", "epsilon", "local_minimum_ratio")
+        special = (
+            "edge_gain",
+            "divider_amplitude",
+            "epsilon",
+            "local_minimum_ratio",
+            "route_force",
+        )
         rest = [f.name for f in fields(self) if f.name not in special and f.name != "edge_markings"]
         check_fields(self, positive, [n for n in rest if getattr(self, n) is not None])
         if self.edge_cutoff_m is not None and self.edge_cutoff_m <= self.edge_min_clearance_m:
@@ -102,9 +115,17 @@ class RoadGeometry:
     Attributes:
         y_lower_m: Y of the lower (right) road edge [m].
         y_upper_m: Y of the upper (left) road edge [m].
-        lane_width_m: width of every lane [m].
+        lane_width_m: width of every lane [m] (of the narrowest, with ``boundaries_y_m``).
         speed_limit_mps: legal speed limit [m/s].
         curvature_1pm: road curvature at the ego [1/m], positive for a left bend.
+        boundaries_y_m: the lane boundaries right to left, edges included [m]; None for
+            equal lanes of ``lane_width_m`` between the edges. Lanes of a real network differ
+            in width and number along the road; each cross-section lists its own.
+        open_boundaries: indices into the interior boundaries (0 = the rightmost divider)
+            that carry no divider ridge (Eq. 3): the lane change the route asks for.
+        target_y_m: Y the route pulls towards (the centre of the nearest lane that continues
+            the ego's route), None where the ego's lane continues it.
+        route_pull: how strongly, in [0, 1] (it grows as the end of the ego's lane nears).
     """
 
     y_lower_m: float = -1.75
@@ -112,41 +133,100 @@ class RoadGeometry:
     lane_width_m: float = 3.5
     speed_limit_mps: float = 33.33
     curvature_1pm: float = 0.0
+    boundaries_y_m: tuple[float, ...] | None = None
+    open_boundaries: tuple[int, ...] = ()
+    target_y_m: float | None = None
+    route_pull: float = 0.0
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
         check_fields(self, finite, ("y_lower_m", "y_upper_m", "curvature_1pm"))
         check_fields(self, positive, ("lane_width_m", "speed_limit_mps"))
+        check_fields(self, in_range, ("route_pull",), lo=0.0, hi=1.0)
         if self.y_upper_m - self.y_lower_m < self.lane_width_m - 1e-9:
             raise ValueError(
                 f"{owner}.y_upper_m must be at least one lane width above y_lower_m, "
                 f"got {self.y_upper_m!r} and {self.y_lower_m!r}"
             )
+        b = self.boundaries_y_m
+        if b is not None:
+            if (
+                len(b) < 2
+                or any(not math.isfinite(v) for v in b)
+                or any(hi <= lo for lo, hi in itertools.pairwise(b))
+            ):
+                raise ValueError(
+                    f"{owner}.boundaries_y_m must be at least two increasing finite values, "
+                    f"got {b!r}"
+                )
+            if abs(b[0] - self.y_lower_m) > 1e-9 or abs(b[-1] - self.y_upper_m) > 1e-9:
+                raise ValueError(
+                    f"{owner}.boundaries_y_m must start at y_lower_m and end at y_upper_m, "
+                    f"got {b!r}"
+                )
+        if self.target_y_m is not None:
+            finite(f"{owner}.target_y_m", self.target_y_m)
+
+    @functools.cached_property
+    def _bounds(self) -> FloatArray:
+        if self.boundaries_y_m is not None:
+            return np.asarray(self.boundaries_y_m, float)
+        n = round((self.y_upper_m - self.y_lower_m) / self.lane_width_m)
+        return self.y_lower_m + self.lane_width_m * np.arange(n + 1)
 
     @property
     def lane_count(self) -> int:
-        return round((self.y_upper_m - self.y_lower_m) / self.lane_width_m)
+        return len(self._bounds) - 1
 
     @property
     def lane_centers_y_m(self) -> FloatArray:
         """Y of each lane centre, lane 0 (rightmost) first [m]."""
-        return self.y_lower_m + self.lane_width_m * (np.arange(self.lane_count) + 0.5)
+        b = self._bounds
+        return 0.5 * (b[:-1] + b[1:])
 
     @property
     def divider_y_m(self) -> FloatArray:
-        """Y of the lane dividers between the edges [m]."""
-        return self.y_lower_m + self.lane_width_m * np.arange(1, self.lane_count)
+        """Y of the lane dividers between the edges [m] (open ones included)."""
+        return self._bounds[1:-1]
 
     def marking_y_m(self, include_edges: bool) -> FloatArray:
-        """Y of the lane markings [m]: the dividers, and the two edge lines if asked."""
+        """Y of the lane markings that carry a ridge [m]: the dividers that are not open,
+        and the two edge lines if asked."""
+        inner = self._bounds[1:-1]
+        if self.open_boundaries:
+            inner = np.delete(inner, [i for i in self.open_boundaries if 0 <= i < len(inner)])
         if include_edges:
-            return self.y_lower_m + self.lane_width_m * np.arange(self.lane_count + 1)
-        return self.divider_y_m
+            return np.concatenate(([self._bounds[0]], inner, [self._bounds[-1]]))
+        return inner
 
     def lane_index(self, y_m: float) -> int:
         """Index of the lane containing Y (clipped to the road), lane 0 rightmost."""
-        i = math.floor((y_m - self.y_lower_m) / self.lane_width_m)
+        i = int(np.searchsorted(self._bounds, y_m, side="right")) - 1
         return min(max(i, 0), self.lane_count - 1)
+
+
+@dataclass(frozen=True)
+class RoadCorridor:
+    """Cross-sections of the road along X, for the points of a local path.
+
+    ``sections[i]`` holds from ``x_m[i]`` (increasing) to the next; before the first, the
+    first. The PF planners evaluate Eqs. 2-3 at each path point from the section there, so
+    lanes may begin, end and change width along the path.
+    """
+
+    x_m: tuple[float, ...]
+    sections: tuple[RoadGeometry, ...]
+
+    def __post_init__(self) -> None:
+        if not self.sections or len(self.x_m) != len(self.sections):
+            raise ValueError("RoadCorridor needs one x_m per section and at least one section")
+        if any(b <= a for a, b in itertools.pairwise(self.x_m)):
+            raise ValueError("RoadCorridor.x_m must increase")
+
+    def at(self, x_m: float) -> RoadGeometry:
+        """The cross-section at X [m]."""
+        i = int(np.searchsorted(self.x_m, x_m, side="right")) - 1
+        return self.sections[max(i, 0)]
 
 
 class FieldState(Enum):
@@ -421,6 +501,19 @@ class NetForce:
     obstacle_y: FloatArray
     heading_rad: float
     state: FieldState
+    route_y: float = 0.0
+
+
+def route_force(y_m: float, road: RoadGeometry, params: FieldParams) -> float:
+    """Lateral pull towards the lane that continues the route (our extension, not the paper's)
+    [field units / m]: ``route_pull * route_force * tanh((Y_target - Y) / route_width_m)``."""
+    if road.target_y_m is None or road.route_pull == 0.0 or params.route_force == 0.0:
+        return 0.0
+    return (
+        road.route_pull
+        * params.route_force
+        * math.tanh((road.target_y_m - y_m) / params.route_width_m)
+    )
 
 
 def desired_heading(fx: float, fy: float, params: FieldParams) -> float:
@@ -448,6 +541,7 @@ def net_force(
     fa = params.attractive_force
     f_edge = -_edge_pair(float(y_m), road, ego_width_m, params)[1]
     f_div = -_divider_pair(float(y_m), _markings(road, params), params)[1]
+    f_route = route_force(float(y_m), road, params)
     if len(obstacles):
         gx, gy = obstacle_gradient(
             x_m, y_m, obstacles.x_m, obstacles.y_m, obstacles.a_x_m, obstacles.a_y_m, params
@@ -455,11 +549,11 @@ def net_force(
         fox = -obstacles.weight_x * gx
         foy = -obstacles.weight_y * gy
         fx = fa + float(fox.sum())
-        fy = f_edge + f_div + float(foy.sum())
+        fy = f_edge + f_div + f_route + float(foy.sum())
     else:
         fox = foy = _EMPTY
         fx = fa
-        fy = f_edge + f_div
+        fy = f_edge + f_div + f_route
     return NetForce(
         fx=fx,
         fy=fy,
@@ -470,4 +564,5 @@ def net_force(
         obstacle_y=foy,
         heading_rad=desired_heading(fx, fy, params),
         state=field_state(fx, params),
+        route_y=f_route,
     )

@@ -248,3 +248,26 @@ def rss_state(
     checked = (ex, evx, ey, evy, ox, ovx, oy, ovy, le, we, lo, wo)  # the inputs' shapes
     results = (gap_x, gap_y, sigma_x, sigma_y, lon_unsafe, lat_unsafe, lon_unsafe & lat_unsafe)
     return RSSState(*(_out(a, *checked) for a in results))
+
+
+def max_safe_speed(gap_m, v_front_mps, params: RSSParams = DEFAULT_RSS_PARAMS):
+    """The largest rear speed [m/s] whose RSS longitudinal distance fits in ``gap_m`` [m].
+
+    Solves ``d_lon(v, v_front) = gap`` for v >= 0, with d_lon the same-direction safe
+    distance of :func:`longitudinal_safe_distance` (rear car: response time rho, worst
+    acceleration a, then braking b_min; front car braking b_max)::
+
+        v^2 / (2 b_min) + v (rho + rho a / b_min) + c = 0,
+        c = a rho^2 / 2 + (rho a)^2 / (2 b_min) - v_front^2 / (2 b_max) - gap.
+
+    0 where even a standing rear car is too close. Scalars give a float, arrays an array.
+    """
+    gap = finite("gap_m", gap_m, array=True)
+    vf = nonnegative("v_front_mps", v_front_mps, array=True)
+    rho, a, b = params.response_time_s, params.accel_max_mps2, params.brake_min_mps2
+    qa = 1.0 / (2.0 * b)
+    qb = rho + rho * a / b
+    qc = 0.5 * a * rho**2 + (rho * a) ** 2 / (2.0 * b) - vf**2 / (2.0 * params.brake_max_mps2) - gap
+    disc = np.maximum(qb * qb - 4.0 * qa * qc, 0.0)
+    v = np.where(qc >= 0.0, 0.0, (-qb + np.sqrt(disc)) / (2.0 * qa))
+    return _out(np.maximum(v, 0.0), gap_m, v_front_mps)

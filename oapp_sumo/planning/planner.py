@@ -31,7 +31,13 @@ import numpy as np
 
 from oapp_sumo.core import oapp, potential, rss
 from oapp_sumo.core.perception import Label
-from oapp_sumo.core.potential import FieldParams, FieldState, Obstacles, RoadGeometry
+from oapp_sumo.core.potential import (
+    FieldParams,
+    FieldState,
+    Obstacles,
+    RoadCorridor,
+    RoadGeometry,
+)
 
 FloatArray = potential.FloatArray
 
@@ -117,12 +123,22 @@ class PerceivedObstacles:
 
 @dataclass(frozen=True)
 class PlannerInput:
-    """A frozen snapshot of what the ego perceives at ``time_s`` [s]."""
+    """A frozen snapshot of what the ego perceives at ``time_s`` [s].
+
+    ``road`` is the cross-section at the ego; ``corridor`` (None: ``road`` everywhere) the
+    cross-sections along the road ahead, for the points of a local path. ``desired_speed_mps``
+    is the speed the ego would drive on a free road (the road's limit times the vehicle's
+    speed factor, capped by its top speed, or a configured cruise speed), None if unknown.
+    """
 
     time_s: float
     ego: EgoState
     obstacles: PerceivedObstacles
     road: RoadGeometry
+    corridor: RoadCorridor | None = None
+    desired_speed_mps: float | None = None
+    #: [m] how far ahead the ego's lane ends or stops leading along its route (None: never)
+    lane_end_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -190,6 +206,8 @@ class Planner(ABC):
 
 
 SpeedRefMode = Literal["constant", "field"]
+#: [m/s] the speed below which the local path keeps the waypoint spacing of this speed
+MIN_PATH_SPEED_MPS = 1.0
 
 
 @dataclass(frozen=True)
@@ -215,6 +233,21 @@ class PFPlannerConfig:
             towards the field's heading with a curvature of at most a / v^2 [m/s^2], so the
             path is one the car can drive; None (the paper's planners) follows the field's
             heading at once, however abruptly it changes.
+        desired_speed_gain_per_s: our extension, None in the paper sets: the speed reference
+            also tracks the input's desired speed, as a virtual cruise force
+            ``M_v * k * (V_des - V)`` added to F_x in Eq. 9 (k in 1/s), with V_des as the
+            speed limit of Eq. 10; PF-CS then cruises at V_des (reached at the same rate)
+            instead of holding its first speed.
+        rss_floor: our extension, off in the paper sets: a longitudinal safety floor. (1) The
+            speed reference never exceeds the largest speed whose RSS longitudinal distance
+            to each perceived obstacle ahead that is laterally RSS-unsafe fits in the gap
+            (:func:`oapp_sumo.core.rss.max_safe_speed`); while one violates RSS, the ego
+            brakes with at least ``rss.brake_min_mps2`` (RSS's proper response); the end of a
+            lane the ego must leave counts as a standing leader. (2) Obstacles behind the ego
+            do not push it forward in Eq. 9 (RSS makes the rear car responsible). (3) An
+            obstacle behind the ego that overlaps it laterally (in its lane) exerts no force:
+            it keeps its own distance, and the ego neither swerves nor speeds up for it.
+            The same for PF-CS, PF-SP and PF-OAPP.
     """
 
     name: str = "pf-oapp"
@@ -231,6 +264,8 @@ class PFPlannerConfig:
     alpha2_rate_per_s: float = 2.0
     max_lateral_accel_mps2: float | None = None
     rss_proper_response: bool = False
+    desired_speed_gain_per_s: float | None = None
+    rss_floor: bool = False
 
     def __post_init__(self) -> None:
         if self.speed_mode not in ("constant", "field"):
@@ -254,9 +289,10 @@ class PFPlannerConfig:
         c = self.cruise_speed_mps
         if c is not None and not (math.isfinite(c) and c >= 0):
             raise ValueError(f"PFPlannerConfig.cruise_speed_mps must be >= 0, got {c!r}")
-        a = self.max_lateral_accel_mps2
-        if a is not None and not (math.isfinite(a) and a > 0):
-            raise ValueError(f"PFPlannerConfig.max_lateral_accel_mps2 must be > 0, got {a!r}")
+        for name in ("max_lateral_accel_mps2", "desired_speed_gain_per_s"):
+            a = getattr(self, name)
+            if a is not None and not (math.isfinite(a) and a > 0):
+                raise ValueError(f"PFPlannerConfig.{name} must be > 0, got {a!r}")
 
 
 class PFPlanner(Planner):
@@ -325,24 +361,60 @@ class PFPlanner(Planner):
             alpha2 = float(np.min(w_y[idx]))
         else:
             self._alpha2.update((), np.zeros(0), dt_s)
+        if cfg.rss_floor:  # rule 3: a car behind in the ego's lane keeps its own distance
+            beside = np.abs(ob.y_m - ego.y_m) < 0.5 * (ob.width_m + ego.width_m)
+            behind = (ob.x_m < ego.x_m) & beside
+            w_x[behind] = 0.0
+            w_y[behind] = 0.0
         obstacles = Obstacles(ob.x_m, ob.y_m, np.asarray(a_x), np.asarray(a_y), w_x, w_y)
         return obstacles, state, alpha1, alpha2
 
     def _speed_ref(
-        self, fx: float, inp: PlannerInput, state: rss.RSSState | None
+        self, f: potential.NetForce, inp: PlannerInput, state: rss.RSSState | None
     ) -> tuple[float, float]:
         cfg = self.config
-        if cfg.speed_mode == "constant":
+        ego = inp.ego
+        v_des = cfg.cruise_speed_mps if cfg.cruise_speed_mps is not None else inp.desired_speed_mps
+        tracking = cfg.desired_speed_gain_per_s is not None and v_des is not None
+        if cfg.speed_mode == "constant" and not tracking:
             if self._cruise_mps is None:
-                self._cruise_mps = inp.ego.speed_mps
-            return self._cruise_mps, 0.0
-        ref = oapp.speed_command(fx, inp.ego.speed_mps, inp.road.curvature_1pm, cfg.speed)
-        v_ref, a_des = float(ref.v_ref_mps), float(ref.a_des_mps2)
-        if cfg.rss_proper_response and state is not None:
-            ahead = np.asarray(inp.obstacles.x_m) > inp.ego.x_m
-            if np.any(ahead & np.asarray(state.violation, dtype=bool)):
-                a_des = min(a_des, -cfg.rss.brake_min_mps2)
-                v_ref = min(v_ref, max(0.0, inp.ego.speed_mps + a_des * cfg.speed.sample_time_s))
+                self._cruise_mps = ego.speed_mps
+            v_ref, a_des = self._cruise_mps, 0.0
+        else:
+            fx = f.fx
+            speed = cfg.speed
+            if cfg.rss_floor and len(f.obstacle_x):  # rule 2: no push from behind
+                behind = np.asarray(inp.obstacles.x_m) < ego.x_m
+                fx -= float(np.sum(np.where(behind, np.maximum(f.obstacle_x, 0.0), 0.0)))
+            if cfg.speed_mode == "constant":  # PF-CS: the field's F_x does not set its speed
+                fx = speed.criterion_force
+            if tracking:
+                assert v_des is not None and cfg.desired_speed_gain_per_s is not None
+                fx += speed.virtual_mass * cfg.desired_speed_gain_per_s * (v_des - ego.speed_mps)
+                speed = dataclasses.replace(
+                    speed, speed_limit_mps=max(min(speed.speed_limit_mps, v_des), 1e-3)
+                )
+            ref = oapp.speed_command(fx, ego.speed_mps, inp.road.curvature_1pm, speed)
+            v_ref, a_des = float(ref.v_ref_mps), float(ref.a_des_mps2)
+        if cfg.rss_floor and inp.lane_end_m is not None:  # the lane ends: a standing "leader"
+            gap = max(inp.lane_end_m - 0.5 * ego.length_m, 0.0)
+            v_ref = min(v_ref, float(rss.max_safe_speed(gap, 0.0, cfg.rss)))
+        if state is None:
+            return v_ref, a_des
+        ahead = np.asarray(inp.obstacles.x_m) > ego.x_m
+        violated = ahead & np.asarray(state.violation, dtype=bool)
+        if (cfg.rss_proper_response or cfg.rss_floor) and np.any(violated):
+            a_des = min(a_des, -cfg.rss.brake_min_mps2)
+            v_ref = min(v_ref, max(0.0, ego.speed_mps + a_des * cfg.speed.sample_time_s))
+        if cfg.rss_floor:  # rule 1: never faster than the RSS distance to a leader allows
+            leaders = ahead & np.asarray(state.lat_unsafe, dtype=bool)
+            if np.any(leaders):
+                v_safe = rss.max_safe_speed(
+                    np.maximum(np.asarray(state.gap_x_m)[leaders], 0.0),
+                    np.maximum(np.asarray(inp.obstacles.vx_mps)[leaders], 0.0),
+                    cfg.rss,
+                )
+                v_ref = min(v_ref, float(np.min(v_safe)))
         return v_ref, a_des
 
     def _path(
@@ -356,7 +428,8 @@ class PFPlanner(Planner):
         ys = np.empty(n)
         yaws = np.empty(n)
         ob = inp.obstacles
-        step_m = max(speed_mps, 0.0) * cfg.path_dt_s
+        # A standing ego still gets a path with distinct waypoints (its geometry at 1 m/s).
+        step_m = max(speed_mps, MIN_PATH_SPEED_MPS) * cfg.path_dt_s
         a_lat = cfg.max_lateral_accel_mps2
         if a_lat is None:
             x, y, heading = inp.ego.x_m, inp.ego.y_m, first_heading
@@ -378,8 +451,9 @@ class PFPlanner(Planner):
                     obstacles.weight_x,
                     obstacles.weight_y,
                 )
+                road = inp.road if inp.corridor is None else inp.corridor.at(x)
                 target = potential.net_force(
-                    x, y, inp.road, inp.ego.width_m, moved, cfg.field
+                    x, y, road, inp.ego.width_m, moved, cfg.field
                 ).heading_rad
                 heading += max(-turn_max, min(turn_max, target - heading))
             xs[k], ys[k], yaws[k] = x, y, heading
@@ -395,7 +469,7 @@ class PFPlanner(Planner):
         f = potential.net_force(
             inp.ego.x_m, inp.ego.y_m, inp.road, inp.ego.width_m, obstacles, cfg.field
         )
-        speed_ref, accel_des = self._speed_ref(f.fx, inp, state)
+        speed_ref, accel_des = self._speed_ref(f, inp, state)
         path = self._path(inp, obstacles, speed_ref, f.heading_rad)
         diag = PlannerDiagnostics(
             fx=f.fx,

@@ -63,6 +63,8 @@ class Metrics(RunCallback):
     rss_violation_s: float = 0.0
     local_minimum: bool = False
     local_minimum_first_s: float | None = None
+    first_s_m: float | None = None
+    last_s_m: float = 0.0
 
     def on_start(self, run: Run) -> None:
         assert run.road is not None and run.start_d_m is not None
@@ -71,6 +73,9 @@ class Metrics(RunCallback):
 
     def on_step(self, r: StepRecord) -> None:
         self.steps += 1
+        if self.first_s_m is None:
+            self.first_s_m = r.s_m
+        self.last_s_m = r.s_m
         self.max_lat_dev_m = max(self.max_lat_dev_m, abs(r.d_m - self.start_lane_center_d_m))
         self.max_abs_yaw_deg = max(self.max_abs_yaw_deg, abs(math.degrees(r.yaw_rel_rad)))
         self.max_abs_sideslip_deg = max(
@@ -95,6 +100,7 @@ class Metrics(RunCallback):
             "max_abs_steer_deg": self.max_abs_steer_deg,
             "steer_saturated_s": round(self.steer_saturated_s, 9),
             "min_speed_mps": None if self.steps == 0 else self.min_speed_mps,
+            "distance_m": 0.0 if self.first_s_m is None else self.last_s_m - self.first_s_m,
         }
 
 

@@ -59,6 +59,7 @@ import numpy as np
 import sumolib
 
 from oapp_sumo.core.frames import Centerline
+from oapp_sumo.core.potential import RoadCorridor, RoadGeometry
 
 __all__ = ["CrossSection", "RouteRoad"]
 
@@ -713,3 +714,143 @@ def _build(
         blend_next=blend_next,
         n_slots=k,
     )
+
+
+# ------------------------------------------------------------------ the planner's view
+#: [s] and [m]: the route starts to pull the ego towards a lane that continues the route
+#: when the end of its own lane is ``PREPARE_S * v + PREPARE_M`` ahead, at full strength from
+#: ``URGENT_S * v + URGENT_M`` on (v the ego's speed).
+PREPARE_S, PREPARE_M = 12.0, 60.0
+URGENT_S, URGENT_M = 5.0, 25.0
+#: [m] spacing of the cross-sections along the local path
+CORRIDOR_STEP_M = 2.0
+
+
+@dataclass(frozen=True)
+class RouteView:
+    """What the planner needs of the road at one step (road frame, metres).
+
+    ``here`` is the cross-section at the ego; ``corridor`` the cross-sections ahead;
+    ``ego_slot`` the ego's lane (None: on no drivable lane); ``lane_end_m`` how far ahead the
+    ego's lane ends or stops leading along the route (None: it continues to the route's end);
+    ``target_d_m`` the centre of the lane the route pulls towards (None: no pull).
+    """
+
+    here: RoadGeometry
+    corridor: RoadCorridor
+    ego_slot: int | None
+    lane_end_m: float | None
+    target_d_m: float | None
+
+
+def _section(
+    cs: CrossSection, i: int, curvature_1pm: float, target: float | None, pull: float, d_e: float
+) -> RoadGeometry:
+    """Row ``i`` of a cross-section as the potential field's :class:`RoadGeometry`."""
+    ok = cs.drivable[i] & np.isfinite(cs.center_d_m[i])
+    c, w = cs.center_d_m[i][ok], cs.width_m[i][ok]
+    order = np.argsort(c)
+    c, w = c[order], w[order]
+    keep = [0]
+    for j in range(1, len(c)):  # overlapping lanes of a junction count once
+        if c[j] - c[keep[-1]] > 0.5 * min(w[j], w[keep[-1]]):
+            keep.append(j)
+    c, w = c[keep], w[keep]
+    inner = 0.5 * ((c[:-1] + 0.5 * w[:-1]) + (c[1:] - 0.5 * w[1:]))
+    bounds = (c[0] - 0.5 * w[0], *inner.tolist(), c[-1] + 0.5 * w[-1])
+    opened: tuple[int, ...] = ()
+    if target is not None and pull > 0.0:
+        lo, hi = min(d_e, target), max(d_e, target)
+        opened = tuple(int(j) for j in np.flatnonzero((inner > lo) & (inner < hi)))
+    return RoadGeometry(
+        y_lower_m=float(bounds[0]),
+        y_upper_m=float(bounds[-1]),
+        lane_width_m=float(np.min(w)),
+        speed_limit_mps=float(cs.speed_limit_mps[i]),
+        curvature_1pm=curvature_1pm,
+        boundaries_y_m=tuple(float(b) for b in bounds),
+        open_boundaries=opened,
+        target_y_m=target if pull > 0.0 else None,
+        route_pull=pull,
+    )
+
+
+def route_view(
+    road: RouteRoad, s_m: float, d_m: float, speed_mps: float, ahead_m: float
+) -> RouteView:
+    """The road at the ego (s, d [m]) and ``ahead_m`` [m] ahead of it, with the route's pull.
+
+    The ego's lane continues the route: no pull. Otherwise the nearest drivable lane from
+    which the route continues further is the target; the pull grows linearly from 0 at
+    ``PREPARE_S * v + PREPARE_M`` before the end of the ego's lane to 1 at
+    ``URGENT_S * v + URGENT_M``, and the dividers between the ego and the target open.
+    """
+    s_rows = s_m + np.arange(0.0, max(ahead_m, 0.0) + CORRIDOR_STEP_M, CORRIDOR_STEP_M)
+    cs = road.cross_section(s_rows)
+    ego_slot = road.lane_at(s_m, d_m)
+    lane_end: float | None = None
+    target: float | None = None
+    pull = 0.0
+    if ego_slot is not None:
+        end = float(cs.dist_to_end_m[0, ego_slot])
+        if not (cs.on_route[0, ego_slot] and math.isinf(end)):
+            lane_end = max(end, 0.0)
+            ok = cs.drivable[0] & cs.on_route[0] & (cs.dist_to_end_m[0] > end + 1.0)
+            ok &= np.isfinite(cs.center_d_m[0])
+            cand = np.flatnonzero(ok)
+            if cand.size:
+                best = cand[np.argmin(np.abs(cand - ego_slot))]
+                target = float(cs.center_d_m[0, best])
+                v = max(speed_mps, 0.0)
+                prepare, urgent = PREPARE_S * v + PREPARE_M, URGENT_S * v + URGENT_M
+                pull = float(np.clip((prepare - lane_end) / (prepare - urgent), 0.0, 1.0))
+    kappa = road.reference.curvature_at
+    sections = tuple(
+        _section(cs, i, float(kappa(float(cs.s_m[i]))), target, pull, d_m)
+        for i in range(len(s_rows))
+    )
+    return RouteView(
+        here=sections[0],
+        corridor=RoadCorridor(tuple(float(s) for s in s_rows), sections),
+        ego_slot=ego_slot,
+        lane_end_m=lane_end,
+        target_d_m=target if pull > 0.0 else None,
+    )
+
+
+def speed_ahead_mps(
+    road: RouteRoad,
+    s_m: float,
+    speed_factor: float,
+    lat_accel_mps2: float,
+    decel_mps2: float,
+    ahead_m: float,
+    step_m: float = 5.0,
+) -> float:
+    """The highest speed [m/s] at s from which the ego can slow, at ``decel_mps2``, to what the
+    road allows everywhere ``ahead_m`` ahead: the speed limit times ``speed_factor`` and the
+    curve speed ``sqrt(lat_accel / |kappa|)`` of the reference line.
+
+    ``min_i sqrt(v_i^2 + 2 b (s_i - s))`` over points ``step_m`` apart.
+    """
+    s = s_m + np.arange(0.0, max(ahead_m, step_m) + step_m, step_m)
+    limit = road.speed_limit_mps(s) * speed_factor
+    kappa = np.abs(np.asarray(road.reference.curvature_at(np.clip(s, 0.0, road.length_m))))
+    curve = np.sqrt(lat_accel_mps2 / np.maximum(kappa, 1e-9))
+    allowed = np.minimum(limit, curve)
+    return float(np.min(np.sqrt(allowed**2 + 2.0 * decel_mps2 * (s - s_m))))
+
+
+def lane_problem(road: RouteRoad, s_m: float, d_m: float, margin_m: float) -> str | None:
+    """Why the ego cannot be placed at (s, d) [m]: ``disallowed_lane`` (inside a lane its
+    class may not use), ``left_road`` (more than ``margin_m`` beyond every drivable lane),
+    or None."""
+    if road.lane_at(s_m, d_m) is not None:
+        return None
+    cs = road.cross_section(np.array([float(s_m)]))
+    inside = np.abs(float(d_m) - cs.center_d_m[0]) <= 0.5 * cs.width_m[0]
+    if np.any(inside & ~cs.drivable[0]):
+        return "disallowed_lane"
+    if cs.d_lower_m[0] - margin_m <= d_m <= cs.d_upper_m[0] + margin_m:
+        return None
+    return "left_road"

@@ -11,8 +11,9 @@
 4. **record** -- collisions, then every callback (trace, metrics, recorders) observes.
 
 Frames: the world frame is SUMO's x/y with headings in radians counter-clockwise from +x;
-the road frame (for the planner) is Frenet along lane 0's centre line of the ego's route
-(``s`` along, ``d`` positive to the left, lane 0's centre at ``d = 0``).
+the road frame (for the planner) is Frenet along the smoothed reference line of the ego's
+route (:mod:`oapp_sumo.sim.road_model`; ``s`` along, ``d`` positive to the left, the centre
+of the lane the ego departs in at ``d = 0``).
 """
 
 from __future__ import annotations
@@ -38,15 +39,19 @@ from oapp_sumo.core.potential import RoadGeometry
 from oapp_sumo.sim.callbacks import Actor, CollisionMonitor, Metrics, RunCallback
 from oapp_sumo.sim.events import EventScheduler
 from oapp_sumo.sim.recording import TraceWriter
-from oapp_sumo.sim.step import EgoSetup, RoadFrame, StepRecord, ego_step
+from oapp_sumo.sim.road_model import RouteRoad, lane_problem, route_view
+from oapp_sumo.sim.step import EgoSetup, StepRecord, ego_step
 from oapp_sumo.sim.sumo_adapter import SumoAdapter
 from oapp_sumo.sim.sumo_cli import check_fcd_path, sumo_arguments
+from oapp_sumo.sim.sumo_files import network_file
 
 #: [m] how far the ego's centre may be beyond an outer edge line before the run ends
 #: with ``end_reason = "left_road"`` (half a car width: the car is then mostly off the road).
 OFF_ROAD_MARGIN_M = 0.9
-#: [m] the run ends with ``end_of_road`` this close to the end of the road frame's line
+#: [m] the run ends with ``end_of_route`` this close to the end of the route
 END_OF_ROAD_M = 5.0
+#: [m] an ego that SUMO lets arrive this close to the end of its route finished it
+ARRIVAL_M = 30.0
 
 
 @dataclass
@@ -60,6 +65,9 @@ class Run:
     out_dir: Path
     sumo_args: list[str]
     sumo: SumoAdapter | None = None
+    #: the road model of the ego's route, its reference line and the cross-section where
+    #: the ego came under control
+    road_model: RouteRoad | None = None
     centerline: frames.Centerline | None = None
     road: RoadGeometry | None = None
     #: [m] the ego's road-frame offset when it came under control
@@ -68,10 +76,10 @@ class Run:
 
 def _end_reason(record: StepRecord, run: Run) -> str | None:
     """Why the run ends after this step, or None."""
-    assert run.centerline is not None and run.road is not None
+    assert run.centerline is not None
     if record.s_m > run.centerline.length_m - END_OF_ROAD_M:
-        return "end_of_road"
-    road = run.road
+        return "end_of_route"
+    road = record.road
     if not (road.y_lower_m - OFF_ROAD_MARGIN_M <= record.d_m <= road.y_upper_m + OFF_ROAD_MARGIN_M):
         return "left_road"  # the ego's centre is off the carriageway
     return None
@@ -135,12 +143,11 @@ class Simulation:
         planner = ps.make_planner()
         planner.reset()
         controller = TrackingController(ps.controller, ps.vehicle)
-        setup = EgoSetup(ps.vehicle, (sc.sensor.mount_x_m, sc.sensor.mount_y_m), ps.rss)
         collisions = CollisionMonitor(sc.ego.id)
         summary: dict[str, Any] = {"planner": ps.name, "scenario": sc.name, "seed": self.seed}
-        wall0, sim_time, end_reason = time.perf_counter(), 0.0, "end_time"
+        wall0, sim_time, end_reason, last_s_m = time.perf_counter(), 0.0, "end_time", 0.0
         state: dynamics.BicycleState | None = None
-        road_frame: RoadFrame | None = None
+        road_model: RouteRoad | None = None
         run.sumo = sumo = SumoAdapter()
         bar = self._progress_bar(round(self.end_s / dt))
         try:
@@ -159,24 +166,29 @@ class Simulation:
                         for actor in actors:
                             actor.before_ego(run, t)
                         continue
-                    state, road_frame = self._take_control(sumo, run, controller)
+                    state, road_model, setup = self._take_control(sumo, run, controller)
                     for cb in (*actors, *callbacks):
                         cb.on_start(run)
-                elif not sumo.has_vehicle(sc.ego.id):
-                    end_reason = "ego_left"
+                elif not sumo.has_vehicle(sc.ego.id):  # SUMO let it arrive, or removed it
+                    near_end = last_s_m > run.centerline.length_m - ARRIVAL_M
+                    end_reason = "end_of_route" if near_end else "ego_left"
                     break
                 sumo_collisions = sumo.collisions()
                 around = sumo.read_around(sc.ego.id)  # observe
                 state, record = ego_step(  # plan, control, propagate
-                    t, dt, state, around, road_frame, setup, perception, planner, controller
+                    t, dt, state, around, road_model, setup, perception, planner, controller
                 )
-                sumo.place_ego(sc.ego.id, state, ps.vehicle.dist_cog_to_front_bumper_m)
+                last_s_m = record.s_m
+                s_next, d_next = road_model.locate(state.x_m, state.y_m)
+                problem = lane_problem(road_model, s_next, d_next, OFF_ROAD_MARGIN_M)
+                if problem is None:  # SUMO can crash on a disallowed or no lane: never go there
+                    sumo.place_ego(sc.ego.id, state, ps.vehicle.dist_cog_to_front_bumper_m)
                 collisions.update(record, sumo_collisions)
                 for actor in actors:
                     actor.act(run, record)
                 for cb in callbacks:  # record
                     cb.on_step(record)
-                reason = _end_reason(record, run)
+                reason = problem or _end_reason(record, run)
                 if reason is not None:
                     end_reason = reason
                     break
@@ -259,25 +271,40 @@ class Simulation:
 
     def _take_control(
         self, sumo: SumoAdapter, run: Run, controller: TrackingController
-    ) -> tuple[dynamics.BicycleState, RoadFrame]:
-        """Take the ego over from SUMO: its state (CoG) and the road frame of its route."""
-        sc, veh = self.scenario, self.planners.vehicle
+    ) -> tuple[dynamics.BicycleState, RouteRoad, EgoSetup]:
+        """Take the ego over from SUMO: its state (CoG), the road model of its route and
+        what stays fixed for the run."""
+        sc, ps = self.scenario, self.planners
         ego = sc.ego.id
         sumo.take_control(ego)
         sumo.subscribe_around(ego, sc.sensor.range_m + 50.0)
-        run.centerline = frames.Centerline(sumo.route_lane0_shape(ego))
-        n_lanes, width = sumo.lane_layout(ego)
-        run.road = RoadGeometry(
-            y_lower_m=-0.5 * width,
-            y_upper_m=(n_lanes - 0.5) * width,
-            lane_width_m=width,
-            speed_limit_mps=sumo.speed_limit_mps(ego),
+        route = sumo.route_edges(ego)
+        road_model = RouteRoad.from_net(
+            network_file(sc.network, sc.sumocfg),
+            route,
+            vclass=sumo.vehicle_class(ego),
+            depart_lane=sumo.lane_index(ego),
         )
-        state = sumo.ego_state(ego, veh.dist_cog_to_front_bumper_m)
-        _s0, d0, _ = run.centerline.to_frenet(state.x_m, state.y_m)
+        state = sumo.ego_state(ego, ps.vehicle.dist_cog_to_front_bumper_m)
+        s0, d0 = road_model.locate(state.x_m, state.y_m)
+        run.road_model = road_model
+        run.centerline = road_model.reference
+        run.road = route_view(road_model, float(s0), float(d0), state.vx_mps, 0.0).here
         run.start_d_m = float(d0)
         controller.reset(0.0)
-        return state, RoadFrame(run.centerline, run.road)
+        cfg = ps.planner_config
+        horizon = cfg.horizon_s if cfg is not None else 2.0
+        lat = cfg.max_lateral_accel_mps2 if cfg is not None else None
+        setup = EgoSetup(
+            ps.vehicle,
+            (sc.sensor.mount_x_m, sc.sensor.mount_y_m),
+            ps.rss,
+            speed_factor=sumo.speed_factor(ego),
+            max_speed_mps=sumo.max_speed_mps(ego),
+            horizon_s=horizon,
+            curve_lat_accel_mps2=lat or EgoSetup.curve_lat_accel_mps2,
+        )
+        return state, road_model, setup
 
 
 @dataclass(frozen=True)

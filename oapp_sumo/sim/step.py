@@ -28,15 +28,8 @@ from oapp_sumo.planning.planner import (
     PlannerInput,
     PlannerOutput,
 )
+from oapp_sumo.sim.road_model import RouteRoad, route_view, speed_ahead_mps
 from oapp_sumo.sim.sumo_adapter import VehicleBatch
-
-
-@dataclass(frozen=True)
-class RoadFrame:
-    """The road as the ego's pipeline sees it: reference line and cross-section."""
-
-    centerline: frames.Centerline
-    road: RoadGeometry
 
 
 @dataclass(frozen=True)
@@ -51,6 +44,15 @@ class EgoSetup:
     vehicle: dynamics.BicycleParams
     sensor_mount_m: tuple[float, float]
     rss: rss.RSSParams
+    #: the ego driver's speed factor (desired speed over the road's limit) and top speed [m/s]
+    speed_factor: float = 1.0
+    max_speed_mps: float = math.inf
+    #: [s] the planner's horizon: the road ahead is handed over for this long at the ego's speed
+    horizon_s: float = 2.0
+    #: [m/s^2] the lateral acceleration the desired speed allows in curves ahead, and the
+    #: deceleration it plans with to be slow enough there
+    curve_lat_accel_mps2: float = 4.0
+    preview_decel_mps2: float = 2.0
 
 
 @dataclass(frozen=True)
@@ -79,6 +81,9 @@ class StepRecord:
     #: road-frame s, d [m] of the centres of ``around`` (computed once, for every consumer)
     around_s_m: np.ndarray
     around_d_m: np.ndarray
+    #: the road's cross-section at the ego and its lane there (None: on no drivable lane)
+    road: RoadGeometry
+    ego_slot: int | None
 
 
 def ego_box(state: dynamics.BicycleState, veh: dynamics.BicycleParams) -> np.ndarray:
@@ -120,19 +125,36 @@ def _ground_truth_violation(
     return np.asarray(gt.violation, bool)
 
 
+#: [m] how far beyond the drivable edges a vehicle's side may be and still count as on our road
+CARRIAGEWAY_MARGIN_M = 0.5
+
+
+def _on_carriageway(
+    road_model: RouteRoad, s_m: np.ndarray, d_m: np.ndarray, width_m: np.ndarray
+) -> np.ndarray:
+    """(N,) bool: each vehicle's box reaches the drivable part of the ego's road at its s."""
+    if not len(s_m):
+        return np.zeros(0, bool)
+    cs = road_model.cross_section(s_m)
+    half = 0.5 * width_m + CARRIAGEWAY_MARGIN_M
+    inside = (d_m + half >= cs.d_lower_m) & (d_m - half <= cs.d_upper_m)
+    within = (s_m >= 0.0) & (s_m <= road_model.length_m)
+    return inside | ~within  # beyond the route's ends the road is unknown: keep them
+
+
 def ego_step(
     t: float,
     dt: float,
     state: dynamics.BicycleState,
     around: VehicleBatch,
-    road_frame: RoadFrame,
+    road_model: RouteRoad,
     setup: EgoSetup,
     perception: Perception,
     planner: Planner,
     controller: TrackingController,
 ) -> tuple[dynamics.BicycleState, StepRecord]:
     """Perceive, plan, track and integrate the ego from ``t`` to ``t + dt`` [s]."""
-    line, road, veh = road_frame.centerline, road_frame.road, setup.vehicle
+    line, veh = road_model.reference, setup.vehicle
     # Observe: the ego and the others in the road frame.
     s_e, d_e, h_e = line.to_frenet(state.x_m, state.y_m)
     yaw_rel = frames.wrap_angle_rad(state.yaw_rad - h_e)
@@ -157,7 +179,10 @@ def ego_step(
     mx, my = setup.sensor_mount_m
     sensor_xy = np.array([state.x_m + mx * cy - my * sy, state.y_m + mx * sy + my * cy])
     frame = perception.update(t, sensor_xy, state.yaw_rad, around.ids, around.boxes(), ~violation)
-    idx = np.flatnonzero(frame.perceived_mask)
+    # The planner gets what the sensor sees on our carriageway: a car on another road (a
+    # parallel ramp, the other direction) blocks the view but is no obstacle of ours.
+    on_road = _on_carriageway(road_model, s_o, d_o, around.width_m)
+    idx = np.flatnonzero(frame.perceived_mask & on_road)
     obstacles = PerceivedObstacles(
         ids=tuple(around.ids[i] for i in idx),
         x_m=s_o[idx],
@@ -168,15 +193,33 @@ def ego_step(
         width_m=around.width_m[idx],
         labels=frame.labels[idx],
     )
-    # Plan.
-    road_now = RoadGeometry(
-        y_lower_m=road.y_lower_m,
-        y_upper_m=road.y_upper_m,
-        lane_width_m=road.lane_width_m,
-        speed_limit_mps=road.speed_limit_mps,
-        curvature_1pm=float(line.curvature_at(s_e)),
+    # Plan, on the road ahead as the route sees it.
+    ahead_m = max(state.vx_mps, 0.0) * setup.horizon_s + 10.0
+    view = route_view(road_model, s_e, d_e, state.vx_mps, ahead_m)
+    road = view.here
+    preview_m = max(state.vx_mps, setup.max_speed_mps if math.isfinite(setup.max_speed_mps) else 0)
+    desired = min(
+        setup.max_speed_mps,
+        speed_ahead_mps(
+            road_model,
+            s_e,
+            setup.speed_factor,
+            setup.curve_lat_accel_mps2,
+            setup.preview_decel_mps2,
+            preview_m**2 / (2.0 * setup.preview_decel_mps2) + 20.0,
+        ),
     )
-    plan = planner.plan(PlannerInput(t, ego_rf, obstacles, road_now))
+    plan = planner.plan(
+        PlannerInput(
+            t,
+            ego_rf,
+            obstacles,
+            road,
+            corridor=view.corridor,
+            desired_speed_mps=desired,
+            lane_end_m=view.lane_end_m,
+        )
+    )
     # Control and propagate.
     p = plan.path
     px, py, ph = line.to_world(p.x_m, p.y_m)
@@ -205,5 +248,7 @@ def ego_step(
         cross_track_m=controller.diagnostics.cross_track_error_m,
         around_s_m=s_o,
         around_d_m=d_o,
+        road=road,
+        ego_slot=view.ego_slot,
     )
     return new_state, record

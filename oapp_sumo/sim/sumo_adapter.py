@@ -189,6 +189,26 @@ class SumoAdapter:
             self._sumo.lane.getWidth(f"{edge}_0")
         )
 
+    def route_edges(self, vid: str) -> tuple[str, ...]:
+        """The vehicle's route (edge ids)."""
+        return tuple(self._sumo.vehicle.getRoute(vid))
+
+    def vehicle_class(self, vid: str) -> str:
+        """SUMO's vehicle class of ``vid`` (decides which lanes it may use)."""
+        return str(self._sumo.vehicle.getVehicleClass(vid))
+
+    def lane_index(self, vid: str) -> int:
+        """Index of the vehicle's lane on its edge (0 rightmost)."""
+        return int(self._sumo.vehicle.getLaneIndex(vid))
+
+    def speed_factor(self, vid: str) -> float:
+        """The vehicle's speed factor (its desired speed over the lane's limit)."""
+        return float(self._sumo.vehicle.getSpeedFactor(vid))
+
+    def max_speed_mps(self, vid: str) -> float:
+        """The vehicle's top speed [m/s]."""
+        return float(self._sumo.vehicle.getMaxSpeed(vid))
+
     def speed_limit_mps(self, vid: str) -> float:
         edge = self._sumo.vehicle.getRoute(vid)[0]
         return float(self._sumo.lane.getMaxSpeed(f"{edge}_0"))

@@ -247,3 +247,23 @@ def shift_depart_speeds(
     if missing:
         raise UserError(f"{src}: vehicles {sorted(missing)} not found for the variant")
     tree.write(dst, encoding="UTF-8", xml_declaration=True)
+
+
+def network_file(network: str | None, sumocfg: str | None) -> Path:
+    """The ``.net.xml`` a run uses: ``network``, else the ``net-file`` of the SUMO
+    configuration ``sumocfg`` (relative to its folder, as SUMO reads it)."""
+    if network:
+        return Path(network)
+    if not sumocfg:
+        raise UserError("the scenario names neither a network nor a SUMO configuration")
+    try:
+        root = ET.parse(sumocfg).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise UserError(f"{sumocfg}: cannot read the SUMO configuration: {exc}") from None
+    for el in root.iter():
+        if el.tag in ("net-file", "n"):
+            value = el.get("value", "").split(",")[0].strip()
+            if value:
+                path = Path(value)
+                return path if path.is_absolute() else Path(sumocfg).parent / path
+    raise UserError(f"{sumocfg}: key 'net-file': missing; a SUMO configuration needs a network")

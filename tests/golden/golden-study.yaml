@@ -7,8 +7,8 @@ road:
   length_m: 800.0                           # [m]
 densities_veh_per_km_lane: [30]             # [veh/km/lane]
 planners:
-  - ../../controllers/traffic/pf-sp.yaml
-  - ../../controllers/traffic/pf-oapp.yaml
+  - ../../controllers/pf-sp.yaml
+  - ../../controllers/pf-oapp.yaml
 seeds: 1                                    # [-]
 warmup_s: 5.0                               # [s]
 duration_s: 12.0                            # [s]

@@ -25,9 +25,12 @@ WALL_KEYS = frozenset({"wall_time_s", "run_wall_time_s"})
 
 #: case name -> (command-line arguments after ``oapp-sumo``, run folders to keep)
 CASES: dict[str, tuple[list[str], list[str]]] = {
-    "paper-pf-cs": (["run", "scenarios/paper-occlusion.yaml", "--planner", "pf-cs"], ["."]),
-    "paper-pf-sp": (["run", "scenarios/paper-occlusion.yaml", "--planner", "pf-sp"], ["."]),
-    "paper-pf-oapp": (["run", "scenarios/paper-occlusion.yaml", "--planner", "pf-oapp"], ["."]),
+    "paper-pf-cs": (["run", "scenarios/paper-occlusion.yaml", "--planner", "paper-pf-cs"], ["."]),
+    "paper-pf-sp": (["run", "scenarios/paper-occlusion.yaml", "--planner", "paper-pf-sp"], ["."]),
+    "paper-pf-oapp": (
+        ["run", "scenarios/paper-occlusion.yaml", "--planner", "paper-pf-oapp"],
+        ["."],
+    ),
     "curved-pf-oapp": (["run", "scenarios/paper-occlusion-curved.yaml"], ["."]),
     "study": (
         ["study", "tests/golden/golden-study.yaml", "--workers", "2"],

@@ -1,7 +1,7 @@
-# PF-CS: PF-SP with the speed held constant (potential-field path, constant speed, paper
-# ref. [Lin2022]). Everything else is inherited from pf-oapp.yaml.
-extends: pf-oapp.yaml
+# PF-CS, drivable on any SUMO highway scenario: pf-sp.yaml with a constant speed reference
+# (potential-field path, paper ref. [Lin2022]); it cruises at the desired speed, under the
+# same RSS safety floor as PF-SP and PF-OAPP.
+extends: pf-sp.yaml
 planner:
   name: pf-cs
-  speed_mode: constant         # [-] hold cruise_speed_mps (the ego's speed at start)
-  occlusion_aware: false       # [-] no Eqs. 7-8 weights
+  speed_mode: constant         # [-] the field's F_x does not set the speed

@@ -1,5 +1,5 @@
-# PF-SP: PF-OAPP with the occlusion-aware reweighting switched off (potential-field path and
-# speed planning, paper ref. [Wu2022]). Everything else is inherited from pf-oapp.yaml.
+# PF-SP, drivable on any SUMO highway scenario: pf-oapp.yaml without the occlusion-aware
+# reweighting (potential-field path and speed planning, paper ref. [Wu2022]).
 extends: pf-oapp.yaml
 planner:
   name: pf-sp

@@ -10,10 +10,10 @@ road:
   network: ../networks/straight/straight.net.xml
   length_m: 1800.0                          # [m] traffic on the first 1.8 km of the 4 km road
 densities_veh_per_km_lane: [10, 20, 30, 40] # [veh/km/lane] target densities
-planners:                                   # the paper's planners with a drivable local path
-  - ../controllers/traffic/pf-cs.yaml
-  - ../controllers/traffic/pf-sp.yaml
-  - ../controllers/traffic/pf-oapp.yaml
+planners:                                   # the drivable default sets
+  - ../controllers/pf-cs.yaml
+  - ../controllers/pf-sp.yaml
+  - ../controllers/pf-oapp.yaml
 seeds: 10                                   # [-] runs per density x planner
 warmup_s: 10.0                              # [s] traffic only; then the ego enters
 duration_s: 40.0                            # [s] measured, ego under control

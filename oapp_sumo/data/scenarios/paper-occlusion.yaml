@@ -10,7 +10,7 @@ duration_s: 25.0             # [s]
 seed: 42
 ego:
   id: ego
-  planner: pf-oapp
+  planner: paper-pf-oapp       # the paper's exact set (controllers/paper/pf-oapp.yaml)
 sensor:
   range_m: 200.0             # [m]
   fov_deg: 360.0             # [deg]

@@ -48,6 +48,7 @@ SUMMARY_COLUMNS = (
     "max_abs_steer_deg",
     "steer_saturated_s",
     "min_speed_mps",
+    "distance_m",
     "min_ttc_s",
     "local_minimum",
     "local_minimum_first_s",

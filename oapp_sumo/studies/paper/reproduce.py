@@ -219,7 +219,7 @@ def reproduce(
     workers = workers or default_workers()
     base = load_scenario(scenario_path)
     runs_dir = out_dir / "runs"
-    tasks = [_Task(base, p, runs_dir / p, True) for p in PLANNERS]
+    tasks = [_Task(base, f"paper-{p}", runs_dir / p, True) for p in PLANNERS]
     errors = _run_all(tasks, workers, progress, "reproduce")
     runs = _read_set(runs_dir)
 
@@ -239,7 +239,7 @@ def reproduce(
         vtasks = []
         for v in variants:
             sc = apply_variant(base, v, sweep_dir / v.name / "inputs")
-            vtasks += [_Task(sc, p, sweep_dir / v.name / p, False) for p in PLANNERS]
+            vtasks += [_Task(sc, f"paper-{p}", sweep_dir / v.name / p, False) for p in PLANNERS]
         errors.update(_run_all(vtasks, workers, progress, "sweep"))
         sweep_rows = []
         for v in variants:

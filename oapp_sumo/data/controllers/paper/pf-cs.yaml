@@ -1,4 +1,5 @@
-# PF-CS with a drivable local path: traffic/pf-sp.yaml with the speed held constant.
+# PF-CS: PF-SP with the speed held constant (potential-field path, constant speed, paper
+# ref. [Lin2022]). Everything else is inherited from pf-oapp.yaml.
 extends: pf-oapp.yaml
 planner:
   name: pf-cs
