@@ -219,7 +219,7 @@ def test_user_sumocfg_with_ego(tmp_path, root) -> None:
     <net-file value="{root / "networks/straight/straight.net.xml"}"/>
     <route-files value="{routes}"/>
   </input>
-  <time><begin value="0"/><end value="60"/></time>
+  <time><begin value="0"/><end value="60"/><step-length value="0.1"/></time>
 </configuration>
 """
     )
@@ -247,7 +247,8 @@ def test_user_sumocfg_with_ego(tmp_path, root) -> None:
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["end_reason"] == "end_time"
-    assert 150 <= summary["steps"] <= 181  # control taken at departure (t = 1 s)
+    # the configuration's 0.1 s step; control taken at departure (t = 1 s)
+    assert 85 <= summary["steps"] <= 91
     assert summary["collisions"] == 0
 
 

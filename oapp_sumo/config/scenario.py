@@ -7,6 +7,7 @@ scripted events and extra SUMO options. :func:`load_scenario` validates it stric
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
@@ -121,7 +122,8 @@ class Scenario:
         ego: the controlled vehicle.
         sensor: the ego's sensor.
         events: scripted manoeuvres of human drivers.
-        lateral_resolution_m: SUMO sublane resolution [m] (continuous lane changes).
+        lateral_resolution_m: SUMO sublane resolution [m] (continuous lane changes); None
+            passes none (SUMO's default lane-change model, or the sumocfg's own setting).
         sumo_options: extra SUMO command-line options, e.g. ["--threads", "1"].
     """
 
@@ -136,12 +138,14 @@ class Scenario:
     ego: EgoConfig = field(default_factory=EgoConfig)
     sensor: SensorConfig = field(default_factory=SensorConfig)
     events: tuple[Event, ...] = ()
-    lateral_resolution_m: float = 0.25
+    lateral_resolution_m: float | None = 0.25
     sumo_options: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         check_fields(self, in_range, ("step_length_s",), lo=0.0, hi=1.0, lo_open=True)
-        check_fields(self, positive, ("duration_s", "lateral_resolution_m"))
+        check_fields(self, positive, ("duration_s",))
+        if self.lateral_resolution_m is not None:
+            check_fields(self, positive, ("lateral_resolution_m",))
         if self.seed < 0:
             raise ValueError(f"Scenario.seed must be >= 0, got {self.seed!r}")
         if self.sumocfg is None and self.network is None:
@@ -184,13 +188,17 @@ def find_scenario(spec: Path) -> Path:
 
 
 def load_scenario(path: Path) -> Scenario:
-    """Load and validate a scenario YAML; relative paths are resolved against its folder."""
+    """Load and validate a scenario YAML; relative paths are resolved against its folder.
+
+    With a ``sumocfg``, the step length, lateral resolution and seed the YAML does not give
+    are the configuration's own (SUMO's defaults where it has none).
+    """
     path = Path(path)
     data = load_yaml(path)
     sc = build_dataclass(Scenario, data, str(path))
     base = path.parent
     src = str(path)
-    return replace(
+    sc = replace(
         sc,
         network=resolve_file(base, sc.network, "network", src) if sc.network else None,
         routes=tuple(resolve_file(base, r, f"routes[{i}]", src) for i, r in enumerate(sc.routes)),
@@ -199,10 +207,69 @@ def load_scenario(path: Path) -> Scenario:
         ),
         sumocfg=resolve_file(base, sc.sumocfg, "sumocfg", src) if sc.sumocfg else None,
     )
+    if sc.sumocfg is None:
+        return sc
+    own = _sumocfg_settings(Path(sc.sumocfg))
+    return replace(sc, **{k: v for k, v in own.items() if k not in data})
+
+
+#: SUMO's defaults of the settings a scenario also has (``sumo --help``)
+SUMO_DEFAULT_STEP_LENGTH_S = 1.0
+SUMO_DEFAULT_SEED = 23423
+
+
+def sumo_config_options(path: Path) -> dict[str, str]:
+    """The options a SUMO configuration file sets, ``{name: value}`` (e.g. ``step-length``).
+
+    Every element below the root with a ``value`` attribute is an option, whatever section
+    it is in (SUMO reads them so as well).
+    """
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise UserError(f"{path}: not a readable SUMO configuration ({exc})") from None
+    options: dict[str, str] = {}
+    for elem in root.iter():
+        if elem is not root and "value" in elem.attrib:
+            options[elem.tag.rpartition("}")[2]] = elem.attrib["value"]
+    return options
+
+
+def _sumocfg_settings(path: Path) -> dict[str, float | int | None]:
+    """The step length, lateral resolution and seed SUMO runs ``path`` with."""
+    opts = sumo_config_options(path)
+
+    def number(name: str, default: float | None, kind: type = float) -> float | int | None:
+        text = opts.get(name)
+        if text is None:
+            return default
+        try:
+            return kind(text)
+        except ValueError:
+            raise UserError(
+                f"{path}: option '{name}': value {text!r} is not allowed; expected a number"
+            ) from None
+
+    step = number("step-length", SUMO_DEFAULT_STEP_LENGTH_S)
+    assert step is not None
+    if not 0.0 < step <= 1.0:
+        raise UserError(
+            f"{path}: option 'step-length': value {step} is not allowed; the ego needs a step "
+            "in (0, 1] s"
+        )
+    lateral = number("lateral-resolution", None)
+    if lateral is not None and lateral <= 0:
+        lateral = None  # SUMO: a resolution <= 0 switches the sublane model off
+    return {
+        "step_length_s": step,
+        "lateral_resolution_m": lateral,
+        "seed": number("seed", SUMO_DEFAULT_SEED, int),
+    }
 
 
 def scenario_from_sumocfg(path: Path, ego_id: str, planner: str) -> Scenario:
-    """A scenario for a user's own ``.sumocfg``: take control of ``ego_id`` when it departs."""
+    """A scenario for a user's own SUMO configuration: take control of ``ego_id`` when it
+    departs, and keep the configuration's step length, lateral resolution and seed."""
     path = Path(path)
     if not path.is_file():
         raise UserError(f"{path}: file not found")
@@ -211,4 +278,5 @@ def scenario_from_sumocfg(path: Path, ego_id: str, planner: str) -> Scenario:
         sumocfg=str(path.resolve()),
         ego=EgoConfig(id=ego_id, planner=planner),
         duration_s=3600.0,
+        **_sumocfg_settings(path),  # type: ignore[arg-type]
     )

@@ -143,6 +143,10 @@ class SumoAdapter:
     def time_s(self) -> float:
         return float(self._sumo.simulation.getTime())
 
+    def step_length_s(self) -> float:
+        """The step length SUMO runs with [s] (a configuration's own, or ``--step-length``)."""
+        return float(self._sumo.simulation.getDeltaT())
+
     def min_expected(self) -> int:
         return int(self._sumo.simulation.getMinExpectedNumber())
 

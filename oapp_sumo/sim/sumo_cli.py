@@ -9,7 +9,12 @@ from __future__ import annotations
 from pathlib import Path
 
 from oapp_sumo.config.loader import UserError
-from oapp_sumo.config.scenario import Scenario
+from oapp_sumo.config.scenario import (
+    SUMO_DEFAULT_SEED,
+    SUMO_DEFAULT_STEP_LENGTH_S,
+    Scenario,
+    sumo_config_options,
+)
 
 COLLISION_ACTIONS = ("none", "warn", "teleport", "remove")
 
@@ -17,31 +22,52 @@ COLLISION_ACTIONS = ("none", "warn", "teleport", "remove")
 def sumo_arguments(
     scenario: Scenario, seed: int, out_dir: Path, fcd_path: Path | None
 ) -> list[str]:
-    """SUMO's command line (without the binary) for a study-grade run."""
+    """SUMO's command line (without the binary) for a run.
+
+    With a network and routes, the scenario defines the whole run (step length, seed, sublane
+    model, no teleports, one thread). With a SUMO configuration, the configuration is kept as
+    it is: the step length, lateral resolution and seed are passed only where they differ
+    from the configuration's own, and its teleport and thread settings stay. Either way the
+    ego gets what it needs: collisions detected but nobody removed or teleported for them,
+    the SSM device, and SUMO's console kept quiet (our progress bar and summary line own it).
+    """
+    own: dict[str, str] = {}
     if scenario.sumocfg:
         args = ["-c", scenario.sumocfg]
+        own = sumo_config_options(Path(scenario.sumocfg))
     else:
         args = ["-n", str(scenario.network)]
         if scenario.routes:
             args += ["-r", ",".join(scenario.routes)]
         if scenario.additional:
             args += ["-a", ",".join(scenario.additional)]
+
+    def differs(name: str, value: float | None, default: float | None) -> bool:
+        if value is None:
+            return False
+        if not scenario.sumocfg:
+            return True
+        text = own.get(name)
+        return value != (default if text is None else float(text))
+
     ego = scenario.ego.id
+    if differs("step-length", scenario.step_length_s, SUMO_DEFAULT_STEP_LENGTH_S):
+        args += ["--step-length", repr(scenario.step_length_s)]
+    if differs("seed", seed, SUMO_DEFAULT_SEED):
+        args += ["--seed", str(seed)]
+    if differs("lateral-resolution", scenario.lateral_resolution_m, None):
+        args += ["--lateral-resolution", repr(scenario.lateral_resolution_m)]
     args += [
-        "--step-length",
-        repr(scenario.step_length_s),
-        "--seed",
-        str(seed),
-        "--lateral-resolution",
-        repr(scenario.lateral_resolution_m),
         "--collision.action",
         "warn",
         "--collision.mingap-factor",
         "0",
         "--collision.check-junctions",
         "true",
-        "--time-to-teleport",
-        "-1",
+    ]
+    if not scenario.sumocfg:
+        args += ["--time-to-teleport", "-1"]
+    args += [
         "--device.ssm.explicit",
         ego,
         "--device.ssm.measures",
@@ -54,9 +80,9 @@ def sumo_arguments(
         "true",
         "--duration-log.disable",
         "true",
-        "--threads",
-        "1",
     ]
+    if not scenario.sumocfg:
+        args += ["--threads", "1"]
     if fcd_path is not None:
         args += ["--fcd-output", str(fcd_path), "--precision", "4"]
     extra = list(scenario.sumo_options)

@@ -1,0 +1,131 @@
+"""A user's own SUMO configuration: kept as it is, plus only what the ego needs."""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from oapp_sumo.config.scenario import scenario_from_sumocfg
+from oapp_sumo.sim.sumo_cli import sumo_arguments
+
+ROOT = Path(__file__).resolve().parents[1]
+ZOO = ROOT / "oapp_sumo" / "data" / "zoo"
+PUBLIC = ROOT / "tests" / "data" / "public"
+TWO_LANE = ZOO / "two-lane" / "two-lane.sumocfg"
+
+
+def _cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "oapp_sumo.cli.main", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=cwd,
+    )
+
+
+def _options(args: list[str]) -> set[str]:
+    return {a for a in args if a.startswith("-")}
+
+
+def test_sumocfg_keeps_its_own_traffic_settings(tmp_path: Path) -> None:
+    sc = scenario_from_sumocfg(TWO_LANE, "ego", "pf-oapp")
+    assert sc.step_length_s == 0.1  # the configuration's step, for the runner
+    args = sumo_arguments(sc, sc.seed, tmp_path, None)
+    opts = _options(args)
+    for forced in ("--lateral-resolution", "--step-length", "--seed", "--time-to-teleport"):
+        assert forced not in opts, args
+    # what the ego needs
+    i = args.index("--collision.action")
+    assert args[i + 1] == "warn"
+    assert args[args.index("--collision.mingap-factor") + 1] == "0"
+    assert args[args.index("--collision.check-junctions") + 1] == "true"
+    assert args[args.index("--device.ssm.explicit") + 1] == "ego"
+
+
+def test_sumocfg_gets_a_seed_only_when_asked(tmp_path: Path) -> None:
+    sc = scenario_from_sumocfg(TWO_LANE, "ego", "pf-oapp")
+    args = sumo_arguments(sc, 7, tmp_path, None)
+    assert args[args.index("--seed") + 1] == "7"
+
+
+def test_sumocfg_values_are_read(tmp_path: Path) -> None:
+    cfg = tmp_path / "c.sumocfg"
+    cfg.write_text(
+        '<configuration xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">'
+        '<time><step-length value=".2"/></time>'
+        '<processing><lateral-resolution value="0.8"/></processing>'
+        '<random_number><seed value="5"/></random_number></configuration>'
+    )
+    sc = scenario_from_sumocfg(cfg, "ego", "pf-oapp")
+    assert (sc.step_length_s, sc.lateral_resolution_m, sc.seed) == (0.2, 0.8, 5)
+    assert not {"--step-length", "--lateral-resolution", "--seed"} & _options(
+        sumo_arguments(sc, sc.seed, tmp_path, None)
+    )
+    bare = tmp_path / "bare.sumocfg"
+    bare.write_text("<configuration/>")
+    sc = scenario_from_sumocfg(bare, "ego", "pf-oapp")
+    assert (sc.step_length_s, sc.lateral_resolution_m) == (1.0, None)  # SUMO's defaults
+
+
+@pytest.mark.sumo
+def test_run_of_a_zoo_sumocfg_uses_its_step(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    proc = _cli("run", str(TWO_LANE), "--ego", "ego", "--end", "3", "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    with (out / "trace.csv").open() as f:
+        times = [float(row["time_s"]) for row in csv.DictReader(f)]
+    assert len(times) > 10
+    steps = {round(b - a, 9) for a, b in itertools.pairwise(times)}
+    assert steps == {0.1}
+
+
+def test_scenario_yaml_with_a_sumocfg(tmp_path: Path) -> None:
+    from oapp_sumo.config.scenario import load_scenario
+
+    plain = tmp_path / "plain.yaml"
+    plain.write_text(f"sumocfg: {TWO_LANE}\n")
+    sc = load_scenario(plain)
+    assert (sc.step_length_s, sc.lateral_resolution_m) == (0.1, None)
+    assert "--step-length" not in sumo_arguments(sc, sc.seed, tmp_path, None)
+    asks = tmp_path / "asks.yaml"
+    asks.write_text(f"sumocfg: {TWO_LANE}\nstep_length_s: 0.05\nlateral_resolution_m: 0.25\n")
+    args = sumo_arguments(load_scenario(asks), 42, tmp_path, None)
+    assert args[args.index("--step-length") + 1] == "0.05"
+    assert args[args.index("--lateral-resolution") + 1] == "0.25"
+
+
+CONFIGS = sorted(
+    [*ZOO.glob("*/*.sumocfg"), *PUBLIC.glob("*/*.sumocfg")], key=lambda p: p.parent.name
+)
+
+_DELTA_T = """
+import sys
+from pathlib import Path
+from oapp_sumo.config.scenario import scenario_from_sumocfg
+from oapp_sumo.sim.sumo_adapter import SumoAdapter
+from oapp_sumo.sim.sumo_cli import sumo_arguments
+sc = scenario_from_sumocfg(Path(sys.argv[1]), "ego", "pf-oapp")
+with SumoAdapter() as sumo:
+    sumo.start(sumo_arguments(sc, sc.seed, Path(sys.argv[2]), None))
+    print(sc.step_length_s, sumo.step_length_s())
+"""
+
+
+@pytest.mark.sumo
+@pytest.mark.parametrize("cfg", CONFIGS, ids=lambda p: p.parent.name)
+def test_step_length_read_from_the_config_is_sumos(cfg: Path, tmp_path: Path) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-c", _DELTA_T, str(cfg), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    ours, sumos = map(float, proc.stdout.split())
+    assert ours == sumos
