@@ -129,3 +129,53 @@ def test_step_length_read_from_the_config_is_sumos(cfg: Path, tmp_path: Path) ->
     assert proc.returncode == 0, proc.stderr
     ours, sumos = map(float, proc.stdout.split())
     assert ours == sumos
+
+
+def _user_error(proc: subprocess.CompletedProcess[str], *words: str) -> str:
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("name", "text"),
+    [
+        ("a.cfg", "<configuration/>"),
+        ("b.xml", '<?xml version="1.0"?>\n<!-- c -->\n<sumoConfiguration/>'),
+        ("c", "<configuration><input/></configuration>"),
+        ("d.sumocfg", '<configuration xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"/>'),
+    ],
+)
+def test_any_sumo_configuration_is_recognised_by_content(
+    tmp_path: Path, name: str, text: str
+) -> None:
+    path = tmp_path / name
+    path.write_text(text)
+    _user_error(_cli("run", str(path)), name, "--ego")  # a SUMO configuration needs --ego
+
+
+def test_a_scenario_yaml_is_recognised_by_content(tmp_path: Path) -> None:
+    path = tmp_path / "scenario.txt"
+    path.write_text("step_lenght_s: 0.1\n")
+    _user_error(_cli("run", str(path)), "scenario.txt", "unknown key 'step_lenght_s'")
+
+
+@pytest.mark.parametrize(
+    ("name", "text"),
+    [
+        ("routes.sumocfg", "<routes/>"),
+        ("notes.txt", "just some words\n"),
+        ("broken.cfg", "<configuration><input></configuration>"),
+        ("empty.cfg", ""),
+        ("bin.dat", "\x00\x01\x02"),
+    ],
+)
+def test_anything_else_is_one_line_naming_file_and_allowed(
+    tmp_path: Path, name: str, text: str
+) -> None:
+    path = tmp_path / name
+    path.write_text(text)
+    _user_error(_cli("run", str(path), "--ego", "x"), name, "SUMO configuration", "scenario")

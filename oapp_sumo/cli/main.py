@@ -42,7 +42,7 @@ def cli() -> None:
     "(default: the scenario's ego.planner).",
 )
 @click.option(
-    "--ego", "ego_id", default=None, help="Vehicle to control (required with a .sumocfg)."
+    "--ego", "ego_id", default=None, help="Vehicle to control (required with a SUMO configuration)."
 )
 @out_option()
 @click.option("--seed", type=int, default=None, help="Random seed (default: the scenario's).")
@@ -65,27 +65,30 @@ def run(
     fcd_path: Path | None,
     quiet: bool,
 ) -> None:
-    """Run SCENARIO (a scenario .yaml, a shipped scenario's name, or a .sumocfg with --ego ID)."""
+    """Run SCENARIO: a scenario YAML, a shipped scenario's name, or a SUMO configuration
+    (.sumocfg, .cfg, any XML with root <configuration>) with --ego ID."""
     from oapp_sumo.config.parameter_sets import resolve_planner
-    from oapp_sumo.config.scenario import find_scenario, load_scenario, scenario_from_sumocfg
+    from oapp_sumo.config.scenario import (
+        find_scenario,
+        load_scenario,
+        scenario_from_sumocfg,
+        scenario_kind,
+    )
     from oapp_sumo.sim.runner import Simulation
 
     scenario = find_scenario(scenario)
-    if scenario.suffix == ".sumocfg":
+    if scenario_kind(scenario) == "sumocfg":
         if ego_id is None:
-            raise UserError(f"{scenario}: a .sumocfg needs --ego ID (the vehicle to control)")
+            raise UserError(
+                f"{scenario}: a SUMO configuration needs --ego ID (the vehicle to control)"
+            )
         sc = scenario_from_sumocfg(scenario, ego_id, planner_spec or "pf-oapp")
-    elif scenario.suffix in (".yaml", ".yml"):
+    else:
         sc = load_scenario(scenario)
         if ego_id is not None:
             from dataclasses import replace
 
             sc = replace(sc, ego=replace(sc.ego, id=ego_id))
-    else:
-        raise UserError(
-            f"{scenario}: value '{scenario.suffix}' is not allowed; expected a scenario .yaml "
-            "or a .sumocfg"
-        )
     spec = planner_spec or sc.ego.planner
     try:
         planners = resolve_planner(spec, base_dir=scenario.parent)

@@ -12,6 +12,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
 
+import yaml
+
 from oapp_sumo.config.loader import UserError, build_dataclass, load_yaml, resolve_file
 from oapp_sumo.core.checks import check_fields, in_range, nonnegative, positive
 
@@ -185,6 +187,51 @@ def find_scenario(spec: Path) -> Path:
         f"{spec}: file not found; expected a scenario .yaml, a SUMO configuration or one of "
         f"the shipped scenarios: {', '.join(shipped_scenarios())}"
     )
+
+
+#: root elements of a SUMO configuration file (``sumo -C`` writes ``configuration``)
+SUMO_CONFIG_ROOTS = ("configuration", "sumoConfiguration")
+ALLOWED_INPUTS = (
+    "expected a scenario YAML (a mapping of scenario keys) or a SUMO configuration (XML with "
+    "root element <configuration>, e.g. a .sumocfg or .cfg)"
+)
+
+
+def scenario_kind(path: Path) -> Literal["yaml", "sumocfg"]:
+    """What ``path`` holds, judged by its content: a scenario YAML or a SUMO configuration.
+
+    Anything else (another XML file, text that is not a YAML mapping, a binary file) is a
+    :class:`UserError` naming the file and what is allowed.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(f"{path}: file not found")
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except (UnicodeDecodeError, OSError):
+        raise UserError(f"{path}: not a text file; {ALLOWED_INPUTS}") from None
+    if "\x00" in text:
+        raise UserError(f"{path}: not a text file; {ALLOWED_INPUTS}")
+    if text.lstrip().startswith("<"):
+        try:
+            root = ET.fromstring(text)
+        except ET.ParseError as exc:
+            raise UserError(f"{path}: not well-formed XML ({exc}); {ALLOWED_INPUTS}") from None
+        tag = root.tag.rpartition("}")[2]
+        if tag in SUMO_CONFIG_ROOTS:
+            return "sumocfg"
+        raise UserError(
+            f"{path}: root element <{tag}> is not a SUMO configuration; {ALLOWED_INPUTS}"
+        )
+    if path.suffix in (".yaml", ".yml"):
+        return "yaml"  # load_scenario explains what is wrong with it, if anything
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError:
+        data = None
+    if isinstance(data, dict):
+        return "yaml"
+    raise UserError(f"{path}: neither a scenario YAML nor a SUMO configuration; {ALLOWED_INPUTS}")
 
 
 def load_scenario(path: Path) -> Scenario:
