@@ -179,3 +179,28 @@ def test_anything_else_is_one_line_naming_file_and_allowed(
     path = tmp_path / name
     path.write_text(text)
     _user_error(_cli("run", str(path), "--ego", "x"), name, "SUMO configuration", "scenario")
+
+
+@pytest.mark.sumo
+def test_relative_outputs_are_relative_to_the_working_directory(tmp_path: Path) -> None:
+    # the configuration lives elsewhere (SUMO would resolve against its folder)
+    proc = _cli(
+        "run",
+        str(TWO_LANE),
+        "--ego",
+        "ego",
+        "--end",
+        "2",
+        "--out",
+        "out",
+        "--fcd",
+        "fcd.xml",
+        "--quiet",
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr
+    for name in ("summary.json", "trace.csv", "ssm.xml"):
+        assert (tmp_path / "out" / name).is_file(), name
+    assert (tmp_path / "fcd.xml").stat().st_size > 0
+    assert not (TWO_LANE.parent / "out").exists()
+    assert not (TWO_LANE.parent / "fcd.xml").exists()

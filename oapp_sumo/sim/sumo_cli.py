@@ -31,6 +31,8 @@ def sumo_arguments(
     ego gets what it needs: collisions detected but nobody removed or teleported for them,
     the SSM device, and SUMO's console kept quiet (our progress bar and summary line own it).
     """
+    # SUMO resolves relative output paths against the configuration's folder, not ours
+    out_dir = Path(out_dir).absolute()
     own: dict[str, str] = {}
     if scenario.sumocfg:
         args = ["-c", scenario.sumocfg]
@@ -84,7 +86,7 @@ def sumo_arguments(
     if not scenario.sumocfg:
         args += ["--threads", "1"]
     if fcd_path is not None:
-        args += ["--fcd-output", str(fcd_path), "--precision", "4"]
+        args += ["--fcd-output", str(Path(fcd_path).absolute()), "--precision", "4"]
     extra = list(scenario.sumo_options)
     # An option the user gives replaces ours (SUMO refuses an option set twice).
     given = {o for o in extra if o.startswith("-")}
