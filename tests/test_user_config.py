@@ -204,3 +204,32 @@ def test_relative_outputs_are_relative_to_the_working_directory(tmp_path: Path) 
     assert (tmp_path / "fcd.xml").stat().st_size > 0
     assert not (TWO_LANE.parent / "out").exists()
     assert not (TWO_LANE.parent / "fcd.xml").exists()
+
+
+def _chatty_config(tmp_path: Path) -> Path:
+    z = TWO_LANE.parent
+    cfg = tmp_path / "chatty.sumocfg"
+    cfg.write_text(
+        f"""<configuration>
+  <input>
+    <net-file value="{z / "two-lane.net.xml"}"/><route-files value="{z / "two-lane.rou.xml"}"/>
+  </input>
+  <time><step-length value="0.1"/></time>
+  <report>
+    <verbose value="true"/><print-options value="true"/>
+    <duration-log.statistics value="true"/><step-log.period value="1"/>
+  </report>
+</configuration>
+"""
+    )
+    return cfg
+
+
+@pytest.mark.sumo
+def test_quiet_stays_quiet_when_the_config_is_verbose(tmp_path: Path) -> None:
+    cfg = _chatty_config(tmp_path)
+    proc = _cli(
+        "run", str(cfg), "--ego", "ego", "--end", "2", "--out", "out", "--quiet", cwd=tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == ""

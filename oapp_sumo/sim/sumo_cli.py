@@ -82,6 +82,13 @@ def sumo_arguments(
         "true",
         "--duration-log.disable",
         "true",
+        # SUMO's console stays quiet whatever the configuration asks for
+        "--verbose",
+        "false",
+        "--print-options",
+        "false",
+        "--duration-log.statistics",
+        "false",
     ]
     if not scenario.sumocfg:
         args += ["--threads", "1"]
