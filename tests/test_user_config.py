@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import itertools
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -233,3 +234,42 @@ def test_quiet_stays_quiet_when_the_config_is_verbose(tmp_path: Path) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout == ""
+
+
+def test_summary_line_names_the_end_and_copes_with_a_run_without_steps() -> None:
+    from oapp_sumo.cli.main import summary_line
+
+    summary = {
+        "planner": "pf-oapp",
+        "steps": 0,
+        "sim_time_s": 3.5,
+        "wall_time_s": 0.1,
+        "collisions": 0,
+        "max_lateral_deviation_m": 0.0,
+        "min_speed_mps": None,
+        "end_reason": "ego_never_departed",
+    }
+    line = summary_line(summary, Path("out"))
+    assert "\n" not in line
+    assert "ego_never_departed" in line and "3.50 s" in line and "out" in line
+
+
+@pytest.mark.sumo
+def test_a_run_ends_with_one_summary_line(tmp_path: Path) -> None:
+    proc = _cli("run", str(TWO_LANE), "--ego", "ego", "--end", "2", "--out", str(tmp_path / "o"))
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 1, proc.stdout
+    assert "end_time" in lines[0] and "2.00 s" in lines[0] and "collisions 0" in lines[0]
+
+
+@pytest.mark.sumo
+def test_summary_line_also_when_the_ego_never_departed(tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    proc = _cli("run", str(TWO_LANE), "--ego", "nobody", "--end", "1", "--out", str(out))
+    assert proc.returncode == 2
+    assert "never departed" in proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 1, proc.stdout
+    reason = json.loads((out / "summary.json").read_text())["end_reason"]
+    assert reason in lines[0] and "1.00 s" in lines[0]

@@ -6,9 +6,11 @@ exit with status 2). Every user error, ours or click's, is one line on stderr an
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -98,16 +100,35 @@ def run(
         # the spec came from the scenario file: name the file and its key
         raise UserError(f"{scenario}: key 'ego.planner': {exc}") from None
     out = out_dir or _default_out(sc.name, planners.name)
-    summary = Simulation(
-        sc, planners, out, seed=seed, end_s=end_s, fcd_path=fcd_path, progress=not quiet
-    ).run()
+    started = time.time()
+    try:
+        summary = Simulation(
+            sc, planners, out, seed=seed, end_s=end_s, fcd_path=fcd_path, progress=not quiet
+        ).run()
+    except UserError:
+        # a run that got going (e.g. the ego never departed) still reports how it ended
+        written = out / "summary.json"
+        if not quiet and written.is_file() and written.stat().st_mtime >= started - 1.0:
+            click.echo(summary_line(json.loads(written.read_text(encoding="utf-8")), out))
+        raise
     if not quiet:
-        click.echo(
-            f"{planners.name}: {summary['steps']} steps, {summary['sim_time_s']:.2f} s simulated "
-            f"in {summary['wall_time_s']:.2f} s; collisions {summary['collisions']}, "
-            f"max lateral deviation {summary['max_lateral_deviation_m']:.2f} m, "
-            f"min speed {summary['min_speed_mps']:.2f} m/s -> {out}"
-        )
+        click.echo(summary_line(summary, out))
+
+
+def summary_line(summary: dict[str, Any], out: Path) -> str:
+    """The one line a run ends with: how it ended, when, and the main numbers."""
+
+    def num(key: str, unit: str) -> str:
+        value = summary.get(key)
+        return "-" if value is None else f"{value:.2f} {unit}"
+
+    return (
+        f"{summary.get('planner', '?')}: {summary.get('end_reason', '?')} at "
+        f"{num('sim_time_s', 's')} simulated, {summary.get('steps', 0)} steps in "
+        f"{num('wall_time_s', 's')}; collisions {summary.get('collisions', 0)}, "
+        f"max lateral deviation {num('max_lateral_deviation_m', 'm')}, "
+        f"min speed {num('min_speed_mps', 'm/s')} -> {out}"
+    )
 
 
 @cli.command()
