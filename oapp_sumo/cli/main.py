@@ -6,9 +6,11 @@ exit with status 2). Every user error, ours or click's, is one line on stderr an
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -42,7 +44,7 @@ def cli() -> None:
     "(default: the scenario's ego.planner).",
 )
 @click.option(
-    "--ego", "ego_id", default=None, help="Vehicle to control (required with a .sumocfg)."
+    "--ego", "ego_id", default=None, help="Vehicle to control (required with a SUMO configuration)."
 )
 @out_option()
 @click.option("--seed", type=int, default=None, help="Random seed (default: the scenario's).")
@@ -65,27 +67,30 @@ def run(
     fcd_path: Path | None,
     quiet: bool,
 ) -> None:
-    """Run SCENARIO (a scenario .yaml, a shipped scenario's name, or a .sumocfg with --ego ID)."""
+    """Run SCENARIO: a scenario YAML, a shipped scenario's name, or a SUMO configuration
+    (.sumocfg, .cfg, any XML with root <configuration>) with --ego ID."""
     from oapp_sumo.config.parameter_sets import resolve_planner
-    from oapp_sumo.config.scenario import find_scenario, load_scenario, scenario_from_sumocfg
+    from oapp_sumo.config.scenario import (
+        find_scenario,
+        load_scenario,
+        scenario_from_sumocfg,
+        scenario_kind,
+    )
     from oapp_sumo.sim.runner import Simulation
 
     scenario = find_scenario(scenario)
-    if scenario.suffix == ".sumocfg":
+    if scenario_kind(scenario) == "sumocfg":
         if ego_id is None:
-            raise UserError(f"{scenario}: a .sumocfg needs --ego ID (the vehicle to control)")
+            raise UserError(
+                f"{scenario}: a SUMO configuration needs --ego ID (the vehicle to control)"
+            )
         sc = scenario_from_sumocfg(scenario, ego_id, planner_spec or "pf-oapp")
-    elif scenario.suffix in (".yaml", ".yml"):
+    else:
         sc = load_scenario(scenario)
         if ego_id is not None:
             from dataclasses import replace
 
             sc = replace(sc, ego=replace(sc.ego, id=ego_id))
-    else:
-        raise UserError(
-            f"{scenario}: value '{scenario.suffix}' is not allowed; expected a scenario .yaml "
-            "or a .sumocfg"
-        )
     spec = planner_spec or sc.ego.planner
     try:
         planners = resolve_planner(spec, base_dir=scenario.parent)
@@ -95,16 +100,35 @@ def run(
         # the spec came from the scenario file: name the file and its key
         raise UserError(f"{scenario}: key 'ego.planner': {exc}") from None
     out = out_dir or _default_out(sc.name, planners.name)
-    summary = Simulation(
-        sc, planners, out, seed=seed, end_s=end_s, fcd_path=fcd_path, progress=not quiet
-    ).run()
+    started = time.time()
+    try:
+        summary = Simulation(
+            sc, planners, out, seed=seed, end_s=end_s, fcd_path=fcd_path, progress=not quiet
+        ).run()
+    except UserError:
+        # a run that got going (e.g. the ego never departed) still reports how it ended
+        written = out / "summary.json"
+        if not quiet and written.is_file() and written.stat().st_mtime >= started - 1.0:
+            click.echo(summary_line(json.loads(written.read_text(encoding="utf-8")), out))
+        raise
     if not quiet:
-        click.echo(
-            f"{planners.name}: {summary['steps']} steps, {summary['sim_time_s']:.2f} s simulated "
-            f"in {summary['wall_time_s']:.2f} s; collisions {summary['collisions']}, "
-            f"max lateral deviation {summary['max_lateral_deviation_m']:.2f} m, "
-            f"min speed {summary['min_speed_mps']:.2f} m/s -> {out}"
-        )
+        click.echo(summary_line(summary, out))
+
+
+def summary_line(summary: dict[str, Any], out: Path) -> str:
+    """The one line a run ends with: how it ended, when, and the main numbers."""
+
+    def num(key: str, unit: str) -> str:
+        value = summary.get(key)
+        return "-" if value is None else f"{value:.2f} {unit}"
+
+    return (
+        f"{summary.get('planner', '?')}: {summary.get('end_reason', '?')} at "
+        f"{num('sim_time_s', 's')} simulated, {summary.get('steps', 0)} steps in "
+        f"{num('wall_time_s', 's')}; collisions {summary.get('collisions', 0)}, "
+        f"max lateral deviation {num('max_lateral_deviation_m', 'm')}, "
+        f"min speed {num('min_speed_mps', 'm/s')} -> {out}"
+    )
 
 
 @cli.command()
