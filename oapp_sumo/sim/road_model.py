@@ -802,7 +802,9 @@ def route_view(
                 best = cand[np.argmin(np.abs(cand - ego_slot))]
                 target = float(cs.center_d_m[0, best])
                 v = max(speed_mps, 0.0)
-                prepare, urgent = PREPARE_S * v + PREPARE_M, URGENT_S * v + URGENT_M
+                lanes = abs(int(best) - ego_slot)  # each lane to cross needs its own stretch
+                prepare = lanes * (PREPARE_S * v + PREPARE_M)
+                urgent = lanes * (URGENT_S * v + URGENT_M)
                 pull = float(np.clip((prepare - lane_end) / (prepare - urgent), 0.0, 1.0))
     kappa = road.reference.curvature_at
     sections = tuple(

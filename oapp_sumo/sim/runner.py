@@ -149,10 +149,16 @@ class Simulation:
         state: dynamics.BicycleState | None = None
         road_model: RouteRoad | None = None
         run.sumo = sumo = SumoAdapter()
-        bar = self._progress_bar(round(self.end_s / dt))
+        bar = None
         try:
             self._start(sumo, run.sumo_args)
             summary["sumo_version"] = sumo.version
+            if abs(sumo.step_length_s() - dt) > 1e-9:  # a form of configuration we misread
+                raise UserError(
+                    f"scenario '{sc.name}': SUMO steps {sumo.step_length_s()} s, not the "
+                    f"{dt} s read from its configuration; give the step length in the scenario"
+                )
+            bar = self._progress_bar(round(self.end_s / dt))
             for _ in range(round(self.end_s / dt)):
                 t = sumo.step() - dt  # the state after the step belongs to t (as in FCD)
                 sim_time = t + dt
@@ -194,12 +200,14 @@ class Simulation:
                     break
             summary["min_ttc_s"] = sumo.min_ttc_s(sc.ego.id) if state is not None else None
             if state is None:
+                end_reason = "ego_never_departed"
                 raise UserError(
                     f"scenario '{sc.name}': key 'ego.id': vehicle {sc.ego.id!r} never departed "
                     "(not in the route files, or departs after the end)"
                 )
         except UserError:
-            end_reason = "user_error"
+            if end_reason != "ego_never_departed":
+                end_reason = "user_error"
             raise
         except Exception as exc:
             end_reason = f"error: {type(exc).__name__}: {exc}"

@@ -125,6 +125,10 @@ def _ground_truth_violation(
     return np.asarray(gt.violation, bool)
 
 
+#: [-] the share of the desired speed given up when the route's pull is full
+ROUTE_SLOWDOWN = 0.3
+#: [s] the longest period of the tracking controller (it runs several times in a longer step)
+CONTROL_PERIOD_S = 0.05
 #: [m] how far beyond the drivable edges a vehicle's side may be and still count as on our road
 CARRIAGEWAY_MARGIN_M = 0.5
 
@@ -209,6 +213,9 @@ def ego_step(
             preview_m**2 / (2.0 * setup.preview_decel_mps2) + 20.0,
         ),
     )
+    # A lane change the route needs soon: want to go slower, so that a car beside in the
+    # target lane passes and leaves a gap (as a driver looking for one does).
+    desired *= 1.0 - ROUTE_SLOWDOWN * road.route_pull
     plan = planner.plan(
         PlannerInput(
             t,
@@ -224,10 +231,18 @@ def ego_step(
     p = plan.path
     px, py, ph = line.to_world(p.x_m, p.y_m)
     path_xy = np.stack([px, py], -1)
-    u = controller.command(
-        state, path_xy, np.asarray(ph) + p.yaw_rad, max(plan.speed_ref_mps, 0.0), dt
-    )
-    new_state = dynamics.step(state, u, dt, veh)
+    path_yaw = np.asarray(ph) + p.yaw_rad
+    v_ref = max(plan.speed_ref_mps, 0.0)
+    # The controller runs at least every CONTROL_PERIOD_S on the step's path: a user's SUMO
+    # step may be 0.2-1 s, far slower than a steering loop may be.
+    n_ctrl = max(1, math.ceil(dt / CONTROL_PERIOD_S - 1e-9))
+    h = dt / n_ctrl
+    u = controller.command(state, path_xy, path_yaw, v_ref, h)
+    new_state = dynamics.step(state, u, h, veh)
+    for _ in range(n_ctrl - 1):
+        new_state = dynamics.step(
+            new_state, controller.command(new_state, path_xy, path_yaw, v_ref, h), h, veh
+        )
     record = StepRecord(
         time_s=t,
         ego=state,

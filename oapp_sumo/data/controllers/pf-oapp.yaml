@@ -16,5 +16,5 @@ planner:
   desired_speed_gain_per_s: 0.5  # [1/s] rate at which the speed reference tracks the desired speed
   rss_floor: true              # [-] RSS longitudinal safety floor; no push from obstacles behind
 field:
-  route_force: 0.6             # [field units / m] largest pull towards the route's lane
+  route_force: 1.0             # [field units / m] largest pull towards the route's lane
   route_width_m: 1.0           # [m] lateral distance over which the pull saturates
