@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import subprocess
+import sys
+from pathlib import Path
 from typing import Any
 
 
@@ -25,4 +27,17 @@ def local_cluster(distributed: Any, *, processes: bool) -> Any:
         protocol="tcp",
         host="127.0.0.1",
         dashboard_address=None,
+    )
+
+
+def run_cli(
+    *args: str, cwd: Path | None = None, timeout_s: float = 300
+) -> subprocess.CompletedProcess[str]:
+    """``python -m oapp_sumo ARGS`` as a user runs it, output captured."""
+    return subprocess.run(
+        [sys.executable, "-m", "oapp_sumo.cli.main", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout_s,
+        cwd=cwd,
     )

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import run_cli
 
 from oapp_sumo.config.scenario import scenario_from_sumocfg
 from oapp_sumo.sim.sumo_cli import sumo_arguments
@@ -20,14 +21,7 @@ PUBLIC = ROOT / "tests" / "data" / "public"
 TWO_LANE = ZOO / "two-lane" / "two-lane.sumocfg"
 
 
-def _cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "oapp_sumo.cli.main", *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=cwd,
-    )
+_cli = run_cli
 
 
 def _options(args: list[str]) -> set[str]:
