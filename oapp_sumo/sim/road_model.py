@@ -744,9 +744,16 @@ class RouteView:
 
 
 def _section(
-    cs: CrossSection, i: int, curvature_1pm: float, target: float | None, pull: float, d_e: float
-) -> RoadGeometry:
-    """Row ``i`` of a cross-section as the potential field's :class:`RoadGeometry`."""
+    cs: CrossSection,
+    i: int,
+    curvature_1pm: float,
+    target: float | None,
+    pull: float,
+    d_e: float,
+    cache: tuple[tuple[float, ...] | None, float] | None = None,
+) -> RoadGeometry | None:
+    """Row ``i`` of a cross-section as the potential field's :class:`RoadGeometry`; None if
+    its lane boundaries and speed limit equal ``cache`` (the previous row's)."""
     ok = cs.drivable[i] & np.isfinite(cs.center_d_m[i])
     c, w = cs.center_d_m[i][ok], cs.width_m[i][ok]
     order = np.argsort(c)
@@ -757,7 +764,11 @@ def _section(
             keep.append(j)
     c, w = c[keep], w[keep]
     inner = 0.5 * ((c[:-1] + 0.5 * w[:-1]) + (c[1:] - 0.5 * w[1:]))
-    bounds = (c[0] - 0.5 * w[0], *inner.tolist(), c[-1] + 0.5 * w[-1])
+    bounds = tuple(
+        round(float(b), 4) for b in (c[0] - 0.5 * w[0], *inner.tolist(), c[-1] + 0.5 * w[-1])
+    )
+    if cache is not None and cache == (bounds, float(cs.speed_limit_mps[i])):
+        return None
     opened: tuple[int, ...] = ()
     if target is not None and pull > 0.0:
         lo, hi = min(d_e, target), max(d_e, target)
@@ -768,7 +779,7 @@ def _section(
         lane_width_m=float(np.min(w)),
         speed_limit_mps=float(cs.speed_limit_mps[i]),
         curvature_1pm=curvature_1pm,
-        boundaries_y_m=tuple(float(b) for b in bounds),
+        boundaries_y_m=bounds,
         open_boundaries=opened,
         target_y_m=target if pull > 0.0 else None,
         route_pull=pull,
@@ -806,14 +817,20 @@ def route_view(
                 prepare = lanes * (PREPARE_S * v + PREPARE_M)
                 urgent = lanes * (URGENT_S * v + URGENT_M)
                 pull = float(np.clip((prepare - lane_end) / (prepare - urgent), 0.0, 1.0))
-    kappa = road.reference.curvature_at
-    sections = tuple(
-        _section(cs, i, float(kappa(float(cs.s_m[i]))), target, pull, d_m)
-        for i in range(len(s_rows))
-    )
+    here = _section(cs, 0, float(road.reference.curvature_at(s_m)), target, pull, d_m)
+    # Consecutive rows with the same lanes share one section (the path's field does not use
+    # the curvature, only the speed reference at the ego does).
+    xs, sections = [float(s_rows[0])], [here]
+    last = here.boundaries_y_m, here.speed_limit_mps
+    for i in range(1, len(s_rows)):
+        sec = _section(cs, i, here.curvature_1pm, target, pull, d_m, cache=last)
+        if sec is not None:
+            xs.append(float(s_rows[i]))
+            sections.append(sec)
+            last = sec.boundaries_y_m, sec.speed_limit_mps
     return RouteView(
-        here=sections[0],
-        corridor=RoadCorridor(tuple(float(s) for s in s_rows), sections),
+        here=here,
+        corridor=RoadCorridor(tuple(xs), tuple(sections)),
         ego_slot=ego_slot,
         lane_end_m=lane_end,
         target_d_m=target if pull > 0.0 else None,
