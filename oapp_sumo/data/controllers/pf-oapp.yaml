@@ -3,13 +3,15 @@
 # PF-CS, PF-SP and PF-OAPP (docs/scenario-format.md, docs/equations.md):
 #  - a local path the car can drive (curvature at most a / v^2), where the paper's follows
 #    the field's heading at once;
-#  - a desired speed (the road's limit times the vehicle's speed factor, capped by its top
-#    speed) tracked through Eq. 9, so the ego accelerates from standstill;
+#  - a desired speed (the road's limit ahead times the vehicle's speed factor, capped by its
+#    top speed and by the curve speed ahead) tracked through Eq. 9, so the ego accelerates
+#    from standstill (up to 30 % lower while the route pulls it to another lane);
 #  - a longitudinal RSS safety floor: never faster than the RSS distance to a laterally
 #    unsafe leader (or the end of a lane it must leave) allows; obstacles behind do not
 #    push it forward;
 #  - route following: a lateral pull towards the lane that continues the route as the end
 #    of the ego's lane nears, with the dividers in between open (Eq. 3 ridges removed).
+# Formulas and reasons: docs/equations.md, "Our extensions (drivable sets)".
 extends: paper/pf-oapp.yaml
 planner:
   max_lateral_accel_mps2: 4.0  # [m/s^2] largest lateral acceleration of the local path
