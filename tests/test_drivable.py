@@ -153,6 +153,9 @@ def test_route_force_pulls_towards_the_target_lane_and_saturates() -> None:
     assert route_force(0.0, road, FieldParams()) == 0.0  # the paper's field: off
     # the open divider carries no ridge: only the edge markings and the other divider remain
     assert list(road.marking_y_m(include_edges=True)) == [-1.75, 5.25, 8.75]
+    closed = net_force(0.0, 1.5, road, 1.8, Obstacles.empty(), FieldParams())
+    opened = net_force(0.0, 1.5, road, 1.8, Obstacles.empty(), p)
+    assert abs(closed.divider_y) > 0.1 and abs(opened.divider_y) < 1e-4  # paper: never open
     f = net_force(0.0, 0.5, road, 1.8, Obstacles.empty(), p)
     assert f.route_y == pytest.approx(0.5 * math.tanh(3.0))
     assert f.fy == pytest.approx(f.edge_y + f.divider_y + f.route_y)

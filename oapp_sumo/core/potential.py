@@ -23,6 +23,7 @@ axis) without a Python loop per obstacle.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 import math
@@ -319,12 +320,15 @@ def _divider_pair(
 
 
 @functools.lru_cache(maxsize=64)
-def _marking_tuple(road: RoadGeometry, include_edges: bool) -> tuple[float, ...]:
+def _marking_tuple(road: RoadGeometry, include_edges: bool, closed: bool) -> tuple[float, ...]:
+    if closed and road.open_boundaries:
+        road = dataclasses.replace(road, open_boundaries=())
     return tuple(float(m) for m in road.marking_y_m(include_edges))
 
 
 def _markings(road: RoadGeometry, params: FieldParams) -> tuple[float, ...]:
-    return _marking_tuple(road, params.edge_markings)
+    """The ridges of Eq. 3; a divider is open only where route following is on."""
+    return _marking_tuple(road, params.edge_markings, params.route_force == 0.0)
 
 
 def lane_divider_potential(y_m: ArrayLike, road: RoadGeometry, params: FieldParams) -> FloatArray:

@@ -170,7 +170,7 @@ def run_style(run: RunFolder) -> dict[str, Any]:
     """Line style of a run; the label says when the run ended early (e.g. left the road)."""
     st = line_style(run.name)
     reason = str(run.summary.get("end_reason", "end_time"))
-    if reason not in ("end_time", "end_of_road") and len(run.time_s):
+    if reason not in ("end_time", "end_of_route") and len(run.time_s):
         st["label"] = f"{st['label']} ({reason.replace('_', ' ')} at {run.time_s[-1]:.1f} s)"
     return st
 

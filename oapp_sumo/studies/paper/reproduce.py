@@ -437,7 +437,7 @@ def _render_sweep(rows: Sequence[dict[str, Any]]) -> list[str]:
         "1.5/2.25/3 m/s, the initial speeds of ego, occluder and hidden car each −1/0/+1 m/s "
         "(a 3^(5−2) fractional factorial design, `oapp_sumo/studies/paper/variants.py`); "
         "the parameters in "
-        "`controllers/*.yaml` are the same for all. Per-variant results: `sweep/sweep.csv`.",
+        "`controllers/paper/*.yaml` are the same for all. Per-variant results: `sweep/sweep.csv`.",
         "",
         "| claim | holds in |",
         "|---|---|",
