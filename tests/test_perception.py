@@ -27,11 +27,21 @@ def car(x: float, y: float) -> list[float]:
     return [x, y, 4.5, 1.8, 0.0]
 
 
-def step(p: Perception, t: float, vehicles: dict[str, list[float]], safe=None, heading=0.0):
+def step(
+    p: Perception,
+    t: float,
+    vehicles: dict[str, list[float]],
+    safe=None,
+    heading=0.0,
+    closing=None,
+):
     ids = list(vehicles)
     boxes = np.array([vehicles[i] for i in ids]).reshape(-1, 5)
     rss = None if safe is None else np.array([safe.get(i, False) for i in ids], dtype=bool)
-    return p.update(t, SENSOR, heading, ids, boxes, rss)
+    if closing is None:
+        return p.update(t, SENSOR, heading, ids, boxes, rss)
+    near = np.array([closing.get(i, False) for i in ids], dtype=bool)
+    return p.update(t, SENSOR, heading, ids, boxes, rss, closing=near)
 
 
 def target_y(k: int, hidden_steps: int) -> float:
@@ -234,10 +244,45 @@ def test_emerged_vehicle_occluded_again():
         step(p, 1.0 + k * DT, {"occ": OCCLUDER, "tgt": car(20, y)}).label_of("tgt")
         for k, y in enumerate(ys, start=1)
     ]
-    # Hidden again at 1.1: EMERGED is cleared, so the short 0.2 s occlusion that ends at
-    # 1.3 gives VISIBLE; the 0.3 s one from 1.4 to 1.7 is a new emergence.
-    assert labels == [OCC, OCC, VIS, OCC, OCC, OCC, EMG]
+    # Hidden again at 1.1: the short 0.2 s occlusion that ends at 1.3 keeps EMERGED (no new
+    # event); the 0.3 s one from 1.4 to 1.7 is a new emergence.
+    assert labels == [OCC, OCC, EMG, OCC, OCC, OCC, EMG]
     assert [e.time_s for e in p.events] == pytest.approx([1.0, 1.7])
+
+
+def test_one_step_flicker_keeps_the_emerged_label():
+    p = Perception(params=PerceptionParams(min_occluded_s=0.15, emerged_clear_after_s=1.0))
+    emerge_at(p, 1.0)
+    ys = [3.0, 0.0, 3.0, 3.0]  # hidden at 1.2 only: 0.1 s < min_occluded_s when it shows at 1.3
+    labels = [
+        step(p, 1.0 + k * DT, {"occ": OCCLUDER, "tgt": car(20, y)}).label_of("tgt")
+        for k, y in enumerate(ys, start=1)
+    ]
+    assert labels == [EMG, OCC, EMG, EMG]  # not dropped to VISIBLE after the flicker
+    assert [e.time_s for e in p.events] == [1.0]  # and no new emergence
+
+
+def test_flicker_restarts_the_clearing_run():
+    p = Perception(params=PerceptionParams(min_occluded_s=0.15, emerged_clear_after_s=0.3))
+    emerge_at(p, 1.0)
+    ys = [3.0, 0.0, 3.0, 3.0, 3.0, 3.0]
+    labels = [
+        step(p, 1.0 + k * DT, {"occ": OCCLUDER, "tgt": car(20, y)}, safe={"tgt": True}).label_of(
+            "tgt"
+        )
+        for k, y in enumerate(ys, start=1)
+    ]
+    # the run starts again when the car shows at 1.3 and reaches 0.3 s at 1.6
+    assert labels == [EMG, OCC, EMG, EMG, EMG, VIS]
+
+
+def test_flicker_before_leaving_the_range_does_not_bring_the_label_back():
+    p = Perception(SensorParams(range_m=50.0), PerceptionParams(min_occluded_s=0.25))
+    step(p, 0.0, {"occ": OCCLUDER, "tgt": car(40, 0)})
+    assert step(p, 0.5, {"occ": OCCLUDER, "tgt": car(40, 7)}).label_of("tgt") == EMG
+    assert step(p, 0.6, {"occ": OCCLUDER, "tgt": car(40, 0)}).label_of("tgt") == OCC
+    assert step(p, 0.7, {"occ": OCCLUDER, "tgt": car(60, 0)}).label_of("tgt") == OUT
+    assert step(p, 0.8, {"occ": OCCLUDER, "tgt": car(45, 7)}).label_of("tgt") == VIS
 
 
 def test_two_occluders_together_and_several_targets():

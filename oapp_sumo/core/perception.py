@@ -13,7 +13,8 @@ Labelling rules (applied at every :meth:`Perception.update`, in this order)
 2. ``OCCLUDED``: the vehicle is in range and :func:`~oapp_sumo.core.occlusion.occluded` says its
    box is entirely hidden by the other vehicles. Its occluded period starts at the first
    update at which it is observed ``OCCLUDED`` (also when that is the vehicle's first update).
-   Being occluded again clears ``EMERGED``.
+   A vehicle that was ``EMERGED`` when its occluded period started is remembered as such for
+   the whole period (rule 4).
 3. ``EMERGED`` ("emerged from the blind area"): the vehicle is in range, not occluded, it was
    ``OCCLUDED`` at the previous update, and its occluded period lasted at least
    ``min_occluded_s``; the duration is the time of this update minus the start of the
@@ -22,16 +23,21 @@ Labelling rules (applied at every :meth:`Perception.update`, in this order)
    frame of the emergence in every case.
    A vehicle that becomes visible by entering the sensor range or field of view, or that is
    first seen unoccluded, is ``VISIBLE``, not ``EMERGED``; so is one whose occluded period
-   was shorter than ``min_occluded_s``.
-4. An ``EMERGED`` vehicle that stays in range and unoccluded keeps ``EMERGED`` until it has
+   was shorter than ``min_occluded_s`` (unless rule 4 applies).
+4. ``EMERGED`` again after a flicker: a vehicle that was ``EMERGED``, was hidden for a period
+   shorter than ``min_occluded_s`` and shows again (in range, unoccluded) is ``EMERGED``
+   again; this is no new emergence (no event). A flicker at an occluder's silhouette does not
+   drop the label. The hidden updates broke its RSS-safe run (rule 5): a new run may start at
+   this update. A longer occlusion ends in a new emergence (rule 3).
+5. An ``EMERGED`` vehicle that stays in range and unoccluded keeps ``EMERGED`` until it has
    been RSS-safe continuously for ``emerged_clear_after_s``, then becomes ``VISIBLE``.
    "Continuously" is judged on the updates: a safe run starts at the first update (the
    emergence update included) at which ``rss_safe`` is True and is broken by any update at
    which it is False; the label is cleared at the first later update of the run at which
    ``time_s - run start >= emerged_clear_after_s``. ``rss_safe=None`` counts as False for
-   every vehicle (conservative: the label then lasts until the vehicle is occluded again,
-   leaves the range or leaves the simulation).
-5. Otherwise ``VISIBLE``.
+   every vehicle (conservative: the label then lasts until the vehicle leaves the range or
+   the simulation, or is occluded for ``min_occluded_s`` or longer).
+6. Otherwise ``VISIBLE``.
 
 Vehicles missing from an update (they left the simulation) lose their history; if the same
 id comes back it is treated as new. The event log is kept. Time comparisons allow
@@ -223,6 +229,7 @@ class Perception:
         self._label = np.array([_NEW])  # label at the last update
         self._occ_since = np.array([np.nan])  # start of the occluded period [s], or NaN
         self._safe_since = np.array([np.nan])  # start of the RSS-safe run while EMERGED
+        self._held = np.array([False])  # OCCLUDED, and EMERGED before this occluded period
         self._events.clear()
 
     def update(
@@ -282,24 +289,30 @@ class Perception:
         prev_label = self._label[rows]
         prev_occ = self._occ_since[rows]
         prev_safe = self._safe_since[rows]
+        prev_held = self._held[rows]
 
         hidden = in_range & geo.occluded  # rule 2
         shown = in_range & ~geo.occluded
         was_occ = prev_label == _OCC
         was_em = prev_label == _EMG
-        emerge = shown & was_occ & (t - prev_occ >= p.min_occluded_s - TIME_TOL_S)  # rule 3
-        still_em = shown & was_em  # rule 4
+        long_enough = t - prev_occ >= p.min_occluded_s - TIME_TOL_S
+        emerge = shown & was_occ & long_enough  # rule 3
+        resume = shown & was_occ & ~long_enough & prev_held  # rule 4
+        held = np.zeros(n + 1, bool)
+        held[:n] = hidden & (was_em | (was_occ & prev_held))
+        still_em = shown & was_em  # rule 5
         run = np.where(np.isnan(prev_safe), t, prev_safe)
         safe_since = np.full(n + 1, np.nan)
-        safe_since[:n] = np.where((still_em | emerge) & safe, np.where(still_em, run, t), np.nan)
+        starts = emerge | resume
+        safe_since[:n] = np.where((still_em | starts) & safe, np.where(still_em, run, t), np.nan)
         cleared = still_em & safe & (t - safe_since[:n] >= p.emerged_clear_after_s - TIME_TOL_S)
         safe_since[:n][cleared] = np.nan
         occ_since = np.full(n + 1, np.nan)
         occ_since[:n] = np.where(hidden, np.where(was_occ, prev_occ, t), np.nan)
 
-        label = np.full(n + 1, _VIS, dtype=np.int8)  # rule 5
+        label = np.full(n + 1, _VIS, dtype=np.int8)  # rule 6
         label[:n][hidden] = _OCC
-        label[:n][emerge | (still_em & ~cleared)] = _EMG
+        label[:n][starts | (still_em & ~cleared)] = _EMG
         label[:n][~in_range] = _OUT  # rule 1
         label[n] = _NEW
 
@@ -313,6 +326,7 @@ class Perception:
         self._label = label
         self._occ_since = occ_since
         self._safe_since = safe_since
+        self._held = held
 
         vis = np.where(shown, geo.visible_fraction, 0.0)
         return PerceptionFrame(
