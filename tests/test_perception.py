@@ -285,6 +285,51 @@ def test_flicker_before_leaving_the_range_does_not_bring_the_label_back():
     assert step(p, 0.8, {"occ": OCCLUDER, "tgt": car(45, 7)}).label_of("tgt") == VIS
 
 
+# ---------------------------------------------------------------------------- closing
+def test_closing_vehicle_is_not_cleared_while_it_closes():
+    p = Perception(params=PerceptionParams(emerged_clear_after_s=0.3))
+    emerge_at(p, 1.0)
+    labels = []
+    for k in range(1, 11):
+        near = k <= 5  # closes on the ego until 1.5, then no longer
+        f = step(
+            p,
+            1.0 + k * DT,
+            {"occ": OCCLUDER, "tgt": car(20, 3)},
+            {"tgt": True},
+            closing={"tgt": near},
+        )
+        labels.append(f.label_of("tgt"))
+    # RSS-safe all along; the quiet run starts at 1.6 and reaches 0.3 s at 1.9
+    assert labels == [EMG] * 8 + [VIS] * 2
+
+
+def test_emerging_safe_then_unsafe_later_keeps_the_label():
+    # the car emerges at a safe distance but closes; it turns unsafe 3.1 s later
+    p = Perception(params=PerceptionParams(emerged_clear_after_s=3.0))
+    emerge_at(p, 1.0)
+    for k in range(1, 31):
+        f = step(
+            p,
+            1.0 + k * DT,
+            {"occ": OCCLUDER, "tgt": car(20, 3)},
+            {"tgt": True},
+            closing={"tgt": True},
+        )
+        assert f.label_of("tgt") == EMG
+    f = step(p, 4.1, {"occ": OCCLUDER, "tgt": car(20, 3)}, {"tgt": False}, closing={"tgt": True})
+    assert f.label_of("tgt") == EMG
+
+
+def test_closing_none_means_not_closing():
+    p = Perception(params=PerceptionParams(emerged_clear_after_s=0.2))
+    emerge_at(p, 1.0)
+    f = None
+    for k in range(1, 3):
+        f = step(p, 1.0 + k * DT, {"occ": OCCLUDER, "tgt": car(20, 3)}, {"tgt": True}, closing={})
+    assert f is not None and f.label_of("tgt") == VIS
+
+
 def test_two_occluders_together_and_several_targets():
     p = Perception()
     a = [10.0, 0.8, 4.0, 1.8, 0.0]
@@ -372,6 +417,8 @@ def test_update_validation():
         p.update(2.0, SENSOR, 0.0, ["a"], np.array([car(20, 0)]), np.array([1.0]))
     with pytest.raises(ValueError, match="rss_safe"):
         p.update(2.0, SENSOR, 0.0, ["a"], np.array([car(20, 0)]), np.array([True, False]))
+    with pytest.raises(ValueError, match="closing"):
+        p.update(2.0, SENSOR, 0.0, ["a"], np.array([car(20, 0)]), None, closing=np.array([1.0]))
     with pytest.raises(ValueError, match="sensor_params"):
         Perception(sensor_params=PerceptionParams())
     with pytest.raises(ValueError, match="params"):

@@ -2,7 +2,9 @@
 
 The caller passes, per step, the ground-truth vehicles around the ego (the ego excluded),
 their boxes ``[x_m, y_m, length_m, width_m, heading_rad]`` in the world frame, the sensor
-point and heading, and per vehicle whether it is currently RSS-safe with respect to the ego.
+point and heading, per vehicle whether it is currently RSS-safe with respect to the ego, and
+optionally whether it is closing on the ego (moving towards it laterally, or the longitudinal
+gap shrinking; the caller decides from the relative state).
 Every vehicle blocks the line of sight, whatever its label (see :mod:`oapp_sumo.core.occlusion`).
 
 Labelling rules (applied at every :meth:`Perception.update`, in this order)
@@ -27,16 +29,20 @@ Labelling rules (applied at every :meth:`Perception.update`, in this order)
 4. ``EMERGED`` again after a flicker: a vehicle that was ``EMERGED``, was hidden for a period
    shorter than ``min_occluded_s`` and shows again (in range, unoccluded) is ``EMERGED``
    again; this is no new emergence (no event). A flicker at an occluder's silhouette does not
-   drop the label. The hidden updates broke its RSS-safe run (rule 5): a new run may start at
+   drop the label. The hidden updates broke its quiet run (rule 5): a new run may start at
    this update. A longer occlusion ends in a new emergence (rule 3).
 5. An ``EMERGED`` vehicle that stays in range and unoccluded keeps ``EMERGED`` until it has
-   been RSS-safe continuously for ``emerged_clear_after_s``, then becomes ``VISIBLE``.
-   "Continuously" is judged on the updates: a safe run starts at the first update (the
-   emergence update included) at which ``rss_safe`` is True and is broken by any update at
-   which it is False; the label is cleared at the first later update of the run at which
+   been *quiet* continuously for ``emerged_clear_after_s``, then becomes ``VISIBLE``. Quiet
+   means RSS-safe (``rss_safe`` True) and not closing on the ego (``closing`` False): a car
+   that emerges at a safe distance but keeps coming closer keeps the label until it is safe
+   and no longer closes.
+   "Continuously" is judged on the updates: a quiet run starts at the first update (the
+   emergence update included) at which the vehicle is quiet and is broken by any update at
+   which it is not; the label is cleared at the first later update of the run at which
    ``time_s - run start >= emerged_clear_after_s``. ``rss_safe=None`` counts as False for
    every vehicle (conservative: the label then lasts until the vehicle leaves the range or
-   the simulation, or is occluded for ``min_occluded_s`` or longer).
+   the simulation, or is occluded for ``min_occluded_s`` or longer); ``closing=None`` counts
+   as False (no vehicle closing: RSS safety alone clears the label).
 6. Otherwise ``VISIBLE``.
 
 Vehicles missing from an update (they left the simulation) lose their history; if the same
@@ -98,7 +104,7 @@ class PerceptionParams:
 
     Attributes:
         emerged_clear_after_s: [s] >= 0; an ``EMERGED`` vehicle becomes ``VISIBLE`` once it
-            has been RSS-safe w.r.t. the ego continuously for this long.
+            has been RSS-safe w.r.t. the ego and not closing on it continuously for this long.
         min_occluded_s: [s] >= 0; a vehicle must have been ``OCCLUDED`` (in range) at least
             this long for its reappearance to count as an emergence.
         occlusion_angle_tol_rad: [rad] >= 0; angular tolerance of the occlusion test
@@ -228,7 +234,7 @@ class Perception:
         # Per tracked vehicle (row of self._row) plus a last sentinel entry for new ones:
         self._label = np.array([_NEW])  # label at the last update
         self._occ_since = np.array([np.nan])  # start of the occluded period [s], or NaN
-        self._safe_since = np.array([np.nan])  # start of the RSS-safe run while EMERGED
+        self._safe_since = np.array([np.nan])  # start of the quiet run while EMERGED (rule 5)
         self._held = np.array([False])  # OCCLUDED, and EMERGED before this occluded period
         self._events.clear()
 
@@ -240,6 +246,7 @@ class Perception:
         ids: Sequence[str],
         boxes: np.ndarray,
         rss_safe: np.ndarray | None = None,
+        closing: np.ndarray | None = None,
     ) -> PerceptionFrame:
         """Label the vehicles around the ego at ``time_s`` and advance the history.
 
@@ -252,6 +259,8 @@ class Perception:
             boxes: ``(N, 5)`` their ground-truth boxes.
             rss_safe: ``(N,)`` bool, vehicle currently RSS-safe w.r.t. the ego, or None
                 (all False).
+            closing: ``(N,)`` bool, vehicle currently closing on the ego, or None (all
+                False).
 
         Returns:
             The :class:`PerceptionFrame` of this update.
@@ -274,6 +283,11 @@ class Perception:
             safe = np.asarray(rss_safe)
             if safe.shape != (n,) or safe.dtype != bool:
                 raise ValueError(f"rss_safe must be a bool array of shape ({n},) or None")
+        if closing is not None:
+            near = np.asarray(closing)
+            if near.shape != (n,) or near.dtype != bool:
+                raise ValueError(f"closing must be a bool array of shape ({n},) or None")
+            safe = safe & ~near  # rule 5: quiet = RSS-safe and not closing on the ego
 
         p = self._params
         in_range = in_sensor_range(sensor_xy, sensor_heading_rad, boxes, self._sensor)

@@ -84,6 +84,12 @@ class StepRecord:
     #: the road's cross-section at the ego and its lane there (None: on no drivable lane)
     road: RoadGeometry
     ego_slot: int | None
+    #: (N, 2) road-frame velocity [m/s] of ``around`` relative to the ego's (along, across)
+    around_rel_v_mps: np.ndarray
+    #: the ground-truth RSS state of each vehicle of ``around`` w.r.t. the ego
+    around_rss: rss.RSSState
+    #: (N,) bool: each vehicle of ``around`` closes on the ego (:func:`closing_mask`)
+    around_closing: np.ndarray
 
 
 def ego_box(state: dynamics.BicycleState, veh: dynamics.BicycleParams) -> np.ndarray:
@@ -95,7 +101,7 @@ def ego_box(state: dynamics.BicycleState, veh: dynamics.BicycleParams) -> np.nda
     )
 
 
-def _ground_truth_violation(
+def _ground_truth_rss(
     ego_rf: EgoState,
     s_o: np.ndarray,
     d_o: np.ndarray,
@@ -103,10 +109,11 @@ def _ground_truth_violation(
     vd: np.ndarray,
     around: VehicleBatch,
     setup: EgoSetup,
-) -> np.ndarray:
-    """(N,) bool: the RSS state of each vehicle around the ego is unsafe (ground truth)."""
+) -> rss.RSSState:
+    """The RSS state of each vehicle around the ego (ground truth), as (N,) arrays."""
     if not len(around):
-        return np.zeros(0, bool)
+        empty, none = np.zeros(0), np.zeros(0, bool)
+        return rss.RSSState(empty, empty, empty, empty, none, none, none)
     gt = rss.rss_state(
         ego_rf.x_m,
         ego_rf.road_vx_mps,
@@ -122,7 +129,41 @@ def _ground_truth_violation(
         ob_width_m=around.width_m,
         params=setup.rss,
     )
-    return np.asarray(gt.violation, bool)
+    return rss.RSSState(*(np.atleast_1d(np.asarray(a)) for a in gt))
+
+
+#: [m/s] a vehicle closes on the ego laterally when it moves towards it faster than this, and
+#: longitudinally when the bumper gap shrinks faster than this
+CLOSING_LAT_MPS = 0.1
+CLOSING_LON_MPS = 0.1
+
+
+def closing_speeds(
+    ds_m: np.ndarray, dd_m: np.ndarray, rel_vs_mps: np.ndarray, rel_vd_mps: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) longitudinal and lateral closing speeds [m/s] (positive: coming closer).
+
+    ``ds_m``, ``dd_m`` are the road-frame offsets of the vehicles from the ego (theirs minus
+    the ego's), ``rel_*`` their road-frame velocities relative to the ego's. At a zero offset
+    the speed counts as not closing (0).
+    """
+    lon = -np.sign(ds_m) * rel_vs_mps
+    lat = -np.sign(dd_m) * rel_vd_mps
+    return lon + 0.0, lat + 0.0
+
+
+def closing_mask(
+    ds_m: np.ndarray,
+    dd_m: np.ndarray,
+    rel_vs_mps: np.ndarray,
+    rel_vd_mps: np.ndarray,
+    gap_x_m: np.ndarray,
+) -> np.ndarray:
+    """(N,) bool: the vehicle moves towards the ego laterally faster than
+    :data:`CLOSING_LAT_MPS`, or its bumper gap ``gap_x_m`` (open) shrinks faster than
+    :data:`CLOSING_LON_MPS`. Perception keeps such a car ``EMERGED`` (its rule 5)."""
+    lon, lat = closing_speeds(ds_m, dd_m, rel_vs_mps, rel_vd_mps)
+    return (lat > CLOSING_LAT_MPS) | ((gap_x_m > 0.0) & (lon > CLOSING_LON_MPS))
 
 
 #: [-] the share of the desired speed given up when the route's pull is full
@@ -177,12 +218,17 @@ def ego_step(
     c, s = np.cos(h_o), np.sin(h_o)
     vs = vx_w * c + vy_w * s
     vd = -vx_w * s + vy_w * c
-    violation = _ground_truth_violation(ego_rf, s_o, d_o, vs, vd, around, setup)
+    gt = _ground_truth_rss(ego_rf, s_o, d_o, vs, vd, around, setup)
+    violation = gt.violation
+    rel_v = np.stack([vs - ego_rf.road_vx_mps, vd - ego_rf.road_vy_mps], -1).reshape(-1, 2)
+    closing = closing_mask(s_o - s_e, d_o - d_e, rel_v[:, 0], rel_v[:, 1], gt.gap_x_m)
     # Perceive.
     cy, sy = math.cos(state.yaw_rad), math.sin(state.yaw_rad)
     mx, my = setup.sensor_mount_m
     sensor_xy = np.array([state.x_m + mx * cy - my * sy, state.y_m + mx * sy + my * cy])
-    frame = perception.update(t, sensor_xy, state.yaw_rad, around.ids, around.boxes(), ~violation)
+    frame = perception.update(
+        t, sensor_xy, state.yaw_rad, around.ids, around.boxes(), ~violation, closing
+    )
     # The planner gets what the sensor sees on our carriageway: a car on another road (a
     # parallel ramp, the other direction) blocks the view but is no obstacle of ours.
     on_road = _on_carriageway(road_model, s_o, d_o, around.width_m)
@@ -265,5 +311,8 @@ def ego_step(
         around_d_m=d_o,
         road=road,
         ego_slot=view.ego_slot,
+        around_rel_v_mps=rel_v,
+        around_rss=gt,
+        around_closing=closing,
     )
     return new_state, record
