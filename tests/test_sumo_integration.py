@@ -83,6 +83,19 @@ def test_paper_scenario_runs_with_each_planner(paper_scenario, tmp_path, planner
     assert set(summary["emergence_vehicles"]) == {"hidden"}
     if planner == "pf-oapp":
         assert summary["emergence_vehicles"] == ["hidden"]
+    # Every emergence is analysed (oapp_sumo.sim.emergence), in the same order.
+    events = summary["emergence_events"]
+    assert [e["vehicle"] for e in events] == summary["emergence_vehicles"]
+    assert [e["time_s"] for e in events] == summary["emergence_times_s"]
+    first = events[0]
+    assert first["hidden_s"] >= 0.1 and first["gap_m"] > 0.0
+    assert first["center_distance_m"] > first["gap_m"]
+    assert first["rss_violation"] == (first["rss_lon_unsafe"] and first["rss_lat_unsafe"])
+    assert first["rel_lat_mps"] < 0.0  # the hidden car moves right, towards the ego's lane
+    assert first["time_to_react_s"] is not None and first["time_to_react_s"] > 0.0
+    assert 0.0 < first["response_s"] <= 5.0 + 1e-9  # less if the run ends before
+    assert 0.0 < first["peak_lat_accel_mps2"] < 10.0 and 0.0 <= first["peak_decel_mps2"] < 10.0
+    assert first["max_lat_dev_m"] > 0.0
     labels = np.array(watch.labels)
     first_occluded = int(np.argmax(labels == 1))
     assert labels[first_occluded] == 1
@@ -134,6 +147,7 @@ def test_paper_scenario_runs_with_each_planner(paper_scenario, tmp_path, planner
         "min_speed_mps",
         "min_ttc_s",
         "emergence_times_s",
+        "emergence_events",
         "local_minimum",
         "rss_violation_s",
         "end_reason",

@@ -37,6 +37,7 @@ from oapp_sumo.core.occlusion import SensorParams
 from oapp_sumo.core.perception import Perception
 from oapp_sumo.core.potential import RoadGeometry
 from oapp_sumo.sim.callbacks import Actor, CollisionMonitor, Metrics, RunCallback
+from oapp_sumo.sim.emergence import EmergenceAnalysis
 from oapp_sumo.sim.events import EventScheduler
 from oapp_sumo.sim.recording import TraceWriter
 from oapp_sumo.sim.road_model import RouteRoad, lane_problem, route_view
@@ -134,7 +135,13 @@ class Simulation:
         dt = sc.step_length_s
         metrics = Metrics(step_s=dt, steer_limit_rad=ps.controller.steer_max_rad)
         events = EventScheduler(sc.events)
-        callbacks = [TraceWriter(self.out_dir / "trace.csv"), metrics, *self.extra_callbacks]
+        emergences = EmergenceAnalysis()
+        callbacks = [
+            TraceWriter(self.out_dir / "trace.csv"),
+            metrics,
+            emergences,
+            *self.extra_callbacks,
+        ]
         actors: list[Actor] = [events, *self.extra_actors]
         perception = Perception(
             SensorParams(range_m=sc.sensor.range_m, fov_rad=math.radians(sc.sensor.fov_deg)),
@@ -226,6 +233,7 @@ class Simulation:
                     **metrics.values(),
                     "emergence_times_s": [round(e.time_s, 6) for e in perception.events],
                     "emergence_vehicles": [e.vehicle_id for e in perception.events],
+                    "emergence_events": emergences.values(),
                     "local_minimum": metrics.local_minimum,
                     "local_minimum_first_s": metrics.local_minimum_first_s,
                     "rss_violation_s": round(metrics.rss_violation_s, 9),
