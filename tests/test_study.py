@@ -121,6 +121,21 @@ def test_small_study_end_to_end_through_the_cli(two_workers: Path) -> None:
         assert png.is_file() and png.read_bytes()[:4] == b"\x89PNG"
     assert (two_workers / "aggregate.csv").is_file()
     assert len(list((two_workers / "results").glob("*.json"))) == 12
+    # One events.csv row per emergence event, with its run id; the row's counts agree.
+    with (two_workers / "events.csv").open(newline="") as f:
+        reader = csv.DictReader(f)
+        assert reader.fieldnames == list(columns.EVENT_COLUMNS)
+        events = list(reader)
+    for rid, r in rows.items():
+        mine = [e for e in events if e["run_id"] == rid]
+        assert len(mine) == int(r["emergence_events"])
+        unsafe = sum(e["rss_violation"] == "true" for e in mine)
+        assert int(r["emergences_rss_unsafe"]) == unsafe
+        reacts = [float(e["time_to_react_s"]) for e in mine if e["time_to_react_s"]]
+        assert (float(r["min_time_to_react_s"]) if r["min_time_to_react_s"] else None) == (
+            min(reacts) if reacts else None
+        )
+    assert events, "no emergence in the small study"
     for rid in RUN_IDS:
         assert (two_workers / "runs" / rid / "summary.json").is_file()
         assert (two_workers / "runs" / rid / "traffic.rou.xml").is_file()
@@ -444,3 +459,37 @@ def test_statistics_known_values() -> None:
     e = aggregate.ratio_ci([2.0, 4.0], [1.0, 2.0])
     assert e.mean == 2.0 and e.low == e.high == 2.0
     assert np.isnan(aggregate.mean_ci([4.0]).low)
+
+
+def test_clean_partial_removes_temporary_files_of_every_folder(tmp_path: Path) -> None:
+    from oapp_sumo.studies.density.store import ResultStore
+
+    store = ResultStore(tmp_path)
+    left = [
+        tmp_path / ".results.parquet.x1.tmp",  # killed while consolidating
+        tmp_path / ".events.csv.x2.tmp",
+        tmp_path / "results" / ".k10-pf-sp-s000.json.x3.tmp",
+        tmp_path / "events" / ".k10-pf-sp-s000.json.x4.tmp",
+    ]
+    for p in left:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text("partial")
+    store.clean_partial()
+    assert not [p for p in left if p.exists()]
+
+
+def test_rows_carry_their_events_to_events_csv(tmp_path: Path) -> None:
+    from oapp_sumo.studies.density.store import ResultStore
+
+    store = ResultStore(tmp_path)
+    event = {"run_id": "k10-pf-sp-s000", "vehicle": "v1", "time_s": 3.5, "rss_violation": True}
+    store.write_row({"run_id": "k10-pf-sp-s000", "status": "ok", columns.EVENTS_KEY: [event]})
+    store.write_row({"run_id": "k10-pf-sp-s001", "status": "ok"})
+    rows = store.consolidate(["k10-pf-sp-s000", "k10-pf-sp-s001"])
+    assert all(columns.EVENTS_KEY not in r for r in rows)
+    with (tmp_path / "events.csv").open(newline="") as f:
+        events = list(csv.DictReader(f))
+    assert [(e["run_id"], e["vehicle"], e["time_s"], e["rss_violation"]) for e in events] == [
+        ("k10-pf-sp-s000", "v1", "3.5", "true")
+    ]
+    assert "emergence_event_rows" not in (tmp_path / "results.csv").read_text()

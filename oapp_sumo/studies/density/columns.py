@@ -36,6 +36,8 @@ STUDY_COLUMNS = (
     "unplanned_lane_departures",
     "emergence_events",
     "emergence_per_veh_km",
+    "emergences_rss_unsafe",
+    "min_time_to_react_s",
     "forced_lane_changes",
     "cut_ins",
     "cut_ins_unavailable",
@@ -66,6 +68,28 @@ SUMMARY_COLUMNS = (
 TIMING_COLUMNS = ("run_wall_time_s",)
 COLUMNS = KEY_COLUMNS + STUDY_COLUMNS + SUMMARY_COLUMNS + TIMING_COLUMNS
 WALL_TIME_COLUMNS = ("wall_time_s", "run_wall_time_s")
+EVENT_COLUMNS = (
+    "run_id",
+    "vehicle",
+    "time_s",
+    "hidden_s",
+    "gap_m",
+    "lateral_gap_m",
+    "center_distance_m",
+    "rel_lon_mps",
+    "rel_lat_mps",
+    "rss_lon_unsafe",
+    "rss_lat_unsafe",
+    "rss_violation",
+    "time_to_react_s",
+    "response_s",
+    "peak_lat_accel_mps2",
+    "peak_decel_mps2",
+    "max_lat_dev_m",
+)
+"""Columns of ``events.csv``: one row per emergence (:mod:`oapp_sumo.sim.emergence`)."""
+EVENTS_KEY = "emergence_event_rows"
+"""Key of a row that carries its run's events to the store (not a column of results.csv)."""
 """Columns that differ between otherwise identical runs."""
 SUMMARY_KEYS_IN_KEY = ("planner", "scenario", "seed")
 JSON_COLUMNS = ("emergence_times_s", "emergence_vehicles", "collision_events", "events_fired")
@@ -82,6 +106,7 @@ INT_COLUMNS = frozenset(
         "hard_braking_events",
         "unplanned_lane_departures",
         "emergence_events",
+        "emergences_rss_unsafe",
         "forced_lane_changes",
         "cut_ins",
         "cut_ins_unavailable",

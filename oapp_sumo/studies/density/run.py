@@ -30,7 +30,7 @@ from oapp_sumo.exec import dask as exec_dask
 from oapp_sumo.exec.pool import Progress, TaskResult, default_workers, run_tasks
 from oapp_sumo.sim.callbacks import RunCallback
 from oapp_sumo.sim.sumo_files import read_road, read_vtype
-from oapp_sumo.studies.density.columns import SUMMARY_KEYS_IN_KEY, error_row, key_row
+from oapp_sumo.studies.density.columns import EVENTS_KEY, SUMMARY_KEYS_IN_KEY, error_row, key_row
 from oapp_sumo.studies.density.metrics import StudyMetrics
 from oapp_sumo.studies.density.schema import Study
 from oapp_sumo.studies.density.specs import RunSpec, expand_runs
@@ -138,6 +138,8 @@ def execute_run(spec: RunSpec, extra_callbacks: Sequence[RunCallback] = ()) -> d
     values = metrics.values()
     row.update(values)
     emergences = len(summary.get("emergence_times_s") or [])
+    events = summary.get("emergence_events") or []
+    reacts = [e["time_to_react_s"] for e in events if e["time_to_react_s"] is not None]
     row.update(
         vehicles_initial=plan.initial_count,
         vehicles_inflow=plan.inflow_count,
@@ -147,14 +149,17 @@ def execute_run(spec: RunSpec, extra_callbacks: Sequence[RunCallback] = ()) -> d
         emergence_per_veh_km=emergences / values["distance_km"]
         if values["distance_km"] > 0
         else None,
+        emergences_rss_unsafe=sum(bool(e["rss_violation"]) for e in events),
+        min_time_to_react_s=min(reacts) if reacts else None,
         forced_lane_changes=len(changes.events),
         cut_ins=sum(e["kind"] == "cut_in" for e in changes.events),
         cut_ins_unavailable=changes.cut_ins_unavailable,
     )
     for key, value in summary.items():
-        if key in SUMMARY_KEYS_IN_KEY:
+        if key in SUMMARY_KEYS_IN_KEY or key == "emergence_events":  # the count stays
             continue
         row[key] = json.dumps(value) if isinstance(value, list | dict) else value
+    row[EVENTS_KEY] = [{"run_id": spec.run_id, **e} for e in events]  # to events.csv
     return row
 
 

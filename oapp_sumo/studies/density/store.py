@@ -7,9 +7,13 @@ Study folder::
 
     study.yaml               the resolved study (what was run; --resume checks it)
     results/<run_id>.json    one row per finished run, written atomically the moment it ends
+    events/<run_id>.json     the run's emergence events (oapp_sumo.sim.emergence), written
+                             atomically just before its row
     results.csv              all rows in study order (and results.parquet with pyarrow),
                              rewritten atomically after a finished run (at most every
                              CONSOLIDATE_EVERY_S) and at the end
+    events.csv               one row per emergence event with its run_id, in study order,
+                             rewritten atomically with results.csv
     runs/<run_id>/           summary.json, config.yaml, traffic.rou.xml, lane_changes.json,
                              on request trace.csv, ssm.xml, fcd.xml.gz / fcd.parquet
     aggregate.csv, summary.md, plots/*.png   (oapp_sumo.studies.density.aggregate)
@@ -40,6 +44,8 @@ from oapp_sumo.config.loader import (
 )
 from oapp_sumo.studies.density.columns import (
     BOOL_COLUMNS,
+    EVENT_COLUMNS,
+    EVENTS_KEY,
     INT_COLUMNS,
     STR_COLUMNS,
     csv_cell,
@@ -75,12 +81,13 @@ class ResultStore:
         self.root = Path(root)
         self.rows_dir = self.root / "results"
         self.runs_dir = self.root / "runs"
+        self.events_dir = self.root / "events"
         self._last_consolidated = -math.inf
         self._cache: dict[str, dict[str, Any]] | None = None
 
     def clean_partial(self) -> None:
         """Remove temporary files a killed study left behind."""
-        for folder in (self.rows_dir, self.runs_dir):
+        for folder in (self.root, self.rows_dir, self.runs_dir, self.events_dir):
             if folder.is_dir():
                 for p in folder.glob(".*.tmp"):
                     p.unlink(missing_ok=True)
@@ -104,7 +111,12 @@ class ResultStore:
         return out
 
     def write_row(self, row: Mapping[str, Any]) -> None:
-        data = json.dumps(dict(row), indent=1, allow_nan=False, default=_json_default)
+        """Write the run's events (the row's ``EVENTS_KEY``, none if absent), then its row."""
+        row = dict(row)
+        events = row.pop(EVENTS_KEY, None) or []
+        data = json.dumps(events, indent=1, allow_nan=False, default=_json_default)
+        atomic_write_bytes(self.events_dir / f"{row['run_id']}.json", (data + "\n").encode())
+        data = json.dumps(row, indent=1, allow_nan=False, default=_json_default)
         atomic_write_bytes(self.rows_dir / f"{row['run_id']}.json", (data + "\n").encode())
         if self._cache is not None:
             self._cache[row["run_id"]] = json.loads(data)
@@ -129,7 +141,12 @@ class ResultStore:
         ids += sorted(set(by_id) - set(ids))
         rows = [by_id[r] for r in ids]
         write_table(self.root, rows)
+        write_events(self.root, [e for r in ids for e in self._events(r)])
         return rows
+
+    def _events(self, rid: str) -> list[dict[str, Any]]:
+        p = self.events_dir / f"{rid}.json"
+        return json.loads(p.read_text(encoding="utf-8")) if p.is_file() else []
 
 
 def _json_default(value: Any) -> Any:
@@ -184,6 +201,16 @@ def write_table(root: Path, rows: Sequence[Mapping[str, Any]]) -> None:
     sink = pa.BufferOutputStream()
     pq.write_table(pa.table(arrays), sink)
     atomic_write_bytes(root / "results.parquet", sink.getvalue().to_pybytes())
+
+
+def write_events(root: Path, events: Sequence[Mapping[str, Any]]) -> None:
+    """Write ``events.csv`` (columns :data:`EVENT_COLUMNS`) atomically."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(EVENT_COLUMNS)
+    for e in events:
+        writer.writerow([csv_cell(e.get(c)) for c in EVENT_COLUMNS])
+    atomic_write_bytes(root / "events.csv", buf.getvalue().encode())
 
 
 def read_table(path: Path) -> list[dict[str, Any]]:
