@@ -105,6 +105,8 @@ class Simulation:
         callbacks: Sequence[RunCallback] = (),
         actors: Sequence[Actor] = (),
         progress: bool = True,
+        backend: str = "libsumo",
+        gui_delay_ms: int = 0,
     ) -> None:
         if fcd_path is not None:
             check_fcd_path(fcd_path)
@@ -124,6 +126,9 @@ class Simulation:
         self.extra_callbacks = list(callbacks)
         self.extra_actors = list(actors)
         self.progress = progress
+        #: the SumoAdapter backend: "libsumo" (headless) or "traci" (sumo-gui)
+        self.backend = backend
+        self.gui_delay_ms = gui_delay_ms
 
     # ------------------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
@@ -148,7 +153,7 @@ class Simulation:
         wall0, sim_time, end_reason, last_s_m = time.perf_counter(), 0.0, "end_time", 0.0
         state: dynamics.BicycleState | None = None
         road_model: RouteRoad | None = None
-        run.sumo = sumo = SumoAdapter()
+        run.sumo = sumo = SumoAdapter(self.backend, gui_delay_ms=self.gui_delay_ms)
         bar = None
         try:
             self._start(sumo, run.sumo_args)
@@ -274,6 +279,8 @@ class Simulation:
     def _start(sumo: SumoAdapter, args: list[str]) -> None:
         try:
             sumo.start(args)
+        except UserError:
+            raise
         except Exception as exc:  # SUMO refused its inputs: a user error
             raise UserError(f"SUMO did not start: {str(exc).strip().splitlines()[-1]}") from None
 

@@ -1,6 +1,8 @@
-"""The thin SUMO adapter: the only module that imports libsumo.
+"""The thin SUMO adapter: the only module that imports libsumo (or traci).
 
-It starts headless SUMO in-process, reads the vehicles around the ego through one context
+It starts headless SUMO in-process (``backend="libsumo"``, the default) or, to watch a run,
+``sumo-gui`` over a TraCI socket (``backend="traci"``: the same module API, so every other
+method is the same code). It reads the vehicles around the ego through one context
 subscription, converts SUMO's frame to ours (front-bumper position and navigation degrees
 to centre position and radians counter-clockwise from +x, via :mod:`oapp_sumo.core.frames`),
 places the ego with ``moveToXY`` and carries out scripted lane changes. libsumo allows one
@@ -9,13 +11,20 @@ simulation per process; :class:`SumoAdapter` refuses to start a second one.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
+import os
+import shutil
+import socket
+import subprocess
 from dataclasses import dataclass
 from enum import IntFlag
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from oapp_sumo.config.loader import UserError
 from oapp_sumo.core import dynamics, frames
 
 if TYPE_CHECKING:
@@ -86,15 +95,79 @@ class Collision:
 
 _active: SumoAdapter | None = None
 
+#: the backends :class:`SumoAdapter` can run
+BACKENDS = ("libsumo", "traci")
+#: sumo-gui's one view
+VIEW = "View #0"
+#: sumo-gui's window (width,height in pixels; the screenshots are of its view)
+GUI_WINDOW_SIZE = "1000,640"
+
+
+def display_problem() -> str | None:
+    """Why no X display can be used (``DISPLAY`` unset or its server unreachable), or None."""
+    display = os.environ.get("DISPLAY", "")
+    if not display:
+        return "DISPLAY is not set"
+    xdpyinfo = shutil.which("xdpyinfo")
+    if xdpyinfo is not None:
+        try:
+            ok = (
+                subprocess.run(
+                    [xdpyinfo], capture_output=True, timeout=10, env=os.environ.copy()
+                ).returncode
+                == 0
+            )
+        except (OSError, subprocess.TimeoutExpired):
+            ok = False
+        return None if ok else f"X server not reachable at DISPLAY={display}"
+    return None if _x_connects(display) else f"X server not reachable at DISPLAY={display}"
+
+
+def _x_connects(display: str) -> bool:
+    """A socket to the X server of ``display`` (``[host]:N[.screen]``) opens."""
+    host, _, rest = display.rpartition(":")
+    try:
+        number = int(rest.split(".")[0])
+    except ValueError:
+        return False
+    try:
+        if host in ("", "unix"):
+            with socket.socket(socket.AF_UNIX) as sock:
+                sock.settimeout(5)
+                sock.connect(f"/tmp/.X11-unix/X{number}")
+        else:
+            socket.create_connection((host, 6000 + number), timeout=5).close()
+    except OSError:
+        return False
+    return True
+
 
 class SumoAdapter:
-    """One headless libsumo simulation; use as a context manager."""
+    """One SUMO simulation; use as a context manager.
 
-    def __init__(self) -> None:
-        import libsumo  # imported here so that nothing loads SUMO at import time
+    ``backend="libsumo"`` runs headless SUMO in this process; ``backend="traci"`` runs
+    ``sumo-gui`` (started at once, closed at the end, ``gui_delay_ms`` between steps) and
+    needs a display: without one the constructor raises :class:`UserError`.
+    """
 
-        self._sumo: ModuleType = libsumo
-        self._tc: Any = libsumo.constants
+    def __init__(self, backend: str = "libsumo", *, gui_delay_ms: int = 0) -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f"backend {backend!r} is not allowed; expected one of {BACKENDS}")
+        if backend == "traci":
+            problem = display_problem()
+            if problem is not None:
+                raise UserError(f"--gui needs a display ({problem})")
+            import traci
+
+            module: Any = traci
+        else:
+            import libsumo  # imported here so that nothing loads SUMO at import time
+
+            module = libsumo
+        self.backend = backend
+        self.gui_delay_ms = int(gui_delay_ms)
+        self._sumo: ModuleType = module
+        self._tc: Any = module.constants
         self._vars = [
             self._tc.VAR_POSITION,
             self._tc.VAR_ANGLE,
@@ -108,11 +181,22 @@ class SumoAdapter:
 
     # -- lifecycle ----------------------------------------------------------------------
     def start(self, args: list[str]) -> None:
-        """Start ``sumo`` (never sumo-gui) with command-line ``args`` (without the binary)."""
+        """Start SUMO with command-line ``args`` (without the binary): ``sumo`` in-process
+        with libsumo, ``sumo-gui`` with traci (never sumo-gui through libsumo)."""
         global _active
         if _active is not None and _active is not self:
             raise RuntimeError("libsumo runs one simulation per process; close the other first")
-        self._sumo.start(["sumo", *args])
+        if self.backend == "traci":
+            import sumolib
+
+            binary = sumolib.checkBinary("sumo-gui")
+            gui = ["--start", "--quit-on-end", "--delay", str(self.gui_delay_ms)]
+            gui += ["--window-size", GUI_WINDOW_SIZE]
+            # traci prints its connection retries on stdout, which our summary line owns
+            with contextlib.redirect_stdout(io.StringIO()):
+                self._sumo.start([binary, *args, *gui], stdout=subprocess.DEVNULL)
+        else:
+            self._sumo.start(["sumo", *args])
         self._running = True
         _active = self
 
@@ -353,3 +437,47 @@ class SumoAdapter:
         v.setMaxSpeedLat(vid, float(lateral_speed_mps))
         v.setParameter(vid, "laneChangeModel.lcAccelLat", "20")
         v.changeSublane(vid, float(dy))
+
+    # -- drawing (sumo-gui only; changes what is shown, never the traffic) ---------------
+    def set_vehicle_color(self, vid: str, rgba: tuple[int, int, int, int]) -> None:
+        self._sumo.vehicle.setColor(vid, tuple(int(c) for c in rgba))
+
+    def draw_polygon(
+        self,
+        pid: str,
+        shape_xy: FloatArray,
+        rgba: tuple[int, int, int, int],
+        *,
+        fill: bool,
+        layer: int,
+        line_width_m: float = 1.0,
+    ) -> None:
+        """Add polygon ``pid`` or move the one there (a line when not ``fill``)."""
+        shape = [(float(x), float(y)) for x, y in np.asarray(shape_xy, float)]
+        poly = self._sumo.polygon
+        if pid in poly.getIDList():
+            poly.setShape(pid, shape)
+            poly.setColor(pid, tuple(int(c) for c in rgba))
+        else:
+            poly.add(
+                pid,
+                shape,
+                tuple(int(c) for c in rgba),
+                fill=fill,
+                layer=int(layer),
+                lineWidth=float(line_width_m),
+            )
+
+    def remove_polygon(self, pid: str) -> None:
+        if pid in self._sumo.polygon.getIDList():
+            self._sumo.polygon.remove(pid)
+
+    def track_vehicle(self, vid: str, zoom: float | None = None) -> None:
+        """Centre sumo-gui's view on ``vid`` as it drives (and zoom, in percent)."""
+        if zoom is not None:
+            self._sumo.gui.setZoom(VIEW, float(zoom))
+        self._sumo.gui.trackVehicle(VIEW, vid)
+
+    def screenshot(self, path: str, width: int = -1, height: int = -1) -> None:
+        """sumo-gui saves the view to ``path`` (PNG) at the end of this step."""
+        self._sumo.gui.screenshot(VIEW, str(path), int(width), int(height))
