@@ -56,6 +56,30 @@ def cli() -> None:
     default=None,
     help="SUMO FCD output of every vehicle: .xml, .xml.gz, .csv or .parquet.",
 )
+@click.option("--gui", is_flag=True, help="Watch the run in sumo-gui (needs a display).")
+@click.option(
+    "--delay",
+    "delay_ms",
+    type=click.IntRange(min=0),
+    default=100,
+    show_default=True,
+    help="With --gui: sumo-gui's delay between steps [ms].",
+)
+@click.option(
+    "--screenshot",
+    "screenshot_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    default=None,
+    help="With --gui: save sumo-gui's view as PNG files (t0012.50.png) into this folder.",
+)
+@click.option(
+    "--screenshot-every",
+    "screenshot_every_s",
+    type=click.FloatRange(min=0, min_open=True),
+    default=1.0,
+    show_default=True,
+    help="With --screenshot: simulated seconds between screenshots.",
+)
 @quiet_option
 def run(
     scenario: Path,
@@ -65,6 +89,10 @@ def run(
     seed: int | None,
     end_s: float | None,
     fcd_path: Path | None,
+    gui: bool,
+    delay_ms: int,
+    screenshot_dir: Path | None,
+    screenshot_every_s: float,
     quiet: bool,
 ) -> None:
     """Run SCENARIO: a scenario YAML, a shipped scenario's name, or a SUMO configuration
@@ -78,6 +106,14 @@ def run(
     )
     from oapp_sumo.sim.runner import Simulation
 
+    if screenshot_dir is not None and not gui:
+        raise UserError("--screenshot needs --gui (sumo-gui takes the screenshots)")
+    if gui:  # no display: one line before anything is loaded
+        from oapp_sumo.sim.sumo_adapter import display_problem
+
+        problem = display_problem()
+        if problem is not None:
+            raise UserError(f"--gui needs a display ({problem})")
     scenario = find_scenario(scenario)
     if scenario_kind(scenario) == "sumocfg":
         if ego_id is None:
@@ -101,9 +137,23 @@ def run(
         raise UserError(f"{scenario}: key 'ego.planner': {exc}") from None
     out = out_dir or _default_out(sc.name, planners.name)
     started = time.time()
+    callbacks = []
+    if gui:
+        from oapp_sumo.sim.gui import GuiView
+
+        callbacks.append(GuiView(sc.sensor.range_m, screenshot_dir, screenshot_every_s))
     try:
         summary = Simulation(
-            sc, planners, out, seed=seed, end_s=end_s, fcd_path=fcd_path, progress=not quiet
+            sc,
+            planners,
+            out,
+            seed=seed,
+            end_s=end_s,
+            fcd_path=fcd_path,
+            callbacks=callbacks,
+            progress=not quiet,
+            backend="traci" if gui else "libsumo",
+            gui_delay_ms=delay_ms,
         ).run()
     except UserError:
         # a run that got going (e.g. the ego never departed) still reports how it ended
