@@ -36,12 +36,16 @@ LABEL_COLORS: dict[Label, RGBA] = {
     Label.EMERGED: (255, 140, 0, 255),
     Label.OUT_OF_RANGE: (170, 200, 255, 255),
 }
-SHADOW_COLOR: RGBA = (20, 20, 60, 110)
+#: light and translucent: it shows on the black asphalt as on the white ground
+SHADOW_COLOR: RGBA = (90, 140, 255, 100)
 PATH_COLOR: RGBA = (0, 220, 255, 255)
 #: at most this many shadow polygons are drawn (the nearest occluders)
 MAX_SHADOWS = 12
 #: sumo-gui's zoom [%] while it follows the ego
 TRACK_ZOOM = 1200.0
+#: sumo-gui's drawing layers of the shadows and the path (above the lanes, below vehicles)
+SHADOW_LAYER = 20
+PATH_LAYER = 21
 SHADOW_ID = "oapp.shadow.{}"
 PATH_ID = "oapp.path"
 
@@ -49,6 +53,13 @@ PATH_ID = "oapp.path"
 def screenshot_name(time_s: float) -> str:
     """The file name of the screenshot at simulated time ``time_s`` [s]: ``t0012.50.png``."""
     return f"t{time_s:07.2f}.png"
+
+
+def _open_line(points_xy: np.ndarray) -> np.ndarray:
+    """A polyline as a polygon outline: there and back along the same points, so that the
+    closing edge sumo-gui draws retraces the line instead of cutting across a bend."""
+    p = np.asarray(points_xy, float)
+    return np.concatenate([p, p[-2:0:-1]]) if len(p) > 2 else p
 
 
 class GuiView(RunCallback):
@@ -94,7 +105,12 @@ class GuiView(RunCallback):
         self._draw_shadows(sumo, record)
         if len(record.path_xy) >= 2:
             sumo.draw_polygon(
-                PATH_ID, record.path_xy, PATH_COLOR, fill=False, layer=3, line_width_m=0.4
+                PATH_ID,
+                _open_line(record.path_xy),
+                PATH_COLOR,
+                fill=False,
+                layer=PATH_LAYER,
+                line_width_m=0.4,
             )
         if self.screenshot_dir is not None and record.time_s >= self._next_shot_s - 1e-9:
             path = self.screenshot_dir / screenshot_name(record.time_s)
@@ -112,7 +128,9 @@ class GuiView(RunCallback):
         polygons = shadow_polygons(record.sensor_xy, boxes, self.sensor_range_m)
         polygons = polygons[: self.max_shadows]
         for i, poly in enumerate(polygons):
-            sumo.draw_polygon(SHADOW_ID.format(i), poly, SHADOW_COLOR, fill=True, layer=2)
+            sumo.draw_polygon(
+                SHADOW_ID.format(i), poly, SHADOW_COLOR, fill=True, layer=SHADOW_LAYER
+            )
         for i in range(len(polygons), self._shadows):
             sumo.remove_polygon(SHADOW_ID.format(i))
         self._shadows = len(polygons)
