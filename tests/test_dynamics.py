@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -154,17 +155,44 @@ def test_understeer_reduces_yaw_gain_below_kinematic() -> None:
     assert s.sideslip_rad < 0.0
 
 
-@pytest.mark.parametrize("params", [LINEAR, SATURATED])
-def test_halving_substep_changes_sine_manoeuvre_by_less_than_1cm(params: BicycleParams) -> None:
-    def steer(t: float) -> float:
-        return math.radians(2.0) * math.sin(2.0 * math.pi * 0.5 * t)
+def _sine_steer(t: float) -> float:
+    return math.radians(2.0) * math.sin(2.0 * math.pi * 0.5 * t)
 
+
+def _sine_manoeuvre(params: BicycleParams, substep_s: float) -> BicycleState:
     start = BicycleState(0.0, 0.0, 0.0, 25.0)
-    a = _simulate(start, steer, 0.3, 5.0, params)
-    b = _simulate(start, steer, 0.3, 5.0, dataclasses.replace(params, substep_s=0.0025))
-    assert math.hypot(a.x_m - b.x_m, a.y_m - b.y_m) < 0.01
-    assert abs(a.yaw_rad - b.yaw_rad) < 1e-4
+    return _simulate(start, _sine_steer, 0.3, 5.0, dataclasses.replace(params, substep_s=substep_s))
+
+
+# Measured: halving the 5 ms sub-step moves the end of the 5 s sine manoeuvre by 0.9e-9 m
+# (linear tyres) and 1.5e-9 m (saturated), its yaw by 6e-12 and 3e-12 rad. RK4's global error
+# is O(h^4); the bounds are a small factor above what it gives, so a first- or second-order
+# slip in the scheme (wrong weights, a stage built from the wrong slope) fails by far.
+HALVING_POSITION_BOUND_M = 5e-9
+HALVING_YAW_BOUND_RAD = 3e-11
+
+
+@pytest.mark.parametrize("params", [LINEAR, SATURATED])
+def test_halving_substep_changes_sine_manoeuvre_by_rk4_error_only(params: BicycleParams) -> None:
+    a = _sine_manoeuvre(params, 0.005)
+    b = _sine_manoeuvre(params, 0.0025)
+    assert math.hypot(a.x_m - b.x_m, a.y_m - b.y_m) < HALVING_POSITION_BOUND_M
+    assert abs(a.yaw_rad - b.yaw_rad) < HALVING_YAW_BOUND_RAD
     assert abs(a.y_m) > 0.5  # the manoeuvre did something
+
+
+@pytest.mark.parametrize("params", [LINEAR, SATURATED])
+def test_rk4_converges_with_fourth_order(params: BicycleParams) -> None:
+    """Halving h divides the change of the end state by ~2^4 = 16 (measured 16.5-16.9)."""
+    s1, s2, s3 = (_sine_manoeuvre(params, h) for h in (0.01, 0.005, 0.0025))
+    for get in (
+        lambda s: np.array([s.x_m, s.y_m]),
+        lambda s: np.array([s.vy_mps]),
+        lambda s: np.array([s.yaw_rate_rps]),
+    ):
+        d_coarse = np.linalg.norm(get(s1) - get(s2))
+        d_fine = np.linalg.norm(get(s2) - get(s3))
+        assert 12.0 < d_coarse / d_fine < 22.0, (d_coarse, d_fine)
 
 
 def test_outer_step_need_not_be_a_multiple_of_the_substep() -> None:
@@ -299,3 +327,32 @@ def test_blend_is_continuous_across_the_band() -> None:
         hi = derivatives(BicycleState(0.0, 0.0, 0.0, v + 1e-7, vy, r), u, p)
         for a, b in zip(lo, hi, strict=True):
             assert a == pytest.approx(b, abs=1e-4)
+
+
+def _slopes_at(v: float, state_at, u: BicycleInput, p: BicycleParams, e: float):
+    """One-sided finite-difference slopes d(derivatives)/dv_x just below and above ``v``."""
+    f = [np.array(derivatives(state_at(v + k * e), u, p)) for k in (-2, -1, 1, 2)]
+    return (f[1] - f[0]) / e, (f[3] - f[2]) / e
+
+
+def test_blend_weight_is_c1_at_both_ends_of_the_band() -> None:
+    """The smoothstep weight has zero slope at v_lo and at kinematic_below_mps, so the state
+    derivative's slope in v_x does not jump there (a linear ramp would make it jump by
+    (f_dynamic - f_kinematic) / band, here > 100 in v̇_y)."""
+    p = SATURATED
+    u = BicycleInput(0.1, 0.5)
+
+    def state_at(v: float) -> BicycleState:  # off the no-slip values: f_dyn != f_kin
+        return BicycleState(0.0, 0.0, 0.0, v, 0.05, 0.02)
+
+    e = 1e-5
+    for v in (0.5 * p.kinematic_below_mps, p.kinematic_below_mps):
+        below, above = _slopes_at(v, state_at, u, p, e)
+        # the two sides are 3e away from each other: a smooth derivative moves by O(e) there
+        jump = np.abs(above - below)
+        scale = 1.0 + np.abs(below) + np.abs(above)
+        assert np.all(jump < 1e-2 * scale), (v, below, above)
+        # and the blend really mixes two different models across the band
+        mid = derivatives(state_at(0.75 * p.kinematic_below_mps), u, p)
+        kin = derivatives(state_at(0.5 * p.kinematic_below_mps - 1e-3), u, p)
+        assert abs(mid[4] - kin[4]) > 1.0
