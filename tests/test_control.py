@@ -212,6 +212,37 @@ def test_rate_limit_and_saturation_flags() -> None:
     assert ctl.diagnostics.steer_rad == 0.0
 
 
+@pytest.mark.parametrize("prior", [-1.0, -0.9, 0.0])
+@pytest.mark.parametrize(("y0", "yaw0"), [(20.0, 0.0), (3.0, 0.3)])
+def test_right_hand_steering_limit_fixed_cases(prior: float, y0: float, yaw0: float) -> None:
+    """Far left of the path (or heading away to the left) the tracker wants full right
+    lock: it stops exactly at -steer_max_rad."""
+    ctl = TrackingController(PARAMS, VEHICLE)
+    ctl.reset(prior * PARAMS.steer_max_rad)
+    s = BicycleState(0.0, y0, yaw0, 30.0)
+    pxy, pyaw = _straight_path(s)
+    for _ in range(30):
+        u = ctl.command(s, pxy, pyaw, 30.0, DT)
+        assert u.steer_rad >= -PARAMS.steer_max_rad
+    assert u.steer_rad == -PARAMS.steer_max_rad
+    d = ctl.diagnostics
+    assert d.steer_saturated
+    assert d.steer_request_rad < -PARAMS.steer_max_rad
+    assert d.steer_rad == u.steer_rad
+
+
+def test_right_hand_limit_mirrors_the_left_one() -> None:
+    left, right = TrackingController(PARAMS, VEHICLE), TrackingController(PARAMS, VEHICLE)
+    for y in (-20.0, 20.0):
+        ctl = left if y < 0 else right
+        s = BicycleState(0.0, y, 0.0, 30.0)
+        pxy, pyaw = _straight_path(s)
+        for _ in range(30):
+            ctl.command(s, pxy, pyaw, 30.0, DT)
+    assert left.steer_rad == PARAMS.steer_max_rad
+    assert right.steer_rad == -left.steer_rad
+
+
 def test_reset_and_command_validation() -> None:
     ctl = TrackingController(PARAMS, VEHICLE)
     with pytest.raises(ValueError, match="steer_rad"):

@@ -200,6 +200,24 @@ def test_sweep_design_covers_the_ranges() -> None:
     )
 
 
+FACTORS = ("start_shift_s", "lateral_speed_mps", "ego_dv_mps", "occluder_dv_mps", "hidden_dv_mps")
+
+
+@pytest.mark.parametrize(
+    "pair", [(a, b) for i, a in enumerate(FACTORS) for b in FACTORS[i + 1 :]], ids=str
+)
+def test_sweep_design_balances_every_pair_of_factors(pair: tuple[str, str]) -> None:
+    """Orthogonal array: each of the 9 level pairs of two factors appears 27 / 9 = 3 times,
+    so no factor's effect is confounded with another's (e.g. occluder and hidden car equal)."""
+    from collections import Counter
+
+    vs = sweep_variants()
+    a, b = pair
+    counts = Counter((getattr(v, a), getattr(v, b)) for v in vs)
+    assert len(counts) == 9, counts
+    assert set(counts.values()) == {len(vs) // 9}, counts
+
+
 def test_sweep_runs_variants_and_reports_shares(tmp_path: Path) -> None:
     variants = (
         Variant("early-slow", start_shift_s=-1.5, lateral_speed_mps=1.5, ego_dv_mps=1.0),
