@@ -14,7 +14,16 @@ import numpy as np
 import pytest
 
 from oapp_sumo.cli.main import main
-from oapp_sumo.studies.paper.reproduce import CLAIMS, reproduce
+from oapp_sumo.config.run_folder import RunFolder
+from oapp_sumo.config.scenario import load_scenario
+from oapp_sumo.studies.paper.reproduce import (
+    CLAIMS,
+    PAPER_SCENARIO,
+    _read_set,
+    check_claims,
+    render_report,
+    reproduce,
+)
 from oapp_sumo.studies.paper.variants import Variant, sweep_variants
 
 pytestmark = [pytest.mark.sumo, pytest.mark.slow]
@@ -88,6 +97,85 @@ def test_report_has_the_table_and_every_claim(repro: Path) -> None:
     assert f"{s['min_speed_mps']:.2f}" in text
     for name in PNGS:
         assert f"]({name})" in text
+
+
+def _report_verdicts(text: str) -> dict[str, str]:
+    """claim text -> "PASS" / "FAIL", read from the report's claims table."""
+    table = text.split("## Claims", 1)[1].split("\n## ", 1)[0]
+    out = {}
+    for c in CLAIMS:
+        rows = [ln for ln in table.splitlines() if ln.startswith(f"| {c.text} | ")]
+        assert len(rows) == 1, (c.text, rows)
+        out[c.text] = rows[0].split(" | ")[1].strip()
+    return out
+
+
+def test_report_verdicts_agree_with_check_claims(repro: Path) -> None:
+    verdicts = check_claims(_read_set(repro / "runs"))
+    got = _report_verdicts((repro / "report.md").read_text())
+    assert got == {c.text: "PASS" if verdicts[c.key][0] else "FAIL" for c in CLAIMS}
+    # and a known one, checked here on the run's own summary: PF-CS swerves by a lane
+    assert got[CLAIMS[0].text] == "PASS"
+
+
+def _hand_made_run(name: str, **summary) -> RunFolder:
+    """A run folder in memory whose summary holds every claim (overridden by ``summary``)."""
+    t = np.arange(0.0, 20.0, 0.1)
+    em = 10.0
+    trace = {
+        "time_s": t,
+        "steer_deg": 0.5 * np.sin(t),
+        "fx": np.where(t >= em, -2.0, 0.5),
+        "fy": 0.1 * np.cos(t),
+        "alpha1": np.where(t >= em, 1.3, 1.0),
+        "alpha2": np.where(t >= em, 0.4, 1.0),
+    }
+    base = {
+        "max_lateral_deviation_m": 4.0 if name != "pf-oapp" else 0.2,
+        "min_speed_mps": {"pf-cs": 25.0, "pf-sp": 24.0, "pf-oapp": 20.0}[name],
+        "max_abs_sideslip_deg": 0.1,
+        "max_abs_yaw_deg": 0.3,
+        "max_abs_steer_deg": 10.0 if name == "pf-cs" else 0.8,
+        "steer_saturated_s": 1.0 if name == "pf-cs" else 0.0,
+        "local_minimum": False,
+        "collisions": 0,
+        "min_ttc_s": 3.0,
+        "rss_violation_s": 0.0,
+        "end_reason": "end_time",
+        "emergence_times_s": [em],
+        "emergence_vehicles": ["hidden"],
+    }
+    base.update(summary)
+    return RunFolder(name, Path(name), base, trace)
+
+
+#: claim key -> (planner, summary change) that makes that claim, and only it, fail
+BREAK_ONE = {
+    "cs_swerves": ("pf-cs", {"max_lateral_deviation_m": 1.0}),
+    "sp_swerves": ("pf-sp", {"max_lateral_deviation_m": 3.4}),
+    "oapp_in_lane": ("pf-oapp", {"max_lateral_deviation_m": 0.6}),
+    "oapp_smooth": ("pf-oapp", {"max_abs_yaw_deg": 0.7}),
+    "cs_saturates": ("pf-cs", {"steer_saturated_s": 0.0}),
+    "oapp_slower": ("pf-oapp", {"min_speed_mps": 24.5}),
+    "oapp_no_collision": ("pf-oapp", {"collisions": 1}),
+    "alphas": ("pf-oapp", {"emergence_times_s": [], "emergence_vehicles": []}),
+}
+
+
+@pytest.mark.parametrize("broken", [None, *BREAK_ONE])
+def test_report_verdicts_on_hand_made_runs(broken: str | None, tmp_path: Path) -> None:
+    """Runs whose verdicts are known by construction: all PASS, or exactly one FAIL."""
+    assert set(BREAK_ONE) == {c.key for c in CLAIMS}
+    runs = {p: _hand_made_run(p) for p in PLANNERS}
+    if broken is not None:
+        planner, change = BREAK_ONE[broken]
+        runs[planner] = _hand_made_run(planner, **change)
+    text = render_report(load_scenario(PAPER_SCENARIO), runs, {}, tmp_path, {}, None)
+    expected = {c.text: "FAIL" if c.key == broken else "PASS" for c in CLAIMS}
+    assert _report_verdicts(text) == expected
+    assert {c.text: "PASS" if check_claims(runs)[c.key][0] else "FAIL" for c in CLAIMS} == (
+        expected
+    )
 
 
 def test_emergence_from_the_blind_area(repro: Path) -> None:
