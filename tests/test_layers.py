@@ -100,12 +100,17 @@ def test_every_module_belongs_to_a_layer() -> None:
     assert loose in ([], ["oapp_sumo.__main__"]), loose
 
 
-@pytest.mark.parametrize("module", sorted(m for m in MODULES if _layer(m)))
-def test_module_imports_only_lower_layers(module: str) -> None:
+def _layer_violations(module: str, deps: set[str]) -> list[str]:
+    """The modules of ours in ``deps`` that ``module``'s layer may not import."""
     layer = _layer(module)
     assert layer is not None
-    bad = sorted(dep for dep in GRAPH[module] if _layer(dep) and _layer(dep) not in ALLOWED[layer])
-    assert not bad, f"{module} ({layer}) imports {bad}"
+    return sorted(dep for dep in deps if _layer(dep) and _layer(dep) not in ALLOWED[layer])
+
+
+@pytest.mark.parametrize("module", sorted(m for m in MODULES if _layer(m)))
+def test_module_imports_only_lower_layers(module: str) -> None:
+    bad = _layer_violations(module, GRAPH[module])
+    assert not bad, f"{module} ({_layer(module)}) imports {bad}"
 
 
 @pytest.mark.parametrize("module", sorted(m for m in MODULES if _layer(m)))
@@ -131,6 +136,22 @@ def test_the_graph_sees_relative_and_lazy_imports(tmp_path: Path) -> None:
     assert "oapp_sumo.sim.sumo_adapter" in deps and "libsumo" in deps
 
 
+def test_the_checker_flags_a_core_module_importing_the_adapter(tmp_path: Path) -> None:
+    """A core module doing ``from ..sim import sumo_adapter`` is a layer violation, and
+    through the adapter it reaches libsumo."""
+    src = tmp_path / "bad.py"
+    src.write_text("from ..sim import sumo_adapter\n")
+    name = "oapp_sumo.core.bad"
+    deps = _imports(name, src)
+    assert _layer_violations(name, deps) == ["oapp_sumo.sim", "oapp_sumo.sim.sumo_adapter"]
+    reached = set(deps)
+    for dep in deps:
+        reached |= _closure(dep)
+    assert "libsumo" in {d.split(".")[0] for d in reached}
+    # the same import from a sim module is allowed
+    assert _layer_violations("oapp_sumo.sim.fine", _imports("oapp_sumo.sim.fine", src)) == []
+
+
 def test_importing_the_core_loads_no_sumo() -> None:
     code = (
         "import sys; import oapp_sumo.planning.planner, oapp_sumo.core.dynamics, "
@@ -148,3 +169,25 @@ def test_ruff_clean() -> None:
         pytest.skip("ruff is not installed (it is in the test extras)")
     out = subprocess.run([ruff, "check", "."], cwd=ROOT, capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_every_xfail_is_strict_and_names_the_exception() -> None:
+    """An xfail marker must be strict and say ``raises=AssertionError``: otherwise a test
+    broken by, say, a KeyError would count as the expected failure."""
+    found = 0
+    for path in sorted((ROOT / "tests").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not isinstance(node, ast.Call):
+                continue
+            func = node.func
+            if not (isinstance(func, ast.Attribute) and func.attr == "xfail"):
+                continue
+            if isinstance(func.value, ast.Name) and func.value.id == "pytest":
+                continue  # pytest.xfail("...") inside a test: an imperative skip, not a marker
+            found += 1
+            kw = {k.arg: k.value for k in node.keywords}
+            where = f"{path.name}:{node.lineno}"
+            assert isinstance(kw.get("strict"), ast.Constant) and kw["strict"].value is True, where
+            raises = kw.get("raises")
+            assert isinstance(raises, ast.Name) and raises.id == "AssertionError", where
+    assert found >= 1
