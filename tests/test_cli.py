@@ -155,3 +155,76 @@ def test_additional_files_with_a_sumocfg(tmp_path: Path) -> None:
     path.write_text(f"sumocfg: {cfg}\nadditional: [{ROOT / 'routes/vtypes.add.xml'}]\n")
     proc = _cli("run", str(path), "--quiet", "--out", str(tmp_path / "o"))
     assert_user_error(proc, str(path), "additional")
+
+
+# -- a scenario with randomness: SUMO's human drivers (sigma 0.5, spread speed factors) ---------
+ZOO_TWO_LANE = ROOT / "oapp_sumo" / "data" / "zoo" / "two-lane" / "two-lane.sumocfg"
+
+
+def _zoo_run(out: Path, seed: int) -> Path:
+    """``oapp-sumo run`` of the two-lane zoo case for 12 s with a plain-XML FCD export."""
+    fcd = out.with_suffix(".fcd.xml")
+    proc = _cli(
+        "run",
+        str(ZOO_TWO_LANE),
+        "--ego",
+        "ego",
+        "--planner",
+        "pf-cs",
+        "--seed",
+        str(seed),
+        "--end",
+        "12",
+        "--fcd",
+        str(fcd),
+        "--out",
+        str(out),
+        "--quiet",
+    )
+    assert proc.returncode == 0, proc.stderr
+    return fcd
+
+
+def _fcd_states(fcd: Path) -> list[tuple[str, tuple[tuple[str, str, str, str], ...]]]:
+    """Per time step, every vehicle's (id, x, y, speed), from a valid FCD XML file."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(fcd).getroot()
+    assert root.tag == "fcd-export"
+    steps = root.findall("timestep")
+    return [
+        (
+            ts.get("time", ""),
+            tuple(
+                (v.get("id", ""), v.get("x", ""), v.get("y", ""), v.get("speed", ""))
+                for v in ts.findall("vehicle")
+            ),
+        )
+        for ts in steps
+    ]
+
+
+@pytest.mark.sumo
+def test_plain_xml_fcd_export_and_seeded_determinism(tmp_path: Path) -> None:
+    a_fcd = _zoo_run(tmp_path / "a", 1)
+    b_fcd = _zoo_run(tmp_path / "b", 1)
+    c_fcd = _zoo_run(tmp_path / "c", 2)
+    # --fcd out.xml: a valid FCD XML file with every step and the ego and human cars in it
+    a = _fcd_states(a_fcd)
+    assert len(a) >= 100
+    times = [float(t) for t, _ in a]
+    assert times == sorted(times) and times[-1] >= 11.0
+    ids = {vid for _, vehicles in a for vid, *_ in vehicles}
+    assert "ego" in ids and any(i.startswith("car.") for i in ids)
+    for _, vehicles in a:
+        for _, x, y, speed in vehicles:
+            assert float(speed) >= 0.0 and float(x) == float(x) and float(y) == float(y)
+    # same seed: identical traces; another seed: the random human drivers differ
+    assert (tmp_path / "a" / "trace.csv").read_bytes() == (
+        tmp_path / "b" / "trace.csv"
+    ).read_bytes()
+    assert a == _fcd_states(b_fcd)
+    assert a != _fcd_states(c_fcd)
+    assert (tmp_path / "a" / "trace.csv").read_bytes() != (
+        tmp_path / "c" / "trace.csv"
+    ).read_bytes()
