@@ -262,6 +262,48 @@ def test_a_failed_run_is_recorded_and_the_study_goes_on(tmp_path: Path) -> None:
     assert "planner failed on purpose" in (tmp_path / "out" / "summary.md").read_text()
 
 
+FIXED_PLANNER = """\
+from oapp_sumo.planning.planner import PFPlanner
+
+
+class Failing(PFPlanner):
+    pass
+"""
+
+
+@pytest.mark.sumo
+def test_resume_retry_failed_reruns_only_the_failed_run(tmp_path: Path) -> None:
+    module = tmp_path / "failing_planner.py"
+    module.write_text(FAILING_PLANNER)
+    path = tmp_path / "retry.yaml"
+    path.write_text(
+        SMALL_STUDY.replace("[10, 25]", "[10]")
+        .replace("[pf-cs, pf-sp, pf-oapp]", "[pf-cs, 'failing_planner:Failing']")
+        .replace("seeds: 2", "seeds: 1")
+    )
+    env = {**os.environ, "PYTHONPATH": str(tmp_path), "PYTHONDONTWRITEBYTECODE": "1"}
+    out = tmp_path / "out"
+    proc = _cli(str(path), "--out", str(out), "--quiet", env=env)
+    assert proc.returncode == 0, proc.stderr
+    first = _rows(out)
+    assert first["k10-Failing-s000"]["status"] == "error"
+    assert first["k10-pf-cs-s000"]["status"] == "ok"
+    module.write_text(FIXED_PLANNER)  # the user fixes the planner
+    # --resume alone keeps the failed row: nothing is rerun
+    proc = _cli(str(path), "--out", str(out), "--resume", "--quiet", env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert _rows(out) == first
+    # --resume --retry-failed reruns the failed run, and only it
+    proc = _cli(str(path), "--out", str(out), "--resume", "--retry-failed", "--quiet", env=env)
+    assert proc.returncode == 0, proc.stderr
+    again = _rows(out)
+    assert set(again) == set(first)
+    assert again["k10-Failing-s000"]["status"] == "ok", again["k10-Failing-s000"]["error"]
+    assert int(again["k10-Failing-s000"]["steps"]) > 0
+    assert again["k10-pf-cs-s000"] == first["k10-pf-cs-s000"]  # wall times included: not rerun
+    assert "planner failed on purpose" not in (out / "summary.md").read_text()
+
+
 @pytest.mark.sumo
 def test_forced_two_lane_changes_are_continuous_and_include_cut_ins(tmp_path: Path) -> None:
     path = tmp_path / "lc.yaml"
