@@ -25,7 +25,7 @@ from oapp_sumo.core.perception import Label
 from oapp_sumo.sim.recording import EncounterRecorder
 from oapp_sumo.sim.runner import RunJob, run_isolated
 from oapp_sumo.viz.figures import FIGURES, make_all
-from oapp_sumo.viz.style import PLANNERS
+from oapp_sumo.viz.style import LINE_STYLE, PLANNERS
 
 END_S = 20.0  # [s] long enough for the emergence (t ~ 9-14 s) and the GIF's window after it
 MIN_SIZE_PX = (600, 400)
@@ -99,6 +99,33 @@ def test_make_all_writes_every_figure(figures) -> None:
         assert path.name == FIGURES[key]
         if path.suffix == ".png":
             _check_png(path)
+
+
+def _colour_pixels(path: Path, hex_colour: str, tol: float = 30.0) -> int:
+    """How many pixels of the PNG lie within ``tol`` (RGB distance, 0-255) of a colour."""
+    rgb = np.array([int(hex_colour[i : i + 2], 16) for i in (1, 3, 5)], float)
+    with Image.open(path) as im:
+        px = np.asarray(im.convert("RGB"), float)
+    return int(np.count_nonzero(np.linalg.norm(px - rgb, axis=2) < tol))
+
+
+#: figure -> colours whose data lines it must show. Measured: with the planners' lines drawn
+#: empty (legend entries and emergence markers only) each colour has 48-155 pixels; with the
+#: data, 843-5752 (the dotted PF-SP line fewest, in Fig. 5); the alphas of Fig. 8 about 1300.
+DATA_COLOURS = {
+    "fig5": {p: LINE_STYLE[p]["color"] for p in PLANNERS},
+    "fig6": {p: LINE_STYLE[p]["color"] for p in PLANNERS},
+    "fig7": {p: LINE_STYLE[p]["color"] for p in PLANNERS},
+    "fig8": {"alpha1": "#1f77b4", "alpha2": "#ff7f0e"},
+}
+MIN_DATA_PIXELS = 400
+
+
+@pytest.mark.sumo
+@pytest.mark.parametrize("key", sorted(DATA_COLOURS))
+def test_figures_show_the_lines_of_every_planner(figures, key: str) -> None:
+    counts = {name: _colour_pixels(figures[key], c) for name, c in DATA_COLOURS[key].items()}
+    assert all(n >= MIN_DATA_PIXELS for n in counts.values()), (key, counts)
 
 
 @pytest.mark.sumo
