@@ -308,3 +308,23 @@ def test_lateral_matches_ad_rss(adrss, p, u1, u2):
     assert lateral_safe_distance(u1, u2, p) == pytest.approx(
         max(out.mDistance, p.lat_margin_m), rel=1e-9, abs=1e-9
     )
+
+
+@pytest.mark.parametrize("shift", [(120.0, 0.0), (0.0, -7.0), (-35.0, 5.25)])
+def test_rss_state_is_translation_invariant(shift: tuple[float, float]) -> None:
+    """Only relative positions count: moving ego and obstacles together changes nothing (the
+    other tests put the ego at the origin, where ``ob - ego`` and ``ob + ego`` agree)."""
+    from oapp_sumo.core.rss import rss_state
+
+    dims = {"ego_length_m": 4.5, "ego_width_m": 1.8, "ob_length_m": 4.5, "ob_width_m": 1.8}
+    ox = np.array([12.0, -9.0, 30.0, 6.0, 3.0, 300.0, 20.0])
+    oy = np.array([0.5, 3.5, -3.5, 2.2, -2.0, 0.0, 9.0])
+    ovy = np.array([0.0, -1.0, 1.5, -0.8, 0.6, 0.0, 0.0])
+    dx, dy = shift
+    a = rss_state(0.0, 25.0, 0.0, 0.3, ox, 22.0, oy, ovy, **dims)
+    b = rss_state(dx, 25.0, dy, 0.3, ox + dx, 22.0, oy + dy, ovy, **dims)
+    for name in ("gap_x_m", "gap_y_m", "sigma_x_m", "sigma_y_m"):
+        np.testing.assert_allclose(getattr(b, name), getattr(a, name), atol=1e-9, err_msg=name)
+    for name in ("lon_unsafe", "lat_unsafe", "violation"):
+        np.testing.assert_array_equal(getattr(b, name), getattr(a, name), err_msg=name)
+    assert np.any(a.violation) and not np.all(a.violation)  # the cases are not all alike
