@@ -70,8 +70,7 @@ def _run(scenario_path: Path, planner: str, out: Path, **kw) -> tuple[dict, Watc
 def test_paper_scenario_runs_with_each_planner(paper_scenario, tmp_path, planner) -> None:
     summary, watch = _run(paper_scenario, f"paper-{planner}", tmp_path)
     # PF-CS cannot brake: it swerves left across lanes 1 and 2 and leaves the road on the left
-    # (docs/reproduction.md),
-    # which ends its run; the others run to the end.
+    # (docs/reproduction.md), which ends its run; the others run to the end.
     expected_end = "left_road" if planner == "pf-cs" else "end_time"
     assert summary["end_reason"] == expected_end
     n_steps = summary["steps"]
