@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from helpers import run_cli
+from helpers import assert_user_error, run_cli
 
 from oapp_sumo.config.scenario import scenario_from_sumocfg
 from oapp_sumo.sim.sumo_cli import sumo_arguments
@@ -267,3 +267,26 @@ def test_summary_line_also_when_the_ego_never_departed(tmp_path: Path) -> None:
     assert len(lines) == 1, proc.stdout
     reason = json.loads((out / "summary.json").read_text())["end_reason"]
     assert reason in lines[0] and "1.00 s" in lines[0]
+
+
+@pytest.mark.parametrize("value", ["../../x", "''", "-dash", "a b"])
+def test_scenario_name_is_checked_like_a_study_name(tmp_path: Path, value: str) -> None:
+    import yaml
+
+    root = Path(__file__).resolve().parents[1]
+    path = tmp_path / "named.yaml"
+    path.write_text(
+        f"name: {value}\n"
+        f"network: {root / 'networks/straight/straight.net.xml'}\n"
+        f"routes: [{root / 'routes/paper-occlusion.rou.xml'}]\n"
+    )
+    proc = run_cli("run", str(path), "--end", "1", cwd=tmp_path)
+    shown = repr(yaml.safe_load(value))
+    assert_user_error(proc, "named.yaml", "'name'", shown, "letters, digits")
+    assert not (tmp_path / "runs").exists() and not list(tmp_path.parent.glob("x-*"))
+
+
+def test_a_sumocfg_with_an_odd_file_name_gets_an_allowed_scenario_name(tmp_path: Path) -> None:
+    cfg = tmp_path / "-my run.sumocfg"
+    cfg.write_text("<configuration/>")
+    assert scenario_from_sumocfg(cfg, "ego", "pf-oapp").name == "my_run"

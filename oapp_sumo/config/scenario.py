@@ -15,6 +15,7 @@ from typing import Literal
 import yaml
 
 from oapp_sumo.config.loader import UserError, build_dataclass, load_yaml, resolve_file
+from oapp_sumo.config.names import check_name, safe_name
 from oapp_sumo.core.checks import check_fields, in_range, nonnegative, positive
 
 
@@ -113,7 +114,7 @@ class Scenario:
     """A validated scenario. Paths are absolute once loaded.
 
     Attributes:
-        name: scenario name in outputs.
+        name: scenario name in outputs and folder names (letters, digits, '.', '_', '-').
         network: SUMO ``.net.xml``.
         routes: SUMO route files.
         additional: SUMO additional files (vehicle types, ...).
@@ -144,6 +145,7 @@ class Scenario:
     sumo_options: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        check_name("Scenario.name", self.name)
         check_fields(self, in_range, ("step_length_s",), lo=0.0, hi=1.0, lo_open=True)
         check_fields(self, positive, ("duration_s",))
         if self.lateral_resolution_m is not None:
@@ -321,7 +323,7 @@ def scenario_from_sumocfg(path: Path, ego_id: str, planner: str) -> Scenario:
     if not path.is_file():
         raise UserError(f"{path}: file not found")
     return Scenario(
-        name=path.stem,
+        name=safe_name(path.stem),
         sumocfg=str(path.resolve()),
         ego=EgoConfig(id=ego_id, planner=planner),
         duration_s=3600.0,

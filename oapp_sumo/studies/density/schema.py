@@ -7,7 +7,6 @@ one-line :class:`UserError`), resolves its paths and checks it against the road 
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -20,6 +19,7 @@ from oapp_sumo.config.loader import (
     merge_mappings,
     resolve_file,
 )
+from oapp_sumo.config.names import check_name
 from oapp_sumo.config.scenario import SensorConfig
 from oapp_sumo.sim.sumo_files import read_road, read_vtype
 from oapp_sumo.studies.density.traffic import (
@@ -31,7 +31,6 @@ from oapp_sumo.studies.density.traffic import (
 
 MAX_DENSITY_VEH_PER_KM_LANE = 150.0
 """[veh/km/lane] upper bound of a target density (about the jam density of cars)."""
-_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 
 
 # -- the study file ---------------------------------------------------------------------------
@@ -141,10 +140,7 @@ class Study:
     run_timeout_s: float | None = None
 
     def __post_init__(self) -> None:
-        if not _NAME_RE.match(self.name):
-            raise ValueError(
-                f"Study.name must be letters, digits, '.', '_' or '-', got {self.name!r}"
-            )
+        check_name("Study.name", self.name)
         if not self.densities_veh_per_km_lane:
             raise ValueError("Study.densities_veh_per_km_lane must list at least one density")
         for k in self.densities_veh_per_km_lane:
