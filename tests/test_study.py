@@ -535,3 +535,19 @@ def test_rows_carry_their_events_to_events_csv(tmp_path: Path) -> None:
         ("k10-pf-sp-s000", "v1", "3.5", "true")
     ]
     assert "emergence_event_rows" not in (tmp_path / "results.csv").read_text()
+
+
+def test_study_files_get_the_mode_the_umask_gives(tmp_path: Path) -> None:
+    import os
+    import stat
+
+    from oapp_sumo.studies.density.store import atomic_write_bytes
+
+    old = os.umask(0o022)
+    try:
+        atomic_write_bytes(tmp_path / "a.json", b"{}")
+        (tmp_path / "plain.json").write_bytes(b"{}")
+    finally:
+        os.umask(old)
+    mode = stat.S_IMODE((tmp_path / "a.json").stat().st_mode)
+    assert mode == stat.S_IMODE((tmp_path / "plain.json").stat().st_mode) == 0o644
