@@ -551,3 +551,24 @@ def test_study_files_get_the_mode_the_umask_gives(tmp_path: Path) -> None:
         os.umask(old)
     mode = stat.S_IMODE((tmp_path / "a.json").stat().st_mode)
     assert mode == stat.S_IMODE((tmp_path / "plain.json").stat().st_mode) == 0o644
+
+
+def test_a_second_study_into_a_folder_in_use_is_refused(tmp_path: Path) -> None:
+    import fcntl
+
+    path = tmp_path / "one.yaml"
+    path.write_text(
+        SMALL_STUDY.replace("[10, 25]", "[10]")
+        .replace("[pf-cs, pf-sp, pf-oapp]", "[pf-cs]")
+        .replace("seeds: 2", "seeds: 1")
+        .replace("duration_s: 8.0", "duration_s: 1.0")
+    )
+    out = tmp_path / "out"
+    out.mkdir()
+    with (out / ".lock").open("a") as held:  # a study running in another process holds it
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        proc = _cli(str(path), "--out", str(out), "--quiet")
+        assert_user_error(proc, str(out), "in use")
+        assert not (out / "results").exists()
+    proc = _cli(str(path), "--out", str(out), "--quiet")  # released: the study runs
+    assert proc.returncode == 0, proc.stderr

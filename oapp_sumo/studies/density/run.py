@@ -34,7 +34,7 @@ from oapp_sumo.studies.density.columns import EVENTS_KEY, SUMMARY_KEYS_IN_KEY, e
 from oapp_sumo.studies.density.metrics import StudyMetrics
 from oapp_sumo.studies.density.schema import Study
 from oapp_sumo.studies.density.specs import RunSpec, expand_runs
-from oapp_sumo.studies.density.store import prepare_folder
+from oapp_sumo.studies.density.store import prepare_folder, study_lock
 from oapp_sumo.studies.density.traffic import (
     EGO_ID,
     EgoEntry,
@@ -221,52 +221,53 @@ def run_study(
 ) -> StudyOutcome:
     """Run every run of ``study`` not yet in ``out_dir`` and write the results as they come."""
     t0 = time.perf_counter()
-    client = _dask_client(scheduler) if executor == "dask" else None
-    try:
-        store = prepare_folder(study, out_dir, resume)
-        runs = expand_runs(study, out_dir)
-        order = [r.run_id for r in runs]
-        done = store.rows()
-        stale = set(done) - set(order)
-        if stale:
-            raise UserError(
-                f"--resume: {out_dir} has rows of runs not in the study: {sorted(stale)[0]}"
-            )
-        pending = [
-            r
-            for r in runs
-            if r.run_id not in done or (retry_failed and done[r.run_id].get("status") != "ok")
-        ]
-        counts = {"ok": 0, "failed": 0}
-        progress_bar = (
-            Progress(desc=study.name, initial=len(runs) - len(pending), ok=_row_ok)
-            if progress
-            else None
-        )
+    with study_lock(out_dir):  # one study at a time in a folder
+        client = _dask_client(scheduler) if executor == "dask" else None
         try:
-            if pending:
-                results = _results(pending, workers, client, progress_bar)
-                with contextlib.closing(results):
-                    for row, files in results:
-                        if files is not None:
-                            store.write_run_files(row["run_id"], files)
-                        store.write_row(row)
-                        counts["ok" if row.get("status") == "ok" else "failed"] += 1
-                        store.consolidate(order, force=False)
+            store = prepare_folder(study, out_dir, resume)
+            runs = expand_runs(study, out_dir)
+            order = [r.run_id for r in runs]
+            done = store.rows()
+            stale = set(done) - set(order)
+            if stale:
+                raise UserError(
+                    f"--resume: {out_dir} has rows of runs not in the study: {sorted(stale)[0]}"
+                )
+            pending = [
+                r
+                for r in runs
+                if r.run_id not in done or (retry_failed and done[r.run_id].get("status") != "ok")
+            ]
+            counts = {"ok": 0, "failed": 0}
+            progress_bar = (
+                Progress(desc=study.name, initial=len(runs) - len(pending), ok=_row_ok)
+                if progress
+                else None
+            )
+            try:
+                if pending:
+                    results = _results(pending, workers, client, progress_bar)
+                    with contextlib.closing(results):
+                        for row, files in results:
+                            if files is not None:
+                                store.write_run_files(row["run_id"], files)
+                            store.write_row(row)
+                            counts["ok" if row.get("status") == "ok" else "failed"] += 1
+                            store.consolidate(order, force=False)
+            finally:
+                rows = store.consolidate(order, force=True)
         finally:
-            rows = store.consolidate(order, force=True)
-    finally:
-        if client is not None:
-            client.close()
-    return StudyOutcome(
-        out_dir=out_dir,
-        total=len(runs),
-        skipped=len(runs) - len(pending),
-        ok=counts["ok"],
-        failed=counts["failed"],
-        wall_s=time.perf_counter() - t0,
-        rows=rows,
-    )
+            if client is not None:
+                client.close()
+        return StudyOutcome(
+            out_dir=out_dir,
+            total=len(runs),
+            skipped=len(runs) - len(pending),
+            ok=counts["ok"],
+            failed=counts["failed"],
+            wall_s=time.perf_counter() - t0,
+            rows=rows,
+        )
 
 
 #: the environment of a run process: one thread for the BLAS (runs go in parallel)

@@ -5,6 +5,7 @@ study).
 
 Study folder::
 
+    .lock                    held (flock) by the study running in the folder
     study.yaml               the resolved study (what was run; --resume checks it)
     results/<run_id>.json    one row per finished run, written atomically the moment it ends
     events/<run_id>.json     the run's emergence events (oapp_sumo.sim.emergence), written
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import fcntl
 import io
 import json
 import math
@@ -31,7 +33,7 @@ import re
 import shutil
 import tempfile
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -247,6 +249,33 @@ def _first_difference(a: Any, b: Any, prefix: str = "") -> str | None:
                 return d
         return None
     return None if a == b else prefix.rstrip(".") or "(top level)"
+
+
+LOCK_FILE = ".lock"
+
+
+@contextlib.contextmanager
+def study_lock(out_dir: Path) -> Iterator[None]:
+    """Hold the study folder for one study: a second one gets a :class:`UserError`.
+
+    An ``flock`` on ``out_dir/.lock``; the system releases it when the process ends, however
+    it ends, so a killed study leaves no stale lock.
+    """
+    out_dir = Path(out_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        f = (out_dir / LOCK_FILE).open("a+")
+    except OSError as exc:
+        raise UserError(f"--out: {out_dir}: cannot be a study folder ({exc.strerror})") from None
+    with f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise UserError(
+                f"--out: {out_dir} is in use by another study; wait for it to end or choose "
+                "another --out"
+            ) from None
+        yield
 
 
 def prepare_folder(study: Study, out_dir: Path, resume: bool) -> ResultStore:
