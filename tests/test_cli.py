@@ -228,3 +228,51 @@ def test_plain_xml_fcd_export_and_seeded_determinism(tmp_path: Path) -> None:
     assert (tmp_path / "a" / "trace.csv").read_bytes() != (
         tmp_path / "c" / "trace.csv"
     ).read_bytes()
+
+
+def test_run_refuses_an_out_folder_that_holds_something(tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "summary.json").write_text('{"end_reason": "end_time"}\n')
+    p = _scenario(tmp_path, "duration_s: 5\n")
+    proc = _cli("run", str(p), "--ego", "ghost", "--out", str(out))
+    assert_user_error(proc, "--out", str(out), "exists")
+    assert (out / "summary.json").read_text() == '{"end_reason": "end_time"}\n'
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["bad.yaml", "o"]
+
+
+@pytest.mark.parametrize("name", ["trace.csv", "ssm.xml", "summary.json", "config.yaml"])
+def test_fcd_must_not_name_one_of_the_runs_own_outputs(tmp_path: Path, name: str) -> None:
+    p = _scenario(tmp_path, "duration_s: 1\n")
+    out = tmp_path / "o"
+    proc = _cli("run", str(p), "--out", str(out), "--fcd", str(out / name))
+    assert_user_error(proc, "--fcd", name)
+    assert not out.exists()
+
+
+@pytest.mark.sumo
+def test_a_run_fills_a_temporary_sibling_and_moves_it_into_place(tmp_path: Path) -> None:
+    # a failed run still leaves its own complete folder (how it ended) and nothing beside it
+    p = _scenario(tmp_path, "ego: {id: ghost}\nduration_s: 2\n")
+    failed = tmp_path / "failed"
+    assert_user_error(_cli("run", str(p), "--out", str(failed)), "ghost")
+    assert '"ego_never_departed"' in (failed / "summary.json").read_text()
+    # --fcd inside --out follows the move; config.yaml names the final folder
+    out = tmp_path / "ok"
+    proc = _cli(
+        "run",
+        str(ROOT / "scenarios/paper-occlusion.yaml"),
+        "--out",
+        str(out),
+        "--end",
+        "1",
+        "--fcd",
+        str(out / "fcd.xml"),
+        "--quiet",
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "fcd.xml").stat().st_size > 0 and (out / "ssm.xml").is_file()
+    config = (out / "config.yaml").read_text()
+    assert str(out / "ssm.xml") in config and str(out / "fcd.xml") in config
+    assert ".tmp-" not in config
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["bad.yaml", "failed", "ok"]

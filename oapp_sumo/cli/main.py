@@ -104,6 +104,12 @@ def run(
         scenario_from_sumocfg,
         scenario_kind,
     )
+    from oapp_sumo.sim.outputs import (
+        check_fcd_target,
+        check_new_out,
+        staged_path,
+        staged_run_folder,
+    )
     from oapp_sumo.sim.runner import Simulation
 
     if screenshot_dir is not None and not gui:
@@ -136,29 +142,33 @@ def run(
         # the spec came from the scenario file: name the file and its key
         raise UserError(f"{scenario}: key 'ego.planner': {exc}") from None
     out = out_dir or _default_out(sc.name, planners.name)
-    started = time.time()
+    check_new_out(out)  # a run never overwrites another's files
+    if fcd_path is not None:
+        check_fcd_target(fcd_path, out)
     callbacks = []
     if gui:
         from oapp_sumo.sim.gui import GuiView
 
         callbacks.append(GuiView(sc.sensor.range_m, screenshot_dir, screenshot_every_s))
     try:
-        summary = Simulation(
-            sc,
-            planners,
-            out,
-            seed=seed,
-            end_s=end_s,
-            fcd_path=fcd_path,
-            callbacks=callbacks,
-            progress=not quiet,
-            backend="traci" if gui else "libsumo",
-            gui_delay_ms=delay_ms,
-        ).run()
+        # written into a temporary sibling, moved into place when the run ends
+        with staged_run_folder(out) as stage:
+            summary = Simulation(
+                sc,
+                planners,
+                stage,
+                seed=seed,
+                end_s=end_s,
+                fcd_path=staged_path(fcd_path, out, stage),
+                callbacks=callbacks,
+                progress=not quiet,
+                backend="traci" if gui else "libsumo",
+                gui_delay_ms=delay_ms,
+            ).run()
     except UserError:
         # a run that got going (e.g. the ego never departed) still reports how it ended
         written = out / "summary.json"
-        if not quiet and written.is_file() and written.stat().st_mtime >= started - 1.0:
+        if not quiet and written.is_file():
             click.echo(summary_line(json.loads(written.read_text(encoding="utf-8")), out))
         raise
     if not quiet:
