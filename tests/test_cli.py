@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import csv
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
 from helpers import assert_user_error, run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
+#: the working directory of runs with the planners of ``tests/reliability_planners.py``
+TESTS = Path(__file__).resolve().parent
 
 
 _cli = run_cli
@@ -228,3 +235,58 @@ def test_plain_xml_fcd_export_and_seeded_determinism(tmp_path: Path) -> None:
     assert (tmp_path / "a" / "trace.csv").read_bytes() != (
         tmp_path / "c" / "trace.csv"
     ).read_bytes()
+
+
+# -- reliability: killed, interrupted and timed-out runs --------------------------------------
+_RUN = (sys.executable, "-m", "oapp_sumo.cli.main", "run", "paper-occlusion", "--planner")
+_RUN = (*_RUN, "paper-pf-oapp")
+
+
+def _start_run(out: Path, *extra: str) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [*_RUN, "--out", str(out), "--quiet", *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=TESTS,
+    )
+
+
+def _wait_for_trace_rows(proc: subprocess.Popen[str], trace: Path) -> None:
+    """Until the trace holds a data row (the header and one line more)."""
+    deadline = time.monotonic() + 120.0
+    while time.monotonic() < deadline and proc.poll() is None:
+        if trace.is_file() and trace.read_bytes().count(b"\n") >= 2:
+            return
+        time.sleep(0.005)
+    proc.kill()
+    raise AssertionError(f"no trace rows before the run ended: {proc.communicate()}")
+
+
+def _complete_rows(trace: Path) -> list[dict[str, str]]:
+    """The trace's rows, each checked complete (every column a number, the file ends a line)."""
+    from oapp_sumo.config.run_folder import TRACE_COLUMNS
+
+    text = trace.read_text(encoding="utf-8")
+    assert text.endswith("\n"), text[-200:]
+    rows = list(csv.reader(text.splitlines()))
+    assert tuple(rows[0]) == TRACE_COLUMNS
+    for row in rows[1:]:
+        assert len(row) == len(TRACE_COLUMNS), row
+        [float(v) for v in row]
+    return [dict(zip(rows[0], row, strict=True)) for row in rows[1:]]
+
+
+@pytest.mark.sumo
+def test_sigkill_keeps_the_trace_simulated_up_to_a_second_before(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    proc = _start_run(out)
+    _wait_for_trace_rows(proc, out / "trace.csv")
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    rows = _complete_rows(out / "trace.csv")
+    assert rows
+    # the first rows came out after at most about a second of simulated time (not 200 rows)
+    assert float(rows[-1]["time_s"]) - float(rows[0]["time_s"]) < 3.0, len(rows)
+    assert not (out / "summary.json").exists()

@@ -40,6 +40,7 @@ key                    shape        meaning
 from __future__ import annotations
 
 import csv
+import io
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -98,27 +99,46 @@ def _cell(value: float | int) -> str:
 
 
 class TraceWriter(RunCallback):
-    """Writes ``trace.csv`` in buffered chunks, so a crash loses at most one chunk."""
+    """Streams ``trace.csv``: the rows go out at least every ``flush_every_s`` of simulated
+    time (by the rows' ``time_s``) or every ``flush_every`` rows, each chunk in one write of
+    whole lines, so a killed run keeps complete rows up to about a second before it died."""
 
-    def __init__(self, path: Path, flush_every: int = 200) -> None:
+    def __init__(self, path: Path, flush_every: int = 200, flush_every_s: float = 1.0) -> None:
         self._file: IO[str] = path.open("w", newline="", encoding="utf-8")
-        self._csv = csv.writer(self._file)
+        self._chunk = io.StringIO()
+        self._csv = csv.writer(self._chunk)
         self._csv.writerow(TRACE_COLUMNS)
-        self._rows: list[list[str]] = []
+        self._rows = 0
         self._flush_every = flush_every
+        self._flush_every_s = flush_every_s
+        self._flushed_time_s: float | None = None
         self._getters = tuple(TRACE_FIELDS.values())
+        self.flush()
 
     def on_step(self, record: StepRecord) -> None:
-        self._rows.append([_cell(get(record)) for get in self._getters])
-        if len(self._rows) >= self._flush_every:
+        self._csv.writerow([_cell(get(record)) for get in self._getters])
+        self._rows += 1
+        if self._flushed_time_s is None:
+            self._flushed_time_s = record.time_s
+        if (
+            self._rows >= self._flush_every
+            or record.time_s - self._flushed_time_s >= self._flush_every_s - 1e-9
+        ):
+            self._flushed_time_s = record.time_s
             self.flush()
 
     def flush(self) -> None:
-        self._csv.writerows(self._rows)
-        self._rows.clear()
+        chunk = self._chunk.getvalue()
+        self._chunk.seek(0)
+        self._chunk.truncate()
+        self._rows = 0
+        if chunk:
+            self._file.write(chunk)
         self._file.flush()
 
     def on_end(self, summary: dict[str, Any]) -> None:
+        if self._file.closed:
+            return
         self.flush()
         self._file.close()
 
