@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import signal
 import subprocess
 import sys
@@ -290,3 +291,22 @@ def test_sigkill_keeps_the_trace_simulated_up_to_a_second_before(tmp_path: Path)
     # the first rows came out after at most about a second of simulated time (not 200 rows)
     assert float(rows[-1]["time_s"]) - float(rows[0]["time_s"]) < 3.0, len(rows)
     assert not (out / "summary.json").exists()
+
+
+@pytest.mark.sumo
+@pytest.mark.parametrize(("signum", "status"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_sigterm_and_sigint_finish_the_files_as_interrupted(
+    tmp_path: Path, signum: int, status: int
+) -> None:
+    out = tmp_path / "run"
+    proc = _start_run(out)
+    _wait_for_trace_rows(proc, out / "trace.csv")
+    proc.send_signal(signum)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == status, stderr
+    assert "Traceback" not in stderr, stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["end_reason"] == "interrupted"
+    rows = _complete_rows(out / "trace.csv")
+    assert len(rows) == summary["steps"] > 0
+    assert summary["sim_time_s"] < 25.0

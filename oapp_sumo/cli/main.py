@@ -16,6 +16,7 @@ import click
 
 from oapp_sumo.cli.options import out_option, quiet_option, workers_option
 from oapp_sumo.config.loader import UserError
+from oapp_sumo.sim.interrupt import RunInterrupted
 
 
 def _default_out(kind: str, name: str) -> Path:
@@ -219,6 +220,9 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:
         click.echo("oapp-sumo: interrupted", err=True)
         sys.exit(130)
+    except RunInterrupted as exc:  # SIGTERM or SIGINT during a run: its files are written
+        click.echo(f"oapp-sumo: interrupted ({exc})", err=True)
+        sys.exit(exc.exit_status)
 
 
 if __name__ == "__main__":

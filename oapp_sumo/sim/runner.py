@@ -39,6 +39,7 @@ from oapp_sumo.core.potential import RoadGeometry
 from oapp_sumo.sim.callbacks import Actor, CollisionMonitor, Metrics, RunCallback
 from oapp_sumo.sim.emergence import EmergenceAnalysis
 from oapp_sumo.sim.events import EventScheduler
+from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers
 from oapp_sumo.sim.recording import TraceWriter
 from oapp_sumo.sim.road_model import RouteRoad, lane_problem, route_view
 from oapp_sumo.sim.step import EgoSetup, StepRecord, ego_step
@@ -162,6 +163,7 @@ class Simulation:
         road_model: RouteRoad | None = None
         run.sumo = sumo = SumoAdapter(self.backend, gui_delay_ms=self.gui_delay_ms)
         bar = None
+        restore_handlers = interrupt_handlers()
         try:
             self._start(sumo, run.sumo_args)
             summary["sumo_version"] = sumo.version
@@ -224,35 +226,41 @@ class Simulation:
         except Exception as exc:
             end_reason = f"error: {type(exc).__name__}: {exc}"
             raise
+        except (KeyboardInterrupt, RunInterrupted):
+            end_reason = "interrupted"
+            raise
         finally:
-            if bar is not None:
-                bar.close()
-            sumo.close()
-            summary.update(
-                {
-                    "steps": metrics.steps,
-                    "sim_time_s": round(sim_time, 9),
-                    "wall_time_s": round(time.perf_counter() - wall0, 3),
-                    "collisions": len(collisions.events),
-                    "collision_events": collisions.events,
-                    **metrics.values(),
-                    "emergence_times_s": [round(e.time_s, 6) for e in perception.events],
-                    "emergence_vehicles": [e.vehicle_id for e in perception.events],
-                    "emergence_events": emergences.values(),
-                    "local_minimum": metrics.local_minimum,
-                    "local_minimum_first_s": metrics.local_minimum_first_s,
-                    "rss_violation_s": round(metrics.rss_violation_s, 9),
-                    "events_fired": events.fired,
-                    "end_reason": end_reason,
-                }
-            )
-            summary.setdefault("min_ttc_s", None)
-            summary.setdefault("sumo_version", None)
-            for cb in (*callbacks, *actors):
-                cb.on_end(summary)
-            (self.out_dir / "summary.json").write_text(
-                json.dumps(summary, indent=2) + "\n", encoding="utf-8"
-            )
+            try:
+                if bar is not None:
+                    bar.close()
+                sumo.close()
+                summary.update(
+                    {
+                        "steps": metrics.steps,
+                        "sim_time_s": round(sim_time, 9),
+                        "wall_time_s": round(time.perf_counter() - wall0, 3),
+                        "collisions": len(collisions.events),
+                        "collision_events": collisions.events,
+                        **metrics.values(),
+                        "emergence_times_s": [round(e.time_s, 6) for e in perception.events],
+                        "emergence_vehicles": [e.vehicle_id for e in perception.events],
+                        "emergence_events": emergences.values(),
+                        "local_minimum": metrics.local_minimum,
+                        "local_minimum_first_s": metrics.local_minimum_first_s,
+                        "rss_violation_s": round(metrics.rss_violation_s, 9),
+                        "events_fired": events.fired,
+                        "end_reason": end_reason,
+                    }
+                )
+                summary.setdefault("min_ttc_s", None)
+                summary.setdefault("sumo_version", None)
+                for cb in (*callbacks, *actors):
+                    cb.on_end(summary)
+                (self.out_dir / "summary.json").write_text(
+                    json.dumps(summary, indent=2) + "\n", encoding="utf-8"
+                )
+            finally:
+                restore_handlers()
         return summary
 
     # ------------------------------------------------------------------------------------
