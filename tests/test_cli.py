@@ -310,3 +310,36 @@ def test_sigterm_and_sigint_finish_the_files_as_interrupted(
     rows = _complete_rows(out / "trace.csv")
     assert len(rows) == summary["steps"] > 0
     assert summary["sim_time_s"] < 25.0
+
+
+def _planner_run(tmp_path: Path, planner: str, *extra: str) -> subprocess.CompletedProcess[str]:
+    return run_cli(
+        "run",
+        "paper-occlusion",
+        "--planner",
+        f"reliability_planners:{planner}",
+        "--out",
+        str(tmp_path / "run"),
+        "--quiet",
+        *extra,
+        cwd=TESTS,
+    )
+
+
+@pytest.mark.sumo
+def test_a_planner_raising_system_exit_0_is_an_error(tmp_path: Path) -> None:
+    proc = _planner_run(tmp_path, "ExitsZero")
+    assert proc.returncode not in (0, 2), proc.stderr
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["end_reason"].startswith("error: "), summary["end_reason"]
+    assert "SystemExit(0)" in summary["end_reason"]
+    assert len(_complete_rows(tmp_path / "run" / "trace.csv")) == summary["steps"] > 0
+
+
+@pytest.mark.sumo
+def test_a_planner_raising_keyboard_interrupt_is_interrupted(tmp_path: Path) -> None:
+    proc = _planner_run(tmp_path, "Interrupts")
+    assert proc.returncode == 130, proc.stderr
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["end_reason"] == "interrupted"
+    assert summary["sim_time_s"] < 25.0

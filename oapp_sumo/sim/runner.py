@@ -229,6 +229,13 @@ class Simulation:
         except (KeyboardInterrupt, RunInterrupted):
             end_reason = "interrupted"
             raise
+        except SystemExit as exc:  # sys.exit() in a planner or callback: not a finished run
+            what = f"SystemExit({exc.code!r}) raised during the run"
+            end_reason = f"error: {what}"
+            raise RuntimeError(what) from exc
+        except BaseException as exc:
+            end_reason = f"error: {type(exc).__name__}: {exc}"
+            raise
         finally:
             try:
                 if bar is not None:
