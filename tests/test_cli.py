@@ -343,3 +343,21 @@ def test_a_planner_raising_keyboard_interrupt_is_interrupted(tmp_path: Path) -> 
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["end_reason"] == "interrupted"
     assert summary["sim_time_s"] < 25.0
+
+
+@pytest.mark.sumo
+def test_timeout_ends_a_slow_run_with_a_summary(tmp_path: Path) -> None:
+    started = time.monotonic()
+    proc = _planner_run(tmp_path, "Sleeps", "--timeout", "1.5")
+    assert proc.returncode == 1, proc.stderr
+    assert "timed out" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["end_reason"] == "timeout"
+    assert 1.5 <= summary["wall_time_s"] < 5.0
+    assert 0 < summary["steps"] == len(_complete_rows(tmp_path / "run" / "trace.csv"))
+    assert time.monotonic() - started < 60.0
+
+
+def test_timeout_must_be_positive(tmp_path: Path) -> None:
+    proc = _cli("run", "paper-occlusion", "--timeout", "0", "--out", str(tmp_path / "o"))
+    assert_user_error(proc, "--timeout")

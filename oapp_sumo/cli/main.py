@@ -81,6 +81,13 @@ def cli() -> None:
     show_default=True,
     help="With --screenshot: simulated seconds between screenshots.",
 )
+@click.option(
+    "--timeout",
+    "timeout_s",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
+    help="Wall seconds after which the run ends (end_reason 'timeout', exit status 1).",
+)
 @quiet_option
 def run(
     scenario: Path,
@@ -94,6 +101,7 @@ def run(
     delay_ms: int,
     screenshot_dir: Path | None,
     screenshot_every_s: float,
+    timeout_s: float | None,
     quiet: bool,
 ) -> None:
     """Run SCENARIO: a scenario YAML, a shipped scenario's name, or a SUMO configuration
@@ -155,6 +163,7 @@ def run(
             progress=not quiet,
             backend="traci" if gui else "libsumo",
             gui_delay_ms=delay_ms,
+            timeout_s=timeout_s,
         ).run()
     except UserError:
         # a run that got going (e.g. the ego never departed) still reports how it ended
@@ -164,6 +173,8 @@ def run(
         raise
     if not quiet:
         click.echo(summary_line(summary, out))
+    if summary["end_reason"] == "timeout":
+        raise click.ClickException(f"the run timed out after {timeout_s:g} s (--timeout)")
 
 
 def summary_line(summary: dict[str, Any], out: Path) -> str:

@@ -109,6 +109,7 @@ class Simulation:
         progress: bool = True,
         backend: str = "libsumo",
         gui_delay_ms: int = 0,
+        timeout_s: float | None = None,
     ) -> None:
         if fcd_path is not None:
             check_fcd_path(fcd_path)
@@ -123,6 +124,10 @@ class Simulation:
                 f"--end: value {self.end_s} is not allowed; expected seconds >= the step length "
                 f"({scenario.step_length_s} s)"
             )
+        if timeout_s is not None and not (math.isfinite(timeout_s) and timeout_s > 0):
+            raise UserError(f"--timeout: value {timeout_s} is not allowed; expected seconds > 0")
+        #: [s] wall time after which the run ends with ``end_reason = "timeout"`` (or None)
+        self.timeout_s = timeout_s
         self.out_dir = Path(out_dir)
         self.fcd_path = fcd_path
         self.extra_callbacks = list(callbacks)
@@ -174,6 +179,9 @@ class Simulation:
                 )
             bar = self._progress_bar(round(self.end_s / dt))
             for _ in range(round(self.end_s / dt)):
+                if self.timeout_s is not None and time.perf_counter() - wall0 > self.timeout_s:
+                    end_reason = "timeout"
+                    break
                 t = sumo.step() - dt  # the state after the step belongs to t (as in FCD)
                 sim_time = t + dt
                 if bar is not None:
@@ -213,7 +221,7 @@ class Simulation:
                     end_reason = reason
                     break
             summary["min_ttc_s"] = sumo.min_ttc_s(sc.ego.id) if state is not None else None
-            if state is None:
+            if state is None and end_reason != "timeout":
                 end_reason = "ego_never_departed"
                 raise UserError(
                     f"scenario '{sc.name}': key 'ego.id': vehicle {sc.ego.id!r} never departed "
