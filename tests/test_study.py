@@ -535,3 +535,13 @@ def test_rows_carry_their_events_to_events_csv(tmp_path: Path) -> None:
         ("k10-pf-sp-s000", "v1", "3.5", "true")
     ]
     assert "emergence_event_rows" not in (tmp_path / "results.csv").read_text()
+
+
+def test_runs_have_a_default_timeout_and_null_switches_it_off(tmp_path: Path) -> None:
+    from oapp_sumo.studies.density.schema import load_study
+
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL_STUDY)
+    assert load_study(path).run_timeout_s == 1800.0
+    path.write_text(SMALL_STUDY + "run_timeout_s: null\n")
+    assert load_study(path).run_timeout_s is None

@@ -118,6 +118,11 @@ class OutputsConfig:
     routes: bool = True
 
 
+#: [s] default ``run_timeout_s``: generous (a run takes seconds to minutes), so that a run
+#: that hangs cannot stall a study forever
+DEFAULT_RUN_TIMEOUT_S = 1800.0
+
+
 @dataclass(frozen=True)
 class Study:
     """A validated study. Paths are absolute once loaded (:func:`load_study`)."""
@@ -138,7 +143,8 @@ class Study:
     sensor: SensorConfig = field(default_factory=SensorConfig)
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
     outputs: OutputsConfig = field(default_factory=OutputsConfig)
-    run_timeout_s: float | None = None
+    #: [s] wall time of one run before it is stopped as failed; None: no limit
+    run_timeout_s: float | None = DEFAULT_RUN_TIMEOUT_S
 
     def __post_init__(self) -> None:
         if not _NAME_RE.match(self.name):
