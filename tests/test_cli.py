@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
 from helpers import assert_user_error, run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
+#: the working directory of runs with the planners of ``tests/reliability_planners.py``
+TESTS = Path(__file__).resolve().parent
 
 
 _cli = run_cli
@@ -276,3 +284,135 @@ def test_a_run_fills_a_temporary_sibling_and_moves_it_into_place(tmp_path: Path)
     assert str(out / "ssm.xml") in config and str(out / "fcd.xml") in config
     assert ".tmp-" not in config
     assert sorted(q.name for q in tmp_path.iterdir()) == ["bad.yaml", "failed", "ok"]
+
+
+# -- reliability: killed, interrupted and timed-out runs --------------------------------------
+_RUN = (sys.executable, "-m", "oapp_sumo.cli.main", "run", "paper-occlusion", "--planner")
+_RUN = (*_RUN, "paper-pf-oapp")
+
+
+def _start_run(out: Path, *extra: str) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [*_RUN, "--out", str(out), "--quiet", *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=TESTS,
+    )
+
+
+def _staged(out: Path, proc: subprocess.Popen[str]) -> Path:
+    """The folder a running ``run --out OUT`` writes into: ``.OUT.tmp-<pid>`` beside OUT."""
+    return out.parent / f".{out.name}.tmp-{proc.pid}"
+
+
+def _wait_for_trace_rows(proc: subprocess.Popen[str], trace: Path) -> None:
+    """Until the trace holds a data row (the header and one line more)."""
+    deadline = time.monotonic() + 120.0
+    while time.monotonic() < deadline and proc.poll() is None:
+        if trace.is_file() and trace.read_bytes().count(b"\n") >= 2:
+            return
+        time.sleep(0.005)
+    proc.kill()
+    raise AssertionError(f"no trace rows before the run ended: {proc.communicate()}")
+
+
+def _complete_rows(trace: Path) -> list[dict[str, str]]:
+    """The trace's rows, each checked complete (every column a number, the file ends a line)."""
+    from oapp_sumo.config.run_folder import TRACE_COLUMNS
+
+    text = trace.read_text(encoding="utf-8")
+    assert text.endswith("\n"), text[-200:]
+    rows = list(csv.reader(text.splitlines()))
+    assert tuple(rows[0]) == TRACE_COLUMNS
+    for row in rows[1:]:
+        assert len(row) == len(TRACE_COLUMNS), row
+        [float(v) for v in row]
+    return [dict(zip(rows[0], row, strict=True)) for row in rows[1:]]
+
+
+@pytest.mark.sumo
+def test_sigkill_keeps_the_trace_simulated_up_to_a_second_before(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    proc = _start_run(out)
+    live = _staged(out, proc)  # a killed run cannot move its folder into place
+    _wait_for_trace_rows(proc, live / "trace.csv")
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    out = live
+    rows = _complete_rows(out / "trace.csv")
+    assert rows
+    # the first rows came out after at most about a second of simulated time (not 200 rows)
+    assert float(rows[-1]["time_s"]) - float(rows[0]["time_s"]) < 3.0, len(rows)
+    assert not (out / "summary.json").exists()
+
+
+@pytest.mark.sumo
+@pytest.mark.parametrize(("signum", "status"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_sigterm_and_sigint_finish_the_files_as_interrupted(
+    tmp_path: Path, signum: int, status: int
+) -> None:
+    out = tmp_path / "run"
+    proc = _start_run(out)
+    _wait_for_trace_rows(proc, _staged(out, proc) / "trace.csv")
+    proc.send_signal(signum)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == status, stderr
+    assert "Traceback" not in stderr, stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["end_reason"] == "interrupted"
+    rows = _complete_rows(out / "trace.csv")
+    assert len(rows) == summary["steps"] > 0
+    assert summary["sim_time_s"] < 25.0
+
+
+def _planner_run(tmp_path: Path, planner: str, *extra: str) -> subprocess.CompletedProcess[str]:
+    return run_cli(
+        "run",
+        "paper-occlusion",
+        "--planner",
+        f"reliability_planners:{planner}",
+        "--out",
+        str(tmp_path / "run"),
+        "--quiet",
+        *extra,
+        cwd=TESTS,
+    )
+
+
+@pytest.mark.sumo
+def test_a_planner_raising_system_exit_0_is_an_error(tmp_path: Path) -> None:
+    proc = _planner_run(tmp_path, "ExitsZero")
+    assert proc.returncode not in (0, 2), proc.stderr
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["end_reason"].startswith("error: "), summary["end_reason"]
+    assert "SystemExit(0)" in summary["end_reason"]
+    assert len(_complete_rows(tmp_path / "run" / "trace.csv")) == summary["steps"] > 0
+
+
+@pytest.mark.sumo
+def test_a_planner_raising_keyboard_interrupt_is_interrupted(tmp_path: Path) -> None:
+    proc = _planner_run(tmp_path, "Interrupts")
+    assert proc.returncode == 130, proc.stderr
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["end_reason"] == "interrupted"
+    assert summary["sim_time_s"] < 25.0
+
+
+@pytest.mark.sumo
+def test_timeout_ends_a_slow_run_with_a_summary(tmp_path: Path) -> None:
+    started = time.monotonic()
+    proc = _planner_run(tmp_path, "Sleeps", "--timeout", "1.5")
+    assert proc.returncode == 1, proc.stderr
+    assert "timed out" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["end_reason"] == "timeout"
+    assert 1.5 <= summary["wall_time_s"] < 5.0
+    assert 0 < summary["steps"] == len(_complete_rows(tmp_path / "run" / "trace.csv"))
+    assert time.monotonic() - started < 60.0
+
+
+def test_timeout_must_be_positive(tmp_path: Path) -> None:
+    proc = _cli("run", "paper-occlusion", "--timeout", "0", "--out", str(tmp_path / "o"))
+    assert_user_error(proc, "--timeout")

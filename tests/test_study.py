@@ -572,3 +572,13 @@ def test_a_second_study_into_a_folder_in_use_is_refused(tmp_path: Path) -> None:
         assert not (out / "results").exists()
     proc = _cli(str(path), "--out", str(out), "--quiet")  # released: the study runs
     assert proc.returncode == 0, proc.stderr
+
+
+def test_runs_have_a_default_timeout_and_null_switches_it_off(tmp_path: Path) -> None:
+    from oapp_sumo.studies.density.schema import load_study
+
+    path = tmp_path / "small.yaml"
+    path.write_text(SMALL_STUDY)
+    assert load_study(path).run_timeout_s == 1800.0
+    path.write_text(SMALL_STUDY + "run_timeout_s: null\n")
+    assert load_study(path).run_timeout_s is None

@@ -16,6 +16,7 @@ import click
 
 from oapp_sumo.cli.options import out_option, quiet_option, workers_option
 from oapp_sumo.config.loader import UserError
+from oapp_sumo.sim.interrupt import RunInterrupted
 
 
 def _default_out(kind: str, name: str) -> Path:
@@ -80,6 +81,13 @@ def cli() -> None:
     show_default=True,
     help="With --screenshot: simulated seconds between screenshots.",
 )
+@click.option(
+    "--timeout",
+    "timeout_s",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
+    help="Wall seconds after which the run ends (end_reason 'timeout', exit status 1).",
+)
 @quiet_option
 def run(
     scenario: Path,
@@ -93,6 +101,7 @@ def run(
     delay_ms: int,
     screenshot_dir: Path | None,
     screenshot_every_s: float,
+    timeout_s: float | None,
     quiet: bool,
 ) -> None:
     """Run SCENARIO: a scenario YAML, a shipped scenario's name, or a SUMO configuration
@@ -164,6 +173,7 @@ def run(
                 progress=not quiet,
                 backend="traci" if gui else "libsumo",
                 gui_delay_ms=delay_ms,
+                timeout_s=timeout_s,
             ).run()
     except UserError:
         # a run that got going (e.g. the ego never departed) still reports how it ended
@@ -173,6 +183,8 @@ def run(
         raise
     if not quiet:
         click.echo(summary_line(summary, out))
+    if summary["end_reason"] == "timeout":
+        raise click.ClickException(f"the run timed out after {timeout_s:g} s (--timeout)")
 
 
 def summary_line(summary: dict[str, Any], out: Path) -> str:
@@ -229,6 +241,9 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:
         click.echo("oapp-sumo: interrupted", err=True)
         sys.exit(130)
+    except RunInterrupted as exc:  # SIGTERM or SIGINT during a run: its files are written
+        click.echo(f"oapp-sumo: interrupted ({exc})", err=True)
+        sys.exit(exc.exit_status)
 
 
 if __name__ == "__main__":

@@ -39,6 +39,7 @@ from oapp_sumo.core.potential import RoadGeometry
 from oapp_sumo.sim.callbacks import Actor, CollisionMonitor, Metrics, RunCallback
 from oapp_sumo.sim.emergence import EmergenceAnalysis
 from oapp_sumo.sim.events import EventScheduler
+from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers
 from oapp_sumo.sim.recording import TraceWriter
 from oapp_sumo.sim.road_model import RouteRoad, lane_problem, route_view
 from oapp_sumo.sim.step import EgoSetup, StepRecord, ego_step
@@ -108,6 +109,7 @@ class Simulation:
         progress: bool = True,
         backend: str = "libsumo",
         gui_delay_ms: int = 0,
+        timeout_s: float | None = None,
     ) -> None:
         if fcd_path is not None:
             check_fcd_path(fcd_path)
@@ -122,6 +124,10 @@ class Simulation:
                 f"--end: value {self.end_s} is not allowed; expected seconds >= the step length "
                 f"({scenario.step_length_s} s)"
             )
+        if timeout_s is not None and not (math.isfinite(timeout_s) and timeout_s > 0):
+            raise UserError(f"--timeout: value {timeout_s} is not allowed; expected seconds > 0")
+        #: [s] wall time after which the run ends with ``end_reason = "timeout"`` (or None)
+        self.timeout_s = timeout_s
         self.out_dir = Path(out_dir)
         self.fcd_path = fcd_path
         self.extra_callbacks = list(callbacks)
@@ -162,6 +168,7 @@ class Simulation:
         road_model: RouteRoad | None = None
         run.sumo = sumo = SumoAdapter(self.backend, gui_delay_ms=self.gui_delay_ms)
         bar = None
+        restore_handlers = interrupt_handlers()
         try:
             self._start(sumo, run.sumo_args)
             summary["sumo_version"] = sumo.version
@@ -172,6 +179,9 @@ class Simulation:
                 )
             bar = self._progress_bar(round(self.end_s / dt))
             for _ in range(round(self.end_s / dt)):
+                if self.timeout_s is not None and time.perf_counter() - wall0 > self.timeout_s:
+                    end_reason = "timeout"
+                    break
                 t = sumo.step() - dt  # the state after the step belongs to t (as in FCD)
                 sim_time = t + dt
                 if bar is not None:
@@ -211,7 +221,7 @@ class Simulation:
                     end_reason = reason
                     break
             summary["min_ttc_s"] = sumo.min_ttc_s(sc.ego.id) if state is not None else None
-            if state is None:
+            if state is None and end_reason != "timeout":
                 end_reason = "ego_never_departed"
                 raise UserError(
                     f"scenario '{sc.name}': key 'ego.id': vehicle {sc.ego.id!r} never departed "
@@ -224,35 +234,48 @@ class Simulation:
         except Exception as exc:
             end_reason = f"error: {type(exc).__name__}: {exc}"
             raise
+        except (KeyboardInterrupt, RunInterrupted):
+            end_reason = "interrupted"
+            raise
+        except SystemExit as exc:  # sys.exit() in a planner or callback: not a finished run
+            what = f"SystemExit({exc.code!r}) raised during the run"
+            end_reason = f"error: {what}"
+            raise RuntimeError(what) from exc
+        except BaseException as exc:
+            end_reason = f"error: {type(exc).__name__}: {exc}"
+            raise
         finally:
-            if bar is not None:
-                bar.close()
-            sumo.close()
-            summary.update(
-                {
-                    "steps": metrics.steps,
-                    "sim_time_s": round(sim_time, 9),
-                    "wall_time_s": round(time.perf_counter() - wall0, 3),
-                    "collisions": len(collisions.events),
-                    "collision_events": collisions.events,
-                    **metrics.values(),
-                    "emergence_times_s": [round(e.time_s, 6) for e in perception.events],
-                    "emergence_vehicles": [e.vehicle_id for e in perception.events],
-                    "emergence_events": emergences.values(),
-                    "local_minimum": metrics.local_minimum,
-                    "local_minimum_first_s": metrics.local_minimum_first_s,
-                    "rss_violation_s": round(metrics.rss_violation_s, 9),
-                    "events_fired": events.fired,
-                    "end_reason": end_reason,
-                }
-            )
-            summary.setdefault("min_ttc_s", None)
-            summary.setdefault("sumo_version", None)
-            for cb in (*callbacks, *actors):
-                cb.on_end(summary)
-            (self.out_dir / "summary.json").write_text(
-                json.dumps(summary, indent=2) + "\n", encoding="utf-8"
-            )
+            try:
+                if bar is not None:
+                    bar.close()
+                sumo.close()
+                summary.update(
+                    {
+                        "steps": metrics.steps,
+                        "sim_time_s": round(sim_time, 9),
+                        "wall_time_s": round(time.perf_counter() - wall0, 3),
+                        "collisions": len(collisions.events),
+                        "collision_events": collisions.events,
+                        **metrics.values(),
+                        "emergence_times_s": [round(e.time_s, 6) for e in perception.events],
+                        "emergence_vehicles": [e.vehicle_id for e in perception.events],
+                        "emergence_events": emergences.values(),
+                        "local_minimum": metrics.local_minimum,
+                        "local_minimum_first_s": metrics.local_minimum_first_s,
+                        "rss_violation_s": round(metrics.rss_violation_s, 9),
+                        "events_fired": events.fired,
+                        "end_reason": end_reason,
+                    }
+                )
+                summary.setdefault("min_ttc_s", None)
+                summary.setdefault("sumo_version", None)
+                for cb in (*callbacks, *actors):
+                    cb.on_end(summary)
+                (self.out_dir / "summary.json").write_text(
+                    json.dumps(summary, indent=2) + "\n", encoding="utf-8"
+                )
+            finally:
+                restore_handlers()
         return summary
 
     # ------------------------------------------------------------------------------------
