@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from oapp_sumo.core.dynamics import (
@@ -252,11 +252,12 @@ def test_brake_to_standstill_straight_stops_at_the_exact_distance() -> None:
     tyres=st.sampled_from(["linear", "saturated"]),
 )
 @settings(max_examples=60, deadline=None)
+@example(v0=2.0, steer=-0.25, decel=1.0, vy0=-0.5, r0=-0.5, tyres="linear")
 def test_braking_to_standstill_with_steering_never_blows_up(
     v0: float, steer: float, decel: float, vy0: float, r0: float, tyres: str
 ) -> None:
     params = LINEAR if tyres == "linear" else SATURATED
-    s = BicycleState(0.0, 0.0, 0.0, v0, vy0 if v0 > 0 else 0.0, r0 if v0 > 0 else 0.0)
+    s = s0 = BicycleState(0.0, 0.0, 0.0, v0, vy0 if v0 > 0 else 0.0, r0 if v0 > 0 else 0.0)
     u = BicycleInput(steer, -decel)
     t_stop = v0 / decel
     for _ in range(round((t_stop + 0.5) / DT)):
@@ -268,9 +269,11 @@ def test_braking_to_standstill_with_steering_never_blows_up(
     assert s.vy_mps == 0.0
     assert s.yaw_rate_rps == 0.0
     # distance travelled: the body-x speed brakes to 0, the CoG's speed exceeds it by the
-    # sideslip factor (kinematic β = atan(l_r tan δ / L) at low speed)
+    # sideslip factor (kinematic β = atan(l_r tan δ / L) at low speed); the initial lateral
+    # speed adds to the start speed (v0=2, vy0=-0.5, δ=-0.25, b=1 went 2.22 m > 2.17 m)
     slip = math.hypot(1.0, params.lr_m * math.tan(abs(steer)) / params.wheelbase_m)
-    assert math.hypot(s.x_m, s.y_m) <= 1.05 * slip * v0**2 / (2 * decel) + 0.05
+    v_start = math.hypot(v0, s0.vy_mps)
+    assert math.hypot(s.x_m, s.y_m) <= 1.05 * slip * v_start**2 / (2 * decel) + 0.05
 
 
 @given(
