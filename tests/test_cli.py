@@ -287,13 +287,26 @@ def test_a_run_fills_a_temporary_sibling_and_moves_it_into_place(tmp_path: Path)
 
 
 # -- reliability: killed, interrupted and timed-out runs --------------------------------------
-_RUN = (sys.executable, "-m", "oapp_sumo.cli.main", "run", "paper-occlusion", "--planner")
-_RUN = (*_RUN, "paper-pf-oapp")
+
+
+#: a run long enough (about 1200 steps, several seconds of wall time even on a busy machine)
+#: that a signal sent once its first rows are out always finds it still running
+_LONG_RUN = (
+    sys.executable,
+    "-m",
+    "oapp_sumo.cli.main",
+    "run",
+    str(TESTS.parent / "oapp_sumo" / "data" / "zoo" / "two-lane" / "two-lane.sumocfg"),
+    "--ego",
+    "ego",
+    "--end",
+    "120",
+)
 
 
 def _start_run(out: Path, *extra: str) -> subprocess.Popen[str]:
     return subprocess.Popen(
-        [*_RUN, "--out", str(out), "--quiet", *extra],
+        [*_LONG_RUN, "--out", str(out), "--quiet", *extra],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -364,7 +377,7 @@ def test_sigterm_and_sigint_finish_the_files_as_interrupted(
     assert summary["end_reason"] == "interrupted"
     rows = _complete_rows(out / "trace.csv")
     assert len(rows) == summary["steps"] > 0
-    assert summary["sim_time_s"] < 25.0
+    assert summary["sim_time_s"] < 120.0
 
 
 def _planner_run(tmp_path: Path, planner: str, *extra: str) -> subprocess.CompletedProcess[str]:
