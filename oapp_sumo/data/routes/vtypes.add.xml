@@ -3,8 +3,11 @@
   Vehicle types for oapp-sumo (SUMO 1.28). Load with  -a routes/vtypes.add.xml  (additional
   file, read before the route files).
 
-  All types are meant for the sublane model (run SUMO with  lateral-resolution 0.25): they
-  use SL2015, latAlignment="center" (drive on the lane centre) and an explicit maxSpeedLat.
+  All types are meant for the sublane model (run SUMO with  lateral-resolution 0.25), where
+  SUMO's default lane-change model is SL2015: latAlignment="center" (drive on the lane centre)
+  and an explicit maxSpeedLat. They name no lane-change model, so that without the sublane
+  model (a density study's default) SUMO uses LC2013, its default there (SL2015 then
+  misbehaves).
   Car following is Krauss with sigma 0 (no random dawdling) and speedDev 0 (no random
   desired-speed factor): the types are deterministic, which the scripted scenarios need.
   For stochastic traffic give the vehicles/flows their own speedFactor/speedDev or add a
@@ -31,7 +34,7 @@
            maxSpeed="55.56" speedFactor="1" speedDev="0"
            accel="2.6" decel="4.5" emergencyDecel="9.0"
            carFollowModel="Krauss" sigma="0" tau="1.0"
-           laneChangeModel="SL2015" latAlignment="center" maxSpeedLat="1.0" minGapLat="0.6"
+           latAlignment="center" maxSpeedLat="1.0" minGapLat="0.6"
            lcSublane="1.0" lcAccelLat="1.0"
            color="0.2,0.4,1.0"/>
 
@@ -39,7 +42,7 @@
            maxSpeed="55.56" speedFactor="1" speedDev="0"
            accel="2.6" decel="4.5" emergencyDecel="9.0"
            carFollowModel="Krauss" sigma="0" tau="1.0"
-           laneChangeModel="SL2015" latAlignment="center" maxSpeedLat="1.0" minGapLat="0.6"
+           latAlignment="center" maxSpeedLat="1.0" minGapLat="0.6"
            lcStrategic="-1" lcCooperative="-1" lcSpeedGain="0" lcKeepRight="0" lcSublane="0"
            lcOvertakeRight="1" lcAccelLat="1.0"
            color="0.2,0.8,0.2"/>
@@ -48,7 +51,7 @@
            maxSpeed="25.0" speedFactor="1" speedDev="0"
            accel="1.1" decel="4.0" emergencyDecel="7.0"
            carFollowModel="Krauss" sigma="0" tau="1.0"
-           laneChangeModel="SL2015" latAlignment="center" maxSpeedLat="0.8" minGapLat="0.6"
+           latAlignment="center" maxSpeedLat="0.8" minGapLat="0.6"
            lcSublane="1.0" lcAccelLat="0.8"
            color="0.6,0.6,0.6"/>
 
@@ -56,7 +59,7 @@
            maxSpeed="55.56" speedFactor="1" speedDev="0"
            accel="10.0" decel="50.0" emergencyDecel="50.0" apparentDecel="4.5"
            carFollowModel="Krauss" sigma="0" tau="1.0"
-           laneChangeModel="SL2015" latAlignment="arbitrary" maxSpeedLat="10.0" minGapLat="0.6"
+           latAlignment="arbitrary" maxSpeedLat="10.0" minGapLat="0.6"
            lcSublane="1.0" lcAccelLat="10.0" lcOvertakeRight="1"
            color="1.0,0.1,0.1"/>
 
