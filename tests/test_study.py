@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from helpers import assert_user_error, local_cluster
 
 from oapp_sumo.sim import sumo_files
@@ -320,7 +321,10 @@ def test_resume_retry_failed_reruns_only_the_failed_run(tmp_path: Path) -> None:
 
 
 @pytest.mark.sumo
-def test_forced_two_lane_changes_are_continuous_and_include_cut_ins(tmp_path: Path) -> None:
+@pytest.mark.parametrize("lateral_resolution", ["null", "0.25"], ids=["default", "sublane"])
+def test_forced_two_lane_changes_are_continuous_and_include_cut_ins(
+    tmp_path: Path, lateral_resolution: str
+) -> None:
     path = tmp_path / "lc.yaml"
     path.write_text(
         f"""\
@@ -332,6 +336,7 @@ planners: [pf-oapp]
 seeds: 2
 warmup_s: 4.0
 duration_s: 12.0
+lateral_resolution_m: {lateral_resolution}
 lane_changes: {{rate_per_veh_h: 1000.0, cut_in_share: 0.7}}
 outputs: {{fcd: xml.gz, trace: true}}
 """
@@ -379,6 +384,14 @@ outputs: {{fcd: xml.gz, trace: true}}
     assert checked >= 3
     assert "cut_in" in kinds
     assert "lane_change" in kinds
+    # The option decides SUMO's lane-change model (SUMO's own command line, config.yaml).
+    sumo_args = yaml.safe_load((run / "config.yaml").read_text())["sumo_args"]
+    if lateral_resolution == "null":
+        assert "--lateral-resolution" not in sumo_args
+        assert sumo_args[sumo_args.index("--lanechange.duration") + 1] == "3.5"
+    else:
+        assert sumo_args[sumo_args.index("--lateral-resolution") + 1] == "0.25"
+        assert "--lanechange.duration" not in sumo_args
 
 
 # -- bad study files --------------------------------------------------------------------------
@@ -402,6 +415,7 @@ BAD = [
         "lane_changes.lateral_speed_mps",
     ),
     ("seeds: 2", "seeds: 2\noutputs: {fcd: csv}", "outputs.fcd"),
+    ("seeds: 2", "seeds: 2\nlateral_resolution_m: 0", "lateral_resolution_m"),
     ("name: small", "name: 'a b'", "name"),
 ]
 
@@ -415,6 +429,25 @@ def test_bad_study_files_are_rejected_with_one_line(
     path.write_text(SMALL_STUDY.replace(old, new, 1))
     assert_user_error(_cli(str(path), "--out", str(tmp_path / "out")), "bad.yaml", word)
     assert not (tmp_path / "out").exists()
+
+
+def test_sl2015_vtypes_need_the_sublane_model(tmp_path: Path) -> None:
+    """SUMO runs SL2015 without the sublane model but it misbehaves: the default refuses it."""
+    from oapp_sumo.studies.density.schema import load_study
+
+    vtypes = tmp_path / "sl.add.xml"
+    vtypes.write_text(
+        traffic.TRAFFIC_VTYPES.read_text().replace(
+            'id="traffic_car"', 'id="traffic_car" laneChangeModel="SL2015"'
+        )
+    )
+    path = tmp_path / "sl.yaml"
+    path.write_text(SMALL_STUDY + f"traffic: {{vtypes: {vtypes}}}\n")
+    assert_user_error(
+        _cli(str(path), "--out", str(tmp_path / "out")), "sl.yaml", "traffic.car_type", "SL2015"
+    )
+    path.write_text(SMALL_STUDY + f"traffic: {{vtypes: {vtypes}}}\nlateral_resolution_m: 0.25\n")
+    assert load_study(path).lateral_resolution_m == 0.25
 
 
 @pytest.mark.parametrize(

@@ -178,6 +178,11 @@ class SumoAdapter:
         ]
         self._running = False
         self._static: dict[str, tuple[float, float]] = {}
+        #: SUMO runs the sublane model (``--lateral-resolution`` > 0); read at start
+        self.sublane_model = False
+        #: [s] SUMO's ``--lanechange.duration`` (> 0: continuous lane changes without the
+        #: sublane model); read at start
+        self.lane_change_duration_s = 0.0
 
     # -- lifecycle ----------------------------------------------------------------------
     def start(self, args: list[str]) -> None:
@@ -199,6 +204,9 @@ class SumoAdapter:
             self._sumo.start(["sumo", *args])
         self._running = True
         _active = self
+        get = self._sumo.simulation.getOption
+        self.sublane_model = float(get("lateral-resolution")) > 0
+        self.lane_change_duration_s = float(get("lanechange.duration"))
 
     def close(self) -> None:
         global _active
@@ -417,11 +425,21 @@ class SumoAdapter:
     def start_lane_change(
         self, vid: str, to_lane: int, lateral_speed_mps: float, lateral_offset_m: float = 0.0
     ) -> None:
-        """A continuous lane change through the sublane model at ``lateral_speed_mps`` [m/s].
+        """A lane change at ``lateral_speed_mps`` [m/s], continuous when SUMO allows it.
 
-        SUMO's own lane-change decisions are switched off for the vehicle, its lateral speed
-        limit raised, and ``changeSublane`` asked for the lateral move to the target lane's
-        centre (plus ``lateral_offset_m``, positive left).
+        SUMO's own lane-change decisions are switched off for the vehicle (lane-change mode 0:
+        it stays in the lane it ends in) and its lateral speed limit is set to
+        ``lateral_speed_mps``. Then
+
+        - with the sublane model, ``changeSublane`` moves it to the target lane's centre
+          (plus ``lateral_offset_m``, positive left), ``lcAccelLat`` raised so that it
+          reaches the lateral speed at once;
+        - without it, ``changeLane`` to ``to_lane``: with ``--lanechange.duration`` > 0
+          (SUMO's continuous lane-change model) the vehicle moves sideways at exactly
+          ``lateral_speed_mps`` to the target lane's centre, lane after lane, occupying both
+          lanes while it crosses (followers in either lane react to it), with SUMO's car
+          following throughout; without that option SUMO jumps lanes at once.
+          ``lateral_offset_m`` must be 0 (a lane's centre is the only end point).
         """
         v = self._sumo.vehicle
         lane = v.getLaneIndex(vid)
@@ -431,12 +449,23 @@ class SumoAdapter:
                 f"lane change of {vid!r}: value to_lane {to_lane} is not allowed; expected "
                 f"0..{n - 1} (the lanes of edge {v.getRoadID(vid)!r})"
             )
-        width = self._sumo.lane.getWidth(v.getLaneID(vid))
-        dy = (to_lane - lane) * width - v.getLateralLanePosition(vid) + lateral_offset_m
+        if not self.sublane_model and lateral_offset_m != 0:
+            raise ValueError(
+                f"lane change of {vid!r}: value lateral_offset_m {lateral_offset_m!r} is not "
+                "allowed without SUMO's sublane model (lateral_resolution_m); expected 0"
+            )
         v.setLaneChangeMode(vid, 0)
         v.setMaxSpeedLat(vid, float(lateral_speed_mps))
-        v.setParameter(vid, "laneChangeModel.lcAccelLat", "20")
-        v.changeSublane(vid, float(dy))
+        width = self._sumo.lane.getWidth(v.getLaneID(vid))
+        if self.sublane_model:
+            dy = (to_lane - lane) * width - v.getLateralLanePosition(vid) + lateral_offset_m
+            v.setParameter(vid, "laneChangeModel.lcAccelLat", "20")
+            v.changeSublane(vid, float(dy))
+        elif to_lane != lane:
+            # the request holds twice as long as the change takes: long enough for the
+            # second of two lanes, after which lane-change mode 0 keeps the vehicle there
+            duration_s = 2.0 * abs(to_lane - lane) * width / float(lateral_speed_mps) + 1.0
+            v.changeLane(vid, int(to_lane), duration_s)
 
     # -- drawing (sumo-gui only; changes what is shown, never the traffic) ---------------
     def set_vehicle_color(self, vid: str, rgba: tuple[int, int, int, int]) -> None:

@@ -18,7 +18,8 @@ seeds: 10                                   # [-] runs per density x planner
 warmup_s: 10.0                              # [s] traffic only; then the ego enters
 duration_s: 40.0                            # [s] measured, ego under control
 step_length_s: 0.05                         # [s]
-lateral_resolution_m: 0.25                  # [m] SUMO sublane model
+lateral_resolution_m: null                  # [m] null: SUMO's default lane-change model (fast);
+                                            #     0.25: the sublane model, 5-15x slower
 traffic:
   truck_share: 0.15                         # [-] trucks among the human vehicles
   truck_lanes: [0, 1]                       # lanes trucks use (0 rightmost)

@@ -39,6 +39,7 @@ from oapp_sumo.studies.density.traffic import (
     EGO_ID,
     EgoEntry,
     ForcedLaneChanges,
+    lane_change_options,
     plan_traffic,
     write_routes,
 )
@@ -102,6 +103,7 @@ def execute_run(spec: RunSpec, extra_callbacks: Sequence[RunCallback] = ()) -> d
             ego=EgoConfig(id=EGO_ID, planner=spec.planner),
             sensor=study.sensor,
             lateral_resolution_m=study.lateral_resolution_m,
+            sumo_options=lane_change_options(study.lateral_resolution_m),
         )
         metrics = StudyMetrics(study.metrics, study.step_length_s, road.length_m, road.lane_count)
         changes = ForcedLaneChanges(

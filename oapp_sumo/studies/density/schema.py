@@ -29,6 +29,9 @@ from oapp_sumo.studies.density.traffic import (
     TrafficConfig,
 )
 
+#: SUMO's sublane lane-change model: without the sublane model it runs but misbehaves
+#: (SUMO warns "Lane change model did not provide a reason for changing" every step)
+SUBLANE_LANE_CHANGE_MODEL = "SL2015"
 MAX_DENSITY_VEH_PER_KM_LANE = 150.0
 """[veh/km/lane] upper bound of a target density (about the jam density of cars)."""
 
@@ -135,7 +138,9 @@ class Study:
     warmup_s: float = 10.0
     duration_s: float = 40.0
     step_length_s: float = 0.05
-    lateral_resolution_m: float = 0.25
+    #: [m] SUMO's sublane resolution; None (default): no sublane model (SUMO's default
+    #: lane-change model with continuous lane changes, much faster)
+    lateral_resolution_m: float | None = None
     traffic: TrafficConfig = field(default_factory=TrafficConfig)
     lane_changes: LaneChangeConfig = field(default_factory=LaneChangeConfig)
     ego: EgoStudyConfig = field(default_factory=EgoStudyConfig)
@@ -173,7 +178,7 @@ class Study:
             raise ValueError(f"Study.duration_s must be > 0, got {self.duration_s!r}")
         if not 0 < self.step_length_s <= 1:
             raise ValueError(f"Study.step_length_s must be in (0, 1], got {self.step_length_s!r}")
-        if not self.lateral_resolution_m > 0:
+        if self.lateral_resolution_m is not None and not self.lateral_resolution_m > 0:
             raise ValueError(
                 f"Study.lateral_resolution_m must be > 0, got {self.lateral_resolution_m!r}"
             )
@@ -293,7 +298,16 @@ def _check_against_network(study: Study, src: str) -> None:
             "the road)"
         )
     tv = Path(study.traffic.vtypes or TRAFFIC_VTYPES)
-    read_vtype(tv, study.traffic.car_type, "traffic.car_type", src)
+    types = [(read_vtype(tv, study.traffic.car_type, "traffic.car_type", src), "traffic.car_type")]
     if study.traffic.truck_share > 0:
-        read_vtype(tv, study.traffic.truck_type, "traffic.truck_type", src)
-    read_vtype(EGO_VTYPES, study.ego.vtype, "ego.vtype", src)
+        truck = read_vtype(tv, study.traffic.truck_type, "traffic.truck_type", src)
+        types.append((truck, "traffic.truck_type"))
+    types.append((read_vtype(EGO_VTYPES, study.ego.vtype, "ego.vtype", src), "ego.vtype"))
+    if study.lateral_resolution_m is None:
+        for vt, key in types:
+            if dict(vt.attrib).get("laneChangeModel") == SUBLANE_LANE_CHANGE_MODEL:
+                raise UserError(
+                    f"{src}: key '{key}': vType {vt.id!r} names laneChangeModel "
+                    f"{SUBLANE_LANE_CHANGE_MODEL!r}, which needs SUMO's sublane model; set "
+                    "lateral_resolution_m (e.g. 0.25) or leave the vType's laneChangeModel out"
+                )

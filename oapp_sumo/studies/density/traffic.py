@@ -41,12 +41,21 @@ two lanes beside the ego, ``cut_in_min_gap_m`` .. ``cut_in_max_gap_m`` ahead of 
 changes into the ego's lane (if there is none, the event is an ordinary change). The lateral
 speed is drawn per change. Everything random comes from a generator seeded from the run key.
 
-The change is carried out by SUMO's sublane model through
+The change is carried out by SUMO through
 :meth:`~oapp_sumo.sim.sumo_adapter.SumoAdapter.start_lane_change` (lane-change mode 0, the
-vehicle's ``maxSpeedLat`` raised to the drawn lateral speed, ``lcAccelLat`` raised,
-``changeSublane`` to the target lane's centre): continuous in lateral position, at most the
-lateral speed times the step length per step. The mover keeps lane-change mode 0 afterwards
-(it stays in its new lane).
+vehicle's ``maxSpeedLat`` set to the drawn lateral speed): continuous in lateral position, at
+most the lateral speed times the step length per step. The mover keeps lane-change mode 0
+afterwards (it stays in its new lane). Which SUMO model moves it depends on the study's
+``lateral_resolution_m`` (:func:`lane_change_options`):
+
+- null (the default): no sublane model. The humans drive SUMO's default lane-change model
+  (LC2013) with its continuous lane changes (``--lanechange.duration``): a lane change
+  moves the car sideways at its type's ``maxSpeedLat``, occupying both lanes while it
+  crosses. The forced change is ``changeLane`` two lanes over at the drawn lateral speed,
+  with SUMO's car following and both lanes' followers reacting to it throughout. SUMO's
+  step costs a tenth of the sublane model's in dense traffic (docs/performance.md).
+- set: SUMO's sublane model (SL2015) at that resolution, as before; the forced change is
+  ``changeSublane`` to the target lane's centre with ``lcAccelLat`` raised.
 """
 
 from __future__ import annotations
@@ -81,6 +90,21 @@ STEADY_OFFSET_M = 0.3
 """[m] a lane-change candidate is at most this far from its lane's centre ..."""
 STEADY_LAT_SPEED_MPS = 0.1
 """[m/s] ... and moves sideways slower than this (not in a lane change of its own)."""
+LANE_CHANGE_DURATION_S = 3.5
+"""[s] SUMO's ``--lanechange.duration`` without the sublane model: switches SUMO's continuous
+lane changes on. A type with ``maxSpeedLat`` (both traffic types) changes lanes at that
+lateral speed instead (3.5 s per 3.5 m lane at SUMO's default 1 m/s)."""
+
+
+def lane_change_options(lateral_resolution_m: float | None) -> tuple[str, ...]:
+    """SUMO options of a study run's lane changes besides ``--lateral-resolution``.
+
+    With the sublane model (``lateral_resolution_m`` set) none; without it SUMO's
+    continuous lane-change model, ``--lanechange.duration`` :data:`LANE_CHANGE_DURATION_S`.
+    """
+    if lateral_resolution_m is not None:
+        return ()
+    return ("--lanechange.duration", repr(LANE_CHANGE_DURATION_S))
 
 
 @dataclass(frozen=True)
