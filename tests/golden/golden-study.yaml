@@ -13,13 +13,13 @@ seeds: 1                                    # [-]
 warmup_s: 5.0                               # [s]
 duration_s: 12.0                            # [s]
 step_length_s: 0.05                         # [s]
-lateral_resolution_m: 0.25                  # [m]
+lateral_resolution_m: null                  # [m] the default: no sublane model
 traffic:
   truck_share: 0.15                         # [-]
   truck_lanes: [0, 1]
   speed_factor: {mean: 1.0, std: 0.1, min: 0.8, max: 1.2}
 lane_changes:
-  rate_per_veh_h: 60.0                      # [1/(veh h)] many, so the trace covers a few
+  rate_per_veh_h: 600.0                     # [1/(veh h)] 4 forced changes in the 12 s (60 made none)
   cut_in_share: 0.5                         # [-]
   lateral_speed_mps: {mean: 2.5, std: 0.5, min: 1.5, max: 3.5}   # [m/s]
   zone_ahead_m: 150.0                       # [m]
