@@ -24,8 +24,10 @@ ego at every controlled step (a callback), from which each forced two-lane chang
 - the reaction of the nearest human behind the mover in its target lane: its largest
   deceleration from the command to 2 s after the motion ends.
 
-Prints two Markdown tables (cost; manoeuvres) and writes every number to ``--json``. Not a
-test: the figures depend on the machine; docs/performance.md records them with the command.
+Prints three Markdown tables (cost; manoeuvres; the traffic and the ego: realised density,
+the ego's mean speed, emergence events, collisions) and writes every number to ``--json``
+(``--from-json`` prints the tables of such a file again). Not a test: the figures depend on
+the machine; docs/performance.md records them with the command.
 """
 
 from __future__ import annotations
@@ -281,6 +283,31 @@ def _manoeuvre_table(results: list[dict[str, Any]], densities: list[float]) -> l
     return lines
 
 
+def _traffic_table(results: list[dict[str, Any]], densities: list[float]) -> list[str]:
+    lines = [
+        "| density | mode | realised density [veh/km/lane] | ego mean speed [m/s] | "
+        "emergence events per run | ego collisions |",
+        "|---:|---|---:|---:|---:|---:|",
+    ]
+    for k in densities:
+        for mode, lat in MODES.items():
+            rs = [r for r in results if r["density"] == k and r["lateral_resolution_m"] == lat]
+            lines.append(
+                f"| {k:g} | {mode} | {_mean([r['density_realised_veh_per_km_lane'] for r in rs])}"
+                f" | {_mean([r['mean_speed_mps'] for r in rs])} | "
+                f"{_mean([float(r['emergence_events']) for r in rs], '.1f')} | "
+                f"{sum(r['collisions'] for r in rs)} |"
+            )
+    return lines
+
+
+def _print(header: str, results: list[dict[str, Any]], densities: list[float]) -> None:
+    print(header)
+    for table in (_cost_table, _manoeuvre_table, _traffic_table):
+        print()
+        print("\n".join(table(results, densities)))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--study", type=Path, default=HERE / "sublane-study.yaml")
@@ -288,7 +315,13 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, help="seeds per density (default: the study's)")
     ap.add_argument("--workers", type=int, default=1, choices=(1, 2))
     ap.add_argument("--json", type=Path, help="write every number here")
+    ap.add_argument("--from-json", type=Path, help="only print the tables of an earlier --json")
     args = ap.parse_args()
+    if args.from_json:
+        saved = json.loads(args.from_json.read_text("utf-8"))
+        runs = saved["runs"]
+        _print(saved["header"], runs, sorted({r["density"] for r in runs}))
+        return
     st = load_study(args.study)
     if args.densities:
         st = replace(st, densities_veh_per_km_lane=tuple(args.densities))
@@ -316,18 +349,14 @@ def main() -> None:
         f"Python {platform.python_version()}, load average {load0[0]:.2f} before, "
         f"{os.getloadavg()[0]:.2f} after, {time.perf_counter() - w0:.0f} s wall"
     )
-    print(
+    header = (
         f"study {st.name}: {len(densities)} densities x {st.seeds} seeds x 2 modes, "
         f"{args.workers} worker(s); {machine}"
     )
-    print()
-    print("\n".join(_cost_table(results, densities)))
-    print()
-    print("\n".join(_manoeuvre_table(results, densities)))
+    _print(header, results, densities)
     if args.json:
         args.json.write_text(
-            json.dumps({"study": st.name, "machine": machine, "runs": results}, indent=1) + "\n",
-            encoding="utf-8",
+            json.dumps({"header": header, "runs": results}, indent=1) + "\n", encoding="utf-8"
         )
 
 

@@ -53,7 +53,7 @@ afterwards (it stays in its new lane). Which SUMO model moves it depends on the 
   moves the car sideways at its type's ``maxSpeedLat``, occupying both lanes while it
   crosses. The forced change is ``changeLane`` two lanes over at the drawn lateral speed,
   with SUMO's car following and both lanes' followers reacting to it throughout. SUMO's
-  step costs a tenth of the sublane model's in dense traffic (docs/performance.md).
+  step costs a third to a fifth of the sublane model's (docs/performance.md).
 - set: SUMO's sublane model (SL2015) at that resolution, as before; the forced change is
   ``changeSublane`` to the target lane's centre with ``lcAccelLat`` raised.
 """
