@@ -180,9 +180,6 @@ class SumoAdapter:
         self._static: dict[str, tuple[float, float]] = {}
         #: SUMO runs the sublane model (``--lateral-resolution`` > 0); read at start
         self.sublane_model = False
-        #: [s] SUMO's ``--lanechange.duration`` (> 0: continuous lane changes without the
-        #: sublane model); read at start
-        self.lane_change_duration_s = 0.0
 
     # -- lifecycle ----------------------------------------------------------------------
     def start(self, args: list[str]) -> None:
@@ -204,9 +201,7 @@ class SumoAdapter:
             self._sumo.start(["sumo", *args])
         self._running = True
         _active = self
-        get = self._sumo.simulation.getOption
-        self.sublane_model = float(get("lateral-resolution")) > 0
-        self.lane_change_duration_s = float(get("lanechange.duration"))
+        self.sublane_model = float(self._sumo.simulation.getOption("lateral-resolution")) > 0
 
     def close(self) -> None:
         global _active
