@@ -2,7 +2,7 @@
 two-lane changes they make, on the same seeds in one invocation.
 
     python benchmarks/study_sublane.py                       # benchmarks/sublane-study.yaml
-    python benchmarks/study_sublane.py --densities 40 --seeds 2 --json /tmp/sublane.json
+    python benchmarks/study_sublane.py --densities 40 --seeds 2 --json sublane.json
 
 Every run of the study file is carried out twice, each time in a fresh process
 (:func:`oapp_sumo.studies.density.run.execute_run`, one run at a time unless ``--workers 2``):
