@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import types
 import typing
 from collections.abc import Mapping
@@ -25,16 +26,80 @@ class UserError(Exception):
     """Bad input from the user: reported as one line, exit status 2, no traceback."""
 
 
+#: how deeply a user's YAML may nest mappings and lists (ours nest 4 deep; a deeper document
+#: would only exhaust Python's recursion limit)
+MAX_YAML_DEPTH = 50
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader that refuses a key given twice in one mapping and documents
+    nested deeper than :data:`MAX_YAML_DEPTH` (each a :class:`yaml.MarkedYAMLError`)."""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        depth = getattr(self, "_depth", 0)
+        if depth >= MAX_YAML_DEPTH:
+            raise yaml.constructor.ConstructorError(
+                None,
+                None,
+                f"nested more than {MAX_YAML_DEPTH} levels deep",
+                self.peek_event().start_mark,
+            )
+        self._depth = depth + 1
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth = depth
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        if isinstance(node, yaml.MappingNode):
+            seen: set[Any] = set()
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    duplicate = key in seen
+                    seen.add(key)
+                except TypeError:  # an unhashable key: PyYAML's own error follows
+                    continue
+                if duplicate:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"key {_short(key)} given twice", key_node.start_mark
+                    )
+        return super().construct_mapping(node, deep=deep)
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """Parse YAML ``text`` strictly (no duplicate keys, bounded depth); a one-line
+    :class:`UserError` naming ``source`` and the line if it is not valid YAML."""
+    try:
+        return yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark is not None else ""
+        problem = getattr(exc, "problem", None)
+        why = f": {problem}" if problem else ""
+        raise UserError(f"{source}: not valid YAML{where}{why}") from None
+    except RecursionError:
+        raise UserError(f"{source}: not valid YAML: nested too deeply") from None
+
+
+def read_text(path: Path, what: str = "file") -> str:
+    """The text of a UTF-8 file (a BOM is dropped); one-line :class:`UserError` otherwise."""
+    try:
+        return path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise UserError(
+            f"{path}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start}); "
+            f"save the {what} as UTF-8"
+        ) from None
+    except OSError as exc:
+        raise UserError(f"{path}: cannot be read ({exc.strerror})") from None
+
+
 def load_yaml(path: Path) -> dict[str, Any]:
     """Read a YAML mapping from ``path``, raising UserError for a missing or malformed file."""
     if not path.is_file():
         raise UserError(f"{path}: file not found")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise UserError(f"{path}: not valid YAML{where}") from None
+    data = parse_yaml(read_text(path, "YAML file"), str(path))
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -67,6 +132,9 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
                 return _convert(value, arg, key, source)
             except UserError as exc:
                 errors.append(exc)
+        hint = next((e for e in errors if "YAML 1.1" in str(e)), None)
+        if hint is not None:
+            raise hint
         raise _bad(source, key, value, _type_name(tp))
     if origin is typing.Literal:
         if value in get_args(tp):
@@ -83,6 +151,13 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
             return value
         raise _bad(source, key, value, "true or false")
     if tp is float:
+        if isinstance(value, str) and _YAML11_FLOAT.match(value):
+            raise _bad(
+                source,
+                key,
+                value,
+                f"a number (YAML 1.1 reads {value} as text: write it as {_yaml11_float(value)})",
+            )
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise _bad(source, key, value, "a number")
         if not math.isfinite(float(value)):
@@ -110,6 +185,19 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
             raise _bad(source, key, value, "a mapping")
         return build_dataclass(tp, value, source, prefix=f"{key}.")
     raise TypeError(f"unsupported field type {tp!r} for {key}")  # a bug, not a user error
+
+
+#: a number in exponent notation without a dot or sign in the exponent (``1e6``,
+#: ``1.0e6``), which YAML 1.1 (PyYAML) reads as a string
+_YAML11_FLOAT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE]\d+$")
+
+
+def _yaml11_float(text: str) -> str:
+    """``1.0e6`` -> ``1.0e+6``, ``1e6`` -> ``1.0e+6``: the spelling YAML 1.1 reads as a float."""
+    mantissa, _, exponent = text.lower().partition("e")
+    if "." not in mantissa:
+        mantissa += ".0"
+    return f"{mantissa}e+{exponent}"
 
 
 def _short(value: Any) -> str:

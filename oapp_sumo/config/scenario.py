@@ -12,11 +12,47 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
 
-import yaml
-
-from oapp_sumo.config.loader import UserError, build_dataclass, load_yaml, resolve_file
+from oapp_sumo.config.loader import (
+    UserError,
+    build_dataclass,
+    load_yaml,
+    parse_yaml,
+    read_text,
+    resolve_file,
+)
 from oapp_sumo.config.names import check_name, safe_name
 from oapp_sumo.core.checks import check_fields, in_range, nonnegative, positive
+
+#: SUMO counts time in whole milliseconds: a step length is a multiple of this [s]
+SUMO_TIME_RESOLUTION_S = 0.001
+#: the largest ``--seed`` SUMO accepts (a signed 32-bit integer)
+SUMO_MAX_SEED = 2**31 - 1
+#: [m] the largest sensor mounting offset from the CoG and the longest sensor range that
+#: make sense on a road vehicle (a 1e300 m mount is a typing slip, not a sensor)
+MAX_MOUNT_OFFSET_M = 20.0
+MAX_SENSOR_RANGE_M = 2000.0
+#: [m/s] the highest speed an event may set (540 km/h, far above any road vehicle's)
+MAX_EVENT_SPEED_MPS = 150.0
+#: [m] the largest lateral offset of a lane change's end from its lane's centre
+MAX_LATERAL_OFFSET_M = 10.0
+
+
+def check_step_length(name: str, step_s: float) -> None:
+    """A step length SUMO can take: (0, 1] s and a whole number of milliseconds."""
+    if not 0.0 < step_s <= 1.0:
+        raise ValueError(f"{name} must be in (0, 1] s, got {step_s!r}")
+    ms = step_s / SUMO_TIME_RESOLUTION_S
+    if abs(ms - round(ms)) > 1e-6:
+        raise ValueError(
+            f"{name} must be a whole number of milliseconds (SUMO's time resolution is "
+            f"{SUMO_TIME_RESOLUTION_S:g} s), got {step_s!r}"
+        )
+
+
+def check_seed(name: str, seed: int) -> None:
+    """A seed SUMO can take: 0 ... 2**31 - 1."""
+    if not 0 <= seed <= SUMO_MAX_SEED:
+        raise ValueError(f"{name} must be in [0, {SUMO_MAX_SEED}] (SUMO's --seed), got {seed!r}")
 
 
 @dataclass(frozen=True)
@@ -36,8 +72,15 @@ class SensorConfig:
     mount_y_m: float = 0.0
 
     def __post_init__(self) -> None:
-        check_fields(self, positive, ("range_m",))
+        check_fields(self, in_range, ("range_m",), lo=0.0, hi=MAX_SENSOR_RANGE_M, lo_open=True)
         check_fields(self, in_range, ("fov_deg",), lo=0.0, hi=360.0, lo_open=True)
+        check_fields(
+            self,
+            in_range,
+            ("mount_x_m", "mount_y_m"),
+            lo=-MAX_MOUNT_OFFSET_M,
+            hi=MAX_MOUNT_OFFSET_M,
+        )
 
 
 @dataclass(frozen=True)
@@ -89,10 +132,17 @@ class Event:
             if self.to_lane is None or self.to_lane < 0:
                 raise ValueError(f"Event.to_lane must be a lane index >= 0, got {self.to_lane!r}")
             check_fields(self, in_range, ("lateral_speed_mps",), lo=0.1, hi=10.0)
+            check_fields(
+                self,
+                in_range,
+                ("lateral_offset_m",),
+                lo=-MAX_LATERAL_OFFSET_M,
+                hi=MAX_LATERAL_OFFSET_M,
+            )
         if self.action == "set_speed":
             if self.speed_mps is None:
                 raise ValueError("Event.speed_mps must be given for set_speed, got None")
-            check_fields(self, nonnegative, ("speed_mps",))
+            check_fields(self, in_range, ("speed_mps",), lo=0.0, hi=MAX_EVENT_SPEED_MPS)
 
 
 @dataclass(frozen=True)
@@ -146,12 +196,18 @@ class Scenario:
 
     def __post_init__(self) -> None:
         check_name("Scenario.name", self.name)
-        check_fields(self, in_range, ("step_length_s",), lo=0.0, hi=1.0, lo_open=True)
+        check_step_length("Scenario.step_length_s", self.step_length_s)
         check_fields(self, positive, ("duration_s",))
         if self.lateral_resolution_m is not None:
             check_fields(self, positive, ("lateral_resolution_m",))
-        if self.seed < 0:
-            raise ValueError(f"Scenario.seed must be >= 0, got {self.seed!r}")
+        check_seed("Scenario.seed", self.seed)
+        for i, ev in enumerate(self.events):
+            if ev.vehicle == self.ego.id:
+                raise ValueError(
+                    f"Scenario.events: events[{i}].vehicle {ev.vehicle!r} is the ego, which the "
+                    "planner drives; events script the other vehicles"
+                )
+        check_sumo_options(self.sumo_options)
         if self.sumocfg is None and self.network is None:
             raise ValueError("Scenario.network: give a network (with routes) or a sumocfg")
         if self.sumocfg is not None and (self.network is not None or self.routes):
@@ -160,6 +216,40 @@ class Scenario:
             raise ValueError(
                 "Scenario.additional: not used with a sumocfg; list additional files in the "
                 "sumocfg itself"
+            )
+
+
+#: SUMO options a scenario sets with its own keys (or the run sets): ``sumo_options`` may not
+#: give them, since they would change the run behind the scenario's back -> the key to use
+RESERVED_SUMO_OPTIONS = {
+    "--end": "duration_s (or --end of oapp-sumo run)",
+    "-e": "duration_s (or --end of oapp-sumo run)",
+    "--begin": "duration_s",
+    "-b": "duration_s",
+    "--step-length": "step_length_s",
+    "--seed": "seed (or --seed of oapp-sumo run)",
+    "--random": "seed",
+    "--lateral-resolution": "lateral_resolution_m",
+    "-n": "network",
+    "--net-file": "network",
+    "-r": "routes",
+    "--route-files": "routes",
+    "-a": "additional",
+    "--additional-files": "additional",
+    "-c": "sumocfg",
+    "--configuration-file": "sumocfg",
+    "--fcd-output": "--fcd of oapp-sumo run",
+}
+
+
+def check_sumo_options(options: tuple[str, ...]) -> None:
+    """Refuse ``sumo_options`` that a scenario key sets (:data:`RESERVED_SUMO_OPTIONS`)."""
+    for opt in options:
+        name = opt.split("=", 1)[0]
+        if name in RESERVED_SUMO_OPTIONS:
+            raise ValueError(
+                f"Scenario.sumo_options: {name} is set by the scenario; use "
+                f"{RESERVED_SUMO_OPTIONS[name]} instead, got {list(options)!r}"
             )
 
 
@@ -172,7 +262,7 @@ def shipped_scenarios() -> tuple[str, ...]:
 
 def _is_study(path: Path) -> bool:
     """A study file (it has ``densities_veh_per_km_lane``), not a scenario."""
-    return "densities_veh_per_km_lane:" in path.read_text(encoding="utf-8")
+    return "densities_veh_per_km_lane:" in read_text(path)
 
 
 def find_scenario(spec: Path) -> Path:
@@ -211,6 +301,8 @@ def scenario_kind(path: Path) -> Literal["yaml", "sumocfg"]:
     try:
         text = path.read_text(encoding="utf-8-sig")
     except (UnicodeDecodeError, OSError):
+        if path.suffix in (".yaml", ".yml"):
+            read_text(path, "scenario")  # says where the file is not UTF-8
         raise UserError(f"{path}: not a text file; {ALLOWED_INPUTS}") from None
     if "\x00" in text:
         raise UserError(f"{path}: not a text file; {ALLOWED_INPUTS}")
@@ -228,8 +320,8 @@ def scenario_kind(path: Path) -> Literal["yaml", "sumocfg"]:
     if path.suffix in (".yaml", ".yml"):
         return "yaml"  # load_scenario explains what is wrong with it, if anything
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError:
+        data = parse_yaml(text, str(path))
+    except UserError:
         data = None
     if isinstance(data, dict):
         return "yaml"
@@ -259,7 +351,10 @@ def load_scenario(path: Path) -> Scenario:
     if sc.sumocfg is None:
         return sc
     own = _sumocfg_settings(Path(sc.sumocfg))
-    return replace(sc, **{k: v for k, v in own.items() if k not in data})
+    try:
+        return replace(sc, **{k: v for k, v in own.items() if k not in data})
+    except ValueError as exc:  # the configuration's own step length or seed
+        raise UserError(f"{sc.sumocfg}: {exc}") from None
 
 
 #: SUMO's defaults of the settings a scenario also has (``sumo --help``)
@@ -322,10 +417,13 @@ def scenario_from_sumocfg(path: Path, ego_id: str, planner: str) -> Scenario:
     path = Path(path)
     if not path.is_file():
         raise UserError(f"{path}: file not found")
-    return Scenario(
-        name=safe_name(path.stem),
-        sumocfg=str(path.resolve()),
-        ego=EgoConfig(id=ego_id, planner=planner),
-        duration_s=3600.0,
-        **_sumocfg_settings(path),  # type: ignore[arg-type]
-    )
+    try:
+        return Scenario(
+            name=safe_name(path.stem),
+            sumocfg=str(path.resolve()),
+            ego=EgoConfig(id=ego_id, planner=planner),
+            duration_s=3600.0,
+            **_sumocfg_settings(path),  # type: ignore[arg-type]
+        )
+    except ValueError as exc:  # the configuration's own step length or seed
+        raise UserError(f"{path}: {exc}") from None

@@ -20,7 +20,7 @@ from oapp_sumo.config.loader import (
     resolve_file,
 )
 from oapp_sumo.config.names import check_name
-from oapp_sumo.config.scenario import SensorConfig
+from oapp_sumo.config.scenario import SensorConfig, check_step_length
 from oapp_sumo.sim.sumo_files import read_road, read_vtype
 from oapp_sumo.studies.density.traffic import (
     EGO_VTYPES,
@@ -171,8 +171,7 @@ class Study:
             raise ValueError(f"Study.warmup_s must be >= 0, got {self.warmup_s!r}")
         if not self.duration_s > 0:
             raise ValueError(f"Study.duration_s must be > 0, got {self.duration_s!r}")
-        if not 0 < self.step_length_s <= 1:
-            raise ValueError(f"Study.step_length_s must be in (0, 1], got {self.step_length_s!r}")
+        check_step_length("Study.step_length_s", self.step_length_s)
         if not self.lateral_resolution_m > 0:
             raise ValueError(
                 f"Study.lateral_resolution_m must be > 0, got {self.lateral_resolution_m!r}"
