@@ -16,6 +16,7 @@ import click
 
 from oapp_sumo.cli.options import out_option, quiet_option, workers_option
 from oapp_sumo.config.loader import UserError
+from oapp_sumo.sim.faults import PlannerError
 from oapp_sumo.sim.interrupt import RunInterrupted
 
 
@@ -31,7 +32,10 @@ def _default_out(kind: str, name: str) -> Path:
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="oapp-sumo")
-def cli() -> None:
+@click.option(
+    "--debug", is_flag=True, help="On an error, show Python's traceback (for a bug report)."
+)
+def cli(debug: bool) -> None:
     """Occlusion-aware potential-field path planning (PF-OAPP) co-simulated with SUMO."""
 
 
@@ -116,6 +120,7 @@ def run(
     from oapp_sumo.sim.outputs import (
         check_fcd_target,
         check_new_out,
+        check_out_usable,
         staged_path,
         staged_run_folder,
     )
@@ -129,6 +134,8 @@ def run(
         problem = display_problem()
         if problem is not None:
             raise UserError(f"--gui needs a display ({problem})")
+    from oapp_sumo.sim.sumo_files import check_demand
+
     scenario = find_scenario(scenario)
     if scenario_kind(scenario) == "sumocfg":
         if ego_id is None:
@@ -141,7 +148,10 @@ def run(
         if ego_id is not None:
             from dataclasses import replace
 
-            sc = replace(sc, ego=replace(sc.ego, id=ego_id))
+            try:
+                sc = replace(sc, ego=replace(sc.ego, id=ego_id))
+            except ValueError as exc:
+                raise UserError(f"{scenario}: --ego {ego_id}: {exc}") from None
     spec = planner_spec or sc.ego.planner
     try:
         planners = resolve_planner(spec, base_dir=scenario.parent)
@@ -150,8 +160,10 @@ def run(
             raise
         # the spec came from the scenario file: name the file and its key
         raise UserError(f"{scenario}: key 'ego.planner': {exc}") from None
+    check_demand(sc)  # the ego's departure and the events' vehicles, before SUMO starts
     out = out_dir or _default_out(sc.name, planners.name)
     check_new_out(out)  # a run never overwrites another's files
+    check_out_usable(out)
     if fcd_path is not None:
         check_fcd_target(fcd_path, out)
     callbacks = []
@@ -181,10 +193,37 @@ def run(
         if not quiet and written.is_file():
             click.echo(summary_line(json.loads(written.read_text(encoding="utf-8")), out))
         raise
+    except PlannerError:
+        # the planner failed: the run's files and summary are kept; say how far it got
+        written = out / "summary.json"
+        if not quiet and written.is_file():
+            click.echo(summary_line(json.loads(written.read_text(encoding="utf-8")), out))
+        raise
     if not quiet:
         click.echo(summary_line(summary, out))
+    for warning in run_warnings(summary, sc):
+        click.echo(f"oapp-sumo: warning: {warning}", err=True)
     if summary["end_reason"] == "timeout":
         raise click.ClickException(f"the run timed out after {timeout_s:g} s (--timeout)")
+    if summary.get("planner_fallback_steps"):
+        raise PlannerError(
+            f"planner {summary.get('planner')!r} ({planners.source}) returned a non-finite plan at "
+            f"{summary['planner_fallback_steps']} steps (first at "
+            f"t = {summary['planner_fallback_first_s']:.2f} s); the ego braked in lane there "
+            f"(trace.csv column planner_fallback) -> {out}"
+        )
+
+
+def run_warnings(summary: dict[str, Any], sc: Any) -> list[str]:
+    """One-line warnings about a finished run: events that did nothing."""
+    out = []
+    for fired in summary.get("events_fired") or []:
+        if "skipped" in fired:
+            out.append(
+                f"scenario '{sc.name}': the event of vehicle {fired['vehicle']!r} at "
+                f"t = {fired['time_s']:.2f} s was skipped: the vehicle was {fired['skipped']}"
+            )
+    return out
 
 
 def summary_line(summary: dict[str, Any], out: Path) -> str:
@@ -212,9 +251,11 @@ def summary_line(summary: dict[str, Any], out: Path) -> str:
 @quiet_option
 def reproduce(out_dir: Path | None, sweep: bool, workers: int | None, quiet: bool) -> None:
     """Reproduce the paper: PF-CS, PF-SP and PF-OAPP, figures and report.md."""
+    from oapp_sumo.sim.outputs import check_out_usable
     from oapp_sumo.studies.paper.reproduce import reproduce as run_reproduction
 
     out = out_dir or _default_out("reproduce", "paper")
+    check_out_usable(out)
     done = run_reproduction(out, sweep=sweep, workers=workers, progress=not quiet)
     if not quiet:
         click.echo(f"claims: {done.passed}/{len(done.verdicts)} PASS -> {done.report}")
@@ -225,13 +266,38 @@ from oapp_sumo.cli.study import study_cmd  # noqa: E402  (its own module; regist
 cli.add_command(study_cmd)
 
 
+def _debug(argv: list[str] | None) -> bool:
+    """``--debug`` given before the command (the group's option)."""
+    args = sys.argv[1:] if argv is None else argv
+    for a in args:
+        if a == "--debug":
+            return True
+        if not a.startswith("-"):
+            return False
+    return False
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Console entry point: one line and exit 2 for user errors, no traceback."""
+    """Console entry point: one line on stderr for every error, no traceback (``--debug``
+    shows it). Exit status 2: bad input (ours or click's); 1: the planner failed, a file
+    could not be written (a full disk), or an internal error; 130/143: interrupted."""
+    debug = _debug(argv)
     try:
         cli.main(args=argv, prog_name="oapp-sumo", standalone_mode=False)
     except UserError as exc:
-        click.echo(f"oapp-sumo: error: {exc}", err=True)
+        if debug:
+            raise
+        click.echo(f"oapp-sumo: error: {_one_line(exc)}", err=True)
         sys.exit(2)
+    except PlannerError as exc:  # the planner's failure, not the user's input
+        if debug:
+            raise
+        click.echo(f"oapp-sumo: error: {_one_line(exc)}", err=True)
+        sys.exit(exc.exit_status)
     except click.exceptions.Abort:
         click.echo("oapp-sumo: aborted", err=True)
         sys.exit(130)
@@ -244,6 +310,25 @@ def main(argv: list[str] | None = None) -> None:
     except RunInterrupted as exc:  # SIGTERM or SIGINT during a run: its files are written
         click.echo(f"oapp-sumo: interrupted ({exc})", err=True)
         sys.exit(exc.exit_status)
+    except OSError as exc:  # a file could not be written or read: a full disk, a lost folder
+        if debug:
+            raise
+        where = f"{exc.filename}: " if exc.filename else ""
+        click.echo(
+            f"oapp-sumo: error: {where}{_one_line(exc.strerror or exc)} "
+            f"({type(exc).__name__}; --debug shows the traceback)",
+            err=True,
+        )
+        sys.exit(1)
+    except Exception as exc:  # a bug of ours or of a library: one line, --debug for more
+        if debug:
+            raise
+        click.echo(
+            f"oapp-sumo: internal error: {type(exc).__name__}: {_one_line(exc)} "
+            "(rerun with --debug for the traceback, and report it)",
+            err=True,
+        )
+        sys.exit(1)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ subclass (constructed without arguments; perception, controller and vehicle then
 from __future__ import annotations
 
 import importlib
+import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -137,16 +138,52 @@ def load_parameter_set(path: Path) -> PlannerSet:
 
 
 def _user_class(spec: str) -> PlannerSet:
+    """``module:Class``: import the module, check the class and build it once (so that a
+    class that cannot be built fails now, in one line, not in the middle of a run)."""
     module_name, _, class_name = spec.partition(":")
+    if not module_name or not class_name.isidentifier():
+        raise UserError(
+            f"--planner: value {spec!r} is not allowed; expected module:Class, e.g. "
+            "my_planners:Cautious (the module importable from the current folder)"
+        )
     try:
         module = importlib.import_module(module_name)
+    except SyntaxError as exc:
+        raise UserError(
+            f"--planner: cannot import module {module_name!r}: SyntaxError: {exc.msg} "
+            f"({exc.filename}, line {exc.lineno})"
+        ) from None
     except ImportError as exc:
         raise UserError(f"--planner: cannot import module {module_name!r}: {exc}") from None
-    cls = getattr(module, class_name, None)
+    except Exception as exc:  # the module itself fails when imported
+        raise UserError(
+            f"--planner: cannot import module {module_name!r}: {type(exc).__name__}: {exc}"
+        ) from None
+    if not hasattr(module, class_name):
+        raise UserError(
+            f"--planner: module {module_name!r} ({getattr(module, '__file__', '?')}) has no "
+            f"class {class_name!r}"
+        )
+    cls = getattr(module, class_name)
     if not (isinstance(cls, type) and issubclass(cls, Planner)):
         raise UserError(
-            f"--planner: {spec!r} is not a subclass of oapp_sumo.planning.planner.Planner"
+            f"--planner: {spec!r} is not a subclass of oapp_sumo.planning.planner.Planner "
+            f"(it is {type(cls).__name__} {cls!r:.60})"
         )
+    if inspect.isabstract(cls):
+        missing = ", ".join(sorted(getattr(cls, "__abstractmethods__", ())))
+        raise UserError(f"--planner: {spec!r} is abstract: it does not implement {missing}")
+    try:
+        cls()
+    except TypeError as exc:
+        raise UserError(
+            f"--planner: {spec!r} cannot be built without arguments ({exc}); a planner "
+            "class is constructed as Class()"
+        ) from None
+    except Exception as exc:
+        raise UserError(
+            f"--planner: {spec!r} raised {type(exc).__name__} when built: {exc}"
+        ) from None
     base = load_parameter_set(CONTROLLERS_DIR / "pf-oapp.yaml")
     name = getattr(cls, "name", class_name) or class_name
     return replace(base, name=str(name), source=spec, make_planner=cls, planner_config=None)

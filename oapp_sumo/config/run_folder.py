@@ -67,6 +67,7 @@ TRACE_COLUMNS = (
     "rss_violation",
     "perceived_count",
     "cross_track_m",
+    "planner_fallback",
 )
 
 

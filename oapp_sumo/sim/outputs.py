@@ -27,6 +27,26 @@ def check_new_out(out: Path) -> None:
         raise UserError(f"--out: {out} exists; choose a new --out or remove it")
 
 
+def check_out_usable(out: Path, option: str = "--out") -> None:
+    """Refuse a folder that cannot be made: below a file, on a read-only or virtual file
+    system (``/proc``), without permission. The folders above it are created; a probe
+    folder is made beside it and removed again, so a run fails now, not at its end."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"{option}: {out} is a file, not a folder; choose a new {option}")
+    parent = out.absolute().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        probe = parent / f".{out.name}.probe-{os.getpid()}"
+        probe.mkdir()
+        probe.rmdir()
+    except OSError as exc:
+        where = f" ({exc.filename})" if exc.filename and str(exc.filename) != str(out) else ""
+        raise UserError(
+            f"{option}: {out}: cannot create a folder there: {exc.strerror or exc}{where}"
+        ) from None
+
+
 def check_fcd_target(fcd_path: Path, out: Path) -> None:
     """Refuse an ``--fcd`` that would overwrite one of the run's own outputs."""
     fcd = Path(fcd_path).absolute()

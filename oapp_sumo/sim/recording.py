@@ -55,7 +55,7 @@ from oapp_sumo.sim.step import StepRecord
 if TYPE_CHECKING:
     from oapp_sumo.sim.runner import Run
 
-__all__ = ["TRACE_FIELDS", "EncounterRecorder", "TraceWriter"]
+__all__ = ["TRACE_FIELDS", "EncounterRecorder", "PlannerFallbacks", "TraceWriter"]
 
 #: column of ``trace.csv`` -> its value at a step (the order is :data:`TRACE_COLUMNS`)
 TRACE_FIELDS: dict[str, Callable[[StepRecord], float | int]] = {
@@ -89,6 +89,7 @@ TRACE_FIELDS: dict[str, Callable[[StepRecord], float | int]] = {
     "rss_violation": lambda r: int(r.rss_violation),
     "perceived_count": lambda r: r.perceived_count,
     "cross_track_m": lambda r: r.cross_track_m,
+    "planner_fallback": lambda r: int(r.planner_fallback),
 }
 if tuple(TRACE_FIELDS) != TRACE_COLUMNS:  # pragma: no cover - caught by the tests at import
     raise ImportError("TRACE_FIELDS and run_folder.TRACE_COLUMNS name different columns")
@@ -234,3 +235,22 @@ class EncounterRecorder(RunCallback):
     def result(self) -> str | None:
         """Path of the file written, for :func:`~oapp_sumo.sim.runner.run_isolated`."""
         return None if self._written is None else str(self._written)
+
+
+class PlannerFallbacks(RunCallback):
+    """Counts the steps the in-lane fallback drove, for ``summary.json``:
+    ``planner_fallback_steps`` and ``planner_fallback_first_s`` (None: never)."""
+
+    def __init__(self) -> None:
+        self.steps = 0
+        self.first_s: float | None = None
+
+    def on_step(self, record: StepRecord) -> None:
+        if record.planner_fallback:
+            self.steps += 1
+            if self.first_s is None:
+                self.first_s = record.time_s
+
+    def on_end(self, summary: dict[str, Any]) -> None:
+        summary["planner_fallback_steps"] = self.steps
+        summary["planner_fallback_first_s"] = self.first_s

@@ -30,7 +30,7 @@ import yaml
 
 from oapp_sumo.config.loader import UserError, to_plain
 from oapp_sumo.config.parameter_sets import PlannerSet
-from oapp_sumo.config.scenario import Scenario
+from oapp_sumo.config.scenario import SUMO_MAX_SEED, Scenario
 from oapp_sumo.core import dynamics, frames
 from oapp_sumo.core.control import TrackingController
 from oapp_sumo.core.occlusion import SensorParams
@@ -39,11 +39,12 @@ from oapp_sumo.core.potential import RoadGeometry
 from oapp_sumo.sim.callbacks import Actor, CollisionMonitor, Metrics, RunCallback
 from oapp_sumo.sim.emergence import EmergenceAnalysis
 from oapp_sumo.sim.events import EventScheduler
+from oapp_sumo.sim.faults import PlannerError
 from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers
-from oapp_sumo.sim.recording import TraceWriter
+from oapp_sumo.sim.recording import PlannerFallbacks, TraceWriter
 from oapp_sumo.sim.road_model import RouteRoad, lane_problem, route_view
 from oapp_sumo.sim.step import EgoSetup, StepRecord, ego_step
-from oapp_sumo.sim.sumo_adapter import SumoAdapter
+from oapp_sumo.sim.sumo_adapter import SumoAdapter, sumo_message
 from oapp_sumo.sim.sumo_cli import check_fcd_path, sumo_arguments
 from oapp_sumo.sim.sumo_files import network_file
 
@@ -116,8 +117,11 @@ class Simulation:
         self.scenario = scenario
         self.planners = planners
         self.seed = scenario.seed if seed is None else seed
-        if self.seed < 0:
-            raise UserError(f"--seed: value {self.seed} is not allowed; expected an integer >= 0")
+        if not 0 <= self.seed <= SUMO_MAX_SEED:
+            raise UserError(
+                f"--seed: value {self.seed} is not allowed; expected an integer in "
+                f"[0, {SUMO_MAX_SEED}] (SUMO's --seed)"
+            )
         self.end_s = scenario.duration_s if end_s is None else end_s
         if not (math.isfinite(self.end_s) and self.end_s >= scenario.step_length_s):
             raise UserError(
@@ -150,6 +154,7 @@ class Simulation:
         callbacks = [
             TraceWriter(self.out_dir / "trace.csv"),
             metrics,
+            PlannerFallbacks(),
             emergences,
             *self.extra_callbacks,
         ]
@@ -230,6 +235,9 @@ class Simulation:
         except UserError:
             if end_reason != "ego_never_departed":
                 end_reason = "user_error"
+            raise
+        except PlannerError as exc:  # the planner's failure: the summary says it
+            end_reason = f"planner_error: {exc}"
             raise
         except Exception as exc:
             end_reason = f"error: {type(exc).__name__}: {exc}"
@@ -313,7 +321,7 @@ class Simulation:
         except UserError:
             raise
         except Exception as exc:  # SUMO refused its inputs: a user error
-            raise UserError(f"SUMO did not start: {str(exc).strip().splitlines()[-1]}") from None
+            raise UserError(f"SUMO did not start: {sumo_message(exc)}") from None
 
     def _take_control(
         self, sumo: SumoAdapter, run: Run, controller: TrackingController

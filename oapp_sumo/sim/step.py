@@ -28,6 +28,7 @@ from oapp_sumo.planning.planner import (
     PlannerInput,
     PlannerOutput,
 )
+from oapp_sumo.sim.planner_guard import guarded_plan
 from oapp_sumo.sim.road_model import RouteRoad, route_view, speed_ahead_mps
 from oapp_sumo.sim.sumo_adapter import VehicleBatch
 
@@ -90,6 +91,9 @@ class StepRecord:
     around_rss: rss.RSSState
     #: (N,) bool: each vehicle of ``around`` closes on the ego (:func:`closing_mask`)
     around_closing: np.ndarray
+    #: the planner's plan was not finite: the ego braked in lane instead
+    #: (:func:`oapp_sumo.sim.planner_guard.brake_in_lane`)
+    planner_fallback: bool = False
 
 
 def ego_box(state: dynamics.BicycleState, veh: dynamics.BicycleParams) -> np.ndarray:
@@ -262,7 +266,8 @@ def ego_step(
     # A lane change the route needs soon: want to go slower, so that a car beside in the
     # target lane passes and leaves a gap (as a driver looking for one does).
     desired *= 1.0 - ROUTE_SLOWDOWN * road.route_pull
-    plan = planner.plan(
+    plan, fallback = guarded_plan(  # a planner's failure is reported as the planner's
+        planner,
         PlannerInput(
             t,
             ego_rf,
@@ -271,7 +276,8 @@ def ego_step(
             corridor=view.corridor,
             desired_speed_mps=desired,
             lane_end_m=view.lane_end_m,
-        )
+        ),
+        dt,
     )
     # Control and propagate.
     p = plan.path
@@ -314,5 +320,6 @@ def ego_step(
         around_rel_v_mps=rel_v,
         around_rss=gt,
         around_closing=closing,
+        planner_fallback=fallback,
     )
     return new_state, record

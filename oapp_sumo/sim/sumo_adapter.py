@@ -103,6 +103,17 @@ VIEW = "View #0"
 GUI_WINDOW_SIZE = "1000,640"
 
 
+def sumo_message(exc: BaseException) -> str:
+    """SUMO's whole error message on one line: its lines joined by '; ', without the
+    ``Error:`` prefixes and the closing ``Quitting (on error).``."""
+    lines = []
+    for line in str(exc).splitlines():
+        line = line.strip().removeprefix("Error:").strip()
+        if line and not line.startswith("Quitting") and line not in lines:
+            lines.append(line)
+    return "; ".join(lines) or type(exc).__name__
+
+
 def display_problem() -> str | None:
     """Why no X display can be used (``DISPLAY`` unset or its server unreachable), or None."""
     display = os.environ.get("DISPLAY", "")
@@ -220,8 +231,13 @@ class SumoAdapter:
 
     # -- simulation ---------------------------------------------------------------------
     def step(self) -> float:
-        """Advance one step; returns SUMO's time after it [s]."""
-        self._sumo.simulationStep()
+        """Advance one step; returns SUMO's time after it [s]. SUMO refusing its inputs while
+        it runs (a ``departLane`` the edge lacks, ...) is a :class:`UserError` with its whole
+        message."""
+        try:
+            self._sumo.simulationStep()
+        except (self._sumo.TraCIException, self._sumo.FatalTraCIError) as exc:
+            raise UserError(f"SUMO stopped the run: {sumo_message(exc)}") from None
         return float(self._sumo.simulation.getTime())
 
     def time_s(self) -> float:

@@ -8,13 +8,18 @@ bumper along each edge [m]; speeds [m/s].
 from __future__ import annotations
 
 import itertools
+import math
 import xml.etree.ElementTree as ET
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 from xml.sax.saxutils import quoteattr
 
 from oapp_sumo.config.loader import UserError
+
+if TYPE_CHECKING:
+    from oapp_sumo.config.scenario import Scenario
 
 
 @dataclass(frozen=True)
@@ -267,3 +272,85 @@ def network_file(network: str | None, sumocfg: str | None) -> Path:
                 path = Path(value)
                 return path if path.is_absolute() else Path(sumocfg).parent / path
     raise UserError(f"{sumocfg}: key 'net-file': missing; a SUMO configuration needs a network")
+
+
+#: SUMO's words for a departure speed instead of a number (``departSpeed``)
+DEPART_SPEED_WORDS = ("random", "max", "desired", "speedLimit", "last", "avg")
+#: elements of a route file that define vehicles (a flow's vehicles are ``<flow id>.<n>``)
+_VEHICLE_TAGS = ("vehicle", "trip")
+_FLOW_TAGS = ("flow",)
+
+
+def _demand_files(
+    network: str | None, routes: Sequence[str], additional: Sequence[str], sumocfg: str | None
+) -> list[Path]:
+    """The route and additional files SUMO reads for a run (a configuration's own, relative
+    to its folder)."""
+    if sumocfg is None:
+        return [Path(p) for p in (*routes, *additional)]
+    from oapp_sumo.config.scenario import sumo_config_options
+
+    opts = sumo_config_options(Path(sumocfg))
+    files = []
+    for name in ("route-files", "additional-files"):
+        for value in opts.get(name, "").split(","):
+            if value.strip():
+                p = Path(value.strip())
+                files.append(p if p.is_absolute() else Path(sumocfg).parent / p)
+    return files
+
+
+def check_demand(scenario: Scenario) -> None:
+    """Check the scenario's route files before SUMO starts (a one-line UserError each):
+
+    - the ego's ``departSpeed`` is a speed >= 0 [m/s] or one of SUMO's words
+      (:data:`DEPART_SPEED_WORDS`): SUMO itself takes ``nan`` and puts a car with no speed;
+    - every event's vehicle is defined (a ``vehicle``/``trip`` id, or ``<flow>.<n>`` of a
+      flow), so an event never silently does nothing.
+
+    Files that cannot be parsed are left to SUMO, which names the problem when it starts.
+    """
+    files = _demand_files(scenario.network, scenario.routes, scenario.additional, scenario.sumocfg)
+    ids: set[str] = set()
+    flows: set[str] = set()
+    ego = scenario.ego.id
+    all_read = True
+    for path in files:
+        try:
+            for _, el in ET.iterparse(path, events=("end",)):
+                tag = el.tag.rpartition("}")[2]
+                vid = el.get("id")
+                if vid is not None and tag in _VEHICLE_TAGS:
+                    ids.add(vid)
+                    if vid == ego:
+                        _check_depart_speed(path, vid, el.get("departSpeed"))
+                elif vid is not None and tag in _FLOW_TAGS:
+                    flows.add(vid)
+                if tag in (*_VEHICLE_TAGS, *_FLOW_TAGS):
+                    el.clear()
+        except (ET.ParseError, OSError):
+            all_read = False  # SUMO says what is wrong with it when it starts
+    for i, ev in enumerate(scenario.events if all_read else ()):
+        v = ev.vehicle
+        if v in ids or v.rpartition(".")[0] in flows:
+            continue
+        known = ", ".join(sorted(ids)[:8]) + (", ..." if len(ids) > 8 else "")
+        raise UserError(
+            f"scenario '{scenario.name}': key 'events[{i}].vehicle': value {v!r} is not a "
+            f"vehicle of the route files (vehicles: {known or 'none'}"
+            f"{'; flows: ' + ', '.join(sorted(flows)) if flows else ''})"
+        )
+
+
+def _check_depart_speed(path: Path, vid: str, text: str | None) -> None:
+    if text is None or text in DEPART_SPEED_WORDS:
+        return
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0.0):
+        raise UserError(
+            f"{path}: vehicle {vid!r}: departSpeed {text!r} is not allowed; expected a speed "
+            f">= 0 [m/s] or one of {', '.join(DEPART_SPEED_WORDS)}"
+        )
