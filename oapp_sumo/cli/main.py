@@ -121,6 +121,7 @@ def run(
         check_fcd_target,
         check_new_out,
         check_out_usable,
+        fcd_problem,
         staged_path,
         staged_run_folder,
     )
@@ -205,6 +206,13 @@ def run(
         click.echo(f"oapp-sumo: warning: {warning}", err=True)
     if summary["end_reason"] == "timeout":
         raise click.ClickException(f"the run timed out after {timeout_s:g} s (--timeout)")
+    if summary.get("trace_error"):
+        raise click.ClickException(
+            f"{summary['trace_error']}: the trace keeps its first {summary['trace_rows']} "
+            f"rows; summary.json is complete -> {out}"
+        )
+    if fcd_path is not None and (problem := fcd_problem(fcd_path)) is not None:
+        raise click.ClickException(f"--fcd: {fcd_path}: {problem}; summary.json is complete")
     if summary.get("planner_fallback_steps"):
         raise PlannerError(
             f"planner {summary.get('planner')!r} ({planners.source}) returned a non-finite plan at "
@@ -215,8 +223,15 @@ def run(
 
 
 def run_warnings(summary: dict[str, Any], sc: Any) -> list[str]:
-    """One-line warnings about a finished run: events that did nothing."""
+    """One-line warnings about a finished run: delayed departures, events that did nothing."""
     out = []
+    if summary.get("delayed_departures"):
+        out.append(
+            f"scenario '{sc.name}': SUMO delayed {summary['delayed_departures']} departures "
+            f"(their place was taken: overlapping departures?), the first of vehicle "
+            f"{summary['delayed_departure_first']!r}, the longest by "
+            f"{summary['delayed_departure_max_s']:.2f} s"
+        )
     for fired in summary.get("events_fired") or []:
         if "skipped" in fired:
             out.append(

@@ -23,7 +23,17 @@ T = TypeVar("T")
 
 
 class UserError(Exception):
-    """Bad input from the user: reported as one line, exit status 2, no traceback."""
+    """Bad input from the user: reported as one line, exit status 2, no traceback.
+
+    The message is made one line (runs of whitespace, newlines included, become a space)."""
+
+    def __init__(self, message: object = "") -> None:
+        super().__init__(" ".join(str(message).split()))
+
+
+def _key_text(key: object) -> str:
+    """A key as a message shows it: as written if it is printable text, else its repr."""
+    return key if isinstance(key, str) and key.isprintable() and key.strip() else repr(key)
 
 
 #: how deeply a user's YAML may nest mappings and lists (ours nest 4 deep; a deeper document
@@ -222,7 +232,9 @@ def build_dataclass(cls: type[T], data: Mapping[str, Any], source: str, prefix: 
     for key in data:
         if key not in known:
             allowed = ", ".join(sorted(known))
-            raise UserError(f"{source}: unknown key '{prefix}{key}'; allowed keys: {allowed}")
+            raise UserError(
+                f"{source}: unknown key '{prefix}{_key_text(key)}'; allowed keys: {allowed}"
+            )
     kwargs = {
         name: _convert(data[name], hints[name], prefix + name, source)
         for name in known

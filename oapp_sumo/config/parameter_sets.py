@@ -189,6 +189,31 @@ def _user_class(spec: str) -> PlannerSet:
     return replace(base, name=str(name), source=spec, make_planner=cls, planner_config=None)
 
 
+def planner_files(spec: str, base_dir: Path | None = None) -> list[Path]:
+    """The files a ``--planner`` spec reads: a parameter set and every file it ``extends``,
+    or the source file of a ``module:Class``'s module (for fingerprints: a file edited at the
+    same path changes the planner)."""
+    if spec in BUILTIN:
+        sub = "paper/" if spec.startswith("paper-") else ""
+        path = CONTROLLERS_DIR / f"{sub}{spec.removeprefix('paper-')}.yaml"
+    elif spec.endswith((".yaml", ".yml")):
+        path = Path(spec)
+        if not path.is_absolute() and base_dir is not None and not path.exists():
+            path = base_dir / path
+    else:
+        module = importlib.import_module(spec.partition(":")[0])
+        source = getattr(module, "__file__", None)
+        return [Path(source).resolve()] if source else []
+    files: list[Path] = []
+    while path.resolve() not in files:
+        files.append(path.resolve())
+        parent = load_yaml(path).get("extends")
+        if not isinstance(parent, str):
+            break
+        path = path.resolve().parent / parent
+    return files
+
+
 def resolve_planner(spec: str, base_dir: Path | None = None) -> PlannerSet:
     """Resolve ``--planner`` (a built-in name, a YAML path, or ``module:Class``)."""
     if spec in BUILTIN:

@@ -5,8 +5,10 @@ moved into place when the run ends, so that a folder holds one run's files, neve
 from __future__ import annotations
 
 import contextlib
+import gzip
 import os
 import shutil
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -130,3 +132,69 @@ def staged_run_folder(out: Path) -> Iterator[Path]:
     if not _free(out):
         raise UserError(f"--out: {out} appeared during the run; the run's files are in {stage}")
     os.rename(stage, out)
+
+
+#: [bytes] space set aside for ``summary.json`` when a run starts, so that a disk that fills
+#: up during the run still takes the summary
+SUMMARY_RESERVE_BYTES = 64 * 1024
+
+
+def reserve(path: Path, size: int = SUMMARY_RESERVE_BYTES) -> Path:
+    """Set ``size`` bytes aside for ``path`` in a hidden sibling (written and synced, so
+    the blocks are allocated); :func:`write_reserved` writes into them."""
+    spare = path.with_name(f".{path.name}.reserve")
+    with spare.open("wb") as f:
+        f.write(b" " * size)
+        f.flush()
+        os.fsync(f.fileno())
+    return spare
+
+
+def write_reserved(path: Path, text: str) -> None:
+    """Write ``path`` into the space :func:`reserve` set aside (overwritten in place, cut
+    to length, renamed): it needs no free space if the text fits. Without a reservation, or
+    if the text is larger, it is written as usual."""
+    data = text.encode("utf-8")
+    spare = path.with_name(f".{path.name}.reserve")
+    if spare.is_file() and len(data) <= spare.stat().st_size:
+        with spare.open("r+b") as f:
+            f.write(data)
+            f.truncate(len(data))
+        os.replace(spare, path)
+        return
+    path.write_bytes(data)
+    spare.unlink(missing_ok=True)
+
+
+def fcd_problem(path: Path) -> str | None:
+    """What is wrong with the FCD file SUMO wrote at ``path`` (None: it is complete).
+
+    SUMO does not report a write error (a full disk) of its outputs; a complete file ends
+    as its format does: ``</fcd-export>`` (.xml, and .xml.gz decompressed to its end), a
+    newline (.csv), the ``PAR1`` footer (.parquet)."""
+    path = Path(path)
+    if path.exists() and not path.is_file():
+        return "it is not a regular file, so it cannot be checked"
+    if not path.is_file():
+        return "SUMO wrote no file"
+    size = path.stat().st_size
+    name = str(path)
+    try:
+        if name.endswith(".xml.gz"):
+            tail = b""
+            with gzip.open(path, "rb") as f:
+                while block := f.read(1 << 20):
+                    tail = (tail + block)[-64:]
+        else:
+            with path.open("rb") as f:
+                f.seek(max(size - 64, 0))
+                tail = f.read()
+    except (OSError, EOFError, zlib.error) as exc:
+        return f"it cannot be read to its end ({exc})"
+    if name.endswith((".xml", ".xml.gz")):
+        ok = tail.rstrip().endswith(b"</fcd-export>")
+    elif name.endswith(".csv"):
+        ok = tail.endswith(b"\n")
+    else:  # .parquet
+        ok = tail.endswith(b"PAR1")
+    return None if ok else f"it ends after {size} bytes, incomplete (a full disk?)"

@@ -39,9 +39,11 @@ key                    shape        meaning
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import math
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
@@ -102,23 +104,37 @@ def _cell(value: float | int) -> str:
 class TraceWriter(RunCallback):
     """Streams ``trace.csv``: the rows go out at least every ``flush_every_s`` of simulated
     time (by the rows' ``time_s``) or every ``flush_every`` rows, each chunk in one write of
-    whole lines, so a killed run keeps complete rows up to about a second before it died."""
+    whole lines, so a killed run keeps complete rows up to about a second before it died.
+
+    If the file cannot be written (a full disk), the trace is cut back to its last whole
+    chunk, no more rows are written, and the run goes on: ``summary.json`` then says so
+    (``trace_error``, ``trace_rows``) and the CLI exits with status 1."""
 
     def __init__(self, path: Path, flush_every: int = 200, flush_every_s: float = 1.0) -> None:
-        self._file: IO[str] = path.open("w", newline="", encoding="utf-8")
+        self._path = path
+        self._file: IO[bytes] = path.open("wb", buffering=0)
+        self._good_bytes = 0
         self._chunk = io.StringIO()
         self._csv = csv.writer(self._chunk)
         self._csv.writerow(TRACE_COLUMNS)
         self._rows = 0
+        #: rows in the file (whole chunks written)
+        self.rows_written = -1  # the header is not a row
+        self._pending_rows = 1
         self._flush_every = flush_every
         self._flush_every_s = flush_every_s
         self._flushed_time_s: float | None = None
         self._getters = tuple(TRACE_FIELDS.values())
+        #: why the trace could not be written (None: it was)
+        self.error: str | None = None
         self.flush()
 
     def on_step(self, record: StepRecord) -> None:
+        if self.error is not None:
+            return
         self._csv.writerow([_cell(get(record)) for get in self._getters])
         self._rows += 1
+        self._pending_rows += 1
         if self._flushed_time_s is None:
             self._flushed_time_s = record.time_s
         if (
@@ -129,19 +145,40 @@ class TraceWriter(RunCallback):
             self.flush()
 
     def flush(self) -> None:
-        chunk = self._chunk.getvalue()
+        chunk = self._chunk.getvalue().encode("utf-8")
         self._chunk.seek(0)
         self._chunk.truncate()
         self._rows = 0
-        if chunk:
-            self._file.write(chunk)
-        self._file.flush()
+        if not chunk or self.error is not None:
+            return
+        try:
+            view = memoryview(chunk)
+            while view:
+                n = self._file.write(view)
+                view = view[n or 0 :]
+        except OSError as exc:
+            self._fail(exc)
+            return
+        self._good_bytes += len(chunk)
+        self.rows_written += self._pending_rows
+        self._pending_rows = 0
+
+    def _fail(self, exc: OSError) -> None:
+        """Keep the whole chunks written so far; write nothing more."""
+        self.error = f"{self._path.name}: {exc.strerror or exc}"
+        with contextlib.suppress(OSError):
+            os.ftruncate(self._file.fileno(), self._good_bytes)
+        with contextlib.suppress(OSError):
+            self._file.close()
 
     def on_end(self, summary: dict[str, Any]) -> None:
-        if self._file.closed:
-            return
-        self.flush()
-        self._file.close()
+        if not self._file.closed:
+            self.flush()
+            with contextlib.suppress(OSError):
+                self._file.close()
+        if self.error is not None:
+            summary["trace_error"] = self.error
+            summary["trace_rows"] = max(self.rows_written, 0)
 
 
 MARKING_SPACING_M = 5.0

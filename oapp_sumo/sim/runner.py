@@ -37,10 +37,12 @@ from oapp_sumo.core.occlusion import SensorParams
 from oapp_sumo.core.perception import Perception
 from oapp_sumo.core.potential import RoadGeometry
 from oapp_sumo.sim.callbacks import Actor, CollisionMonitor, Metrics, RunCallback
+from oapp_sumo.sim.departures import DepartureWatch
 from oapp_sumo.sim.emergence import EmergenceAnalysis
 from oapp_sumo.sim.events import EventScheduler
 from oapp_sumo.sim.faults import PlannerError
 from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers
+from oapp_sumo.sim.outputs import reserve, write_reserved
 from oapp_sumo.sim.recording import PlannerFallbacks, TraceWriter
 from oapp_sumo.sim.road_model import RouteRoad, lane_problem, route_view
 from oapp_sumo.sim.step import EgoSetup, StepRecord, ego_step
@@ -146,6 +148,7 @@ class Simulation:
         """Run to the end; writes summary.json, trace.csv and config.yaml into out_dir."""
         sc, ps = self.scenario, self.planners
         self.out_dir.mkdir(parents=True, exist_ok=True)
+        reserve(self.out_dir / "summary.json")  # a disk that fills up still takes it
         run = Run(sc, ps, self.seed, self.end_s, self.out_dir, self._arguments())
         dt = sc.step_length_s
         metrics = Metrics(step_s=dt, steer_limit_rad=ps.controller.steer_max_rad)
@@ -158,7 +161,7 @@ class Simulation:
             emergences,
             *self.extra_callbacks,
         ]
-        actors: list[Actor] = [events, *self.extra_actors]
+        actors: list[Actor] = [events, DepartureWatch(), *self.extra_actors]
         perception = Perception(
             SensorParams(range_m=sc.sensor.range_m, fov_rad=math.radians(sc.sensor.fov_deg)),
             ps.perception,
@@ -279,9 +282,7 @@ class Simulation:
                 summary.setdefault("sumo_version", None)
                 for cb in (*callbacks, *actors):
                     cb.on_end(summary)
-                (self.out_dir / "summary.json").write_text(
-                    json.dumps(summary, indent=2) + "\n", encoding="utf-8"
-                )
+                write_reserved(self.out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
             finally:
                 restore_handlers()
         return summary

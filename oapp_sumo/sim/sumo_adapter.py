@@ -18,6 +18,9 @@ import os
 import shutil
 import socket
 import subprocess
+import sys
+import tempfile
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from enum import IntFlag
 from typing import TYPE_CHECKING, Any
@@ -103,6 +106,32 @@ VIEW = "View #0"
 GUI_WINDOW_SIZE = "1000,640"
 
 
+class SumoStartError(Exception):
+    """SUMO refused to start; the message holds everything it said (one reason a line)."""
+
+
+@contextlib.contextmanager
+def _stderr_captured() -> Iterator[Callable[[], str]]:
+    """Catch what C++ code writes to file descriptor 2 inside the block; yields a function
+    returning it (stripped). If fd 2 cannot be redirected, nothing is caught."""
+    sys.stderr.flush()
+    with tempfile.TemporaryFile() as tmp:
+        try:
+            saved = os.dup(2)
+        except OSError:
+            yield lambda: ""
+            return
+        text = ""
+        try:
+            os.dup2(tmp.fileno(), 2)
+            yield lambda: text
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            text = tmp.read().decode("utf-8", "replace").strip()
+
+
 def sumo_message(exc: BaseException) -> str:
     """SUMO's whole error message on one line: its lines joined by '; ', without the
     ``Error:`` prefixes and the closing ``Quitting (on error).``."""
@@ -111,7 +140,10 @@ def sumo_message(exc: BaseException) -> str:
         line = line.strip().removeprefix("Error:").strip()
         if line and not line.startswith("Quitting") and line not in lines:
             lines.append(line)
-    return "; ".join(lines) or type(exc).__name__
+    text = ""
+    for line in lines:
+        text += line if not text else (" " if text.endswith(":") else "; ") + line
+    return text or type(exc).__name__
 
 
 def display_problem() -> str | None:
@@ -207,7 +239,19 @@ class SumoAdapter:
             with contextlib.redirect_stdout(io.StringIO()):
                 self._sumo.start([binary, *args, *gui], stdout=subprocess.DEVNULL)
         else:
-            self._sumo.start(["sumo", *args])
+            # SUMO prints the reasons of an error on the process's stderr and puts only its
+            # last line in the exception: catch them, so that the error says all of it
+            with _stderr_captured() as said:
+                try:
+                    self._sumo.start(["sumo", *args])
+                except (self._sumo.TraCIException, self._sumo.FatalTraCIError) as exc:
+                    failure: BaseException | None = exc
+                else:
+                    failure = None
+            if failure is not None:
+                raise SumoStartError(f"{said()}\n{failure}") from None
+            if said():
+                sys.stderr.write(said() + "\n")  # anything else SUMO said stays on stderr
         self._running = True
         _active = self
 
@@ -255,6 +299,14 @@ class SumoAdapter:
 
     def has_vehicle(self, vid: str) -> bool:
         return vid in self._sumo.vehicle.getIDList()
+
+    def departed(self) -> tuple[str, ...]:
+        """Vehicles that departed in the last step."""
+        return tuple(self._sumo.simulation.getDepartedIDList())
+
+    def depart_delay_s(self, vid: str) -> float:
+        """How much later than planned SUMO let ``vid`` depart [s] (its place was taken)."""
+        return float(self._sumo.vehicle.getDepartDelay(vid))
 
     def arrived(self) -> tuple[str, ...]:
         return tuple(self._sumo.simulation.getArrivedIDList())

@@ -55,6 +55,11 @@ SUMMARY_COLUMNS = (
     "local_minimum",
     "local_minimum_first_s",
     "rss_violation_s",
+    "planner_fallback_steps",
+    "planner_fallback_first_s",
+    "delayed_departures",
+    "delayed_departure_max_s",
+    "delayed_departure_first",
     "steps",
     "sim_time_s",
     "end_reason",
@@ -96,6 +101,8 @@ JSON_COLUMNS = ("emergence_times_s", "emergence_vehicles", "collision_events", "
 INT_COLUMNS = frozenset(
     {
         "seed_index",
+        "planner_fallback_steps",
+        "delayed_departures",
         "traffic_seed",
         "sumo_seed",
         "lane_change_seed",
@@ -116,7 +123,17 @@ INT_COLUMNS = frozenset(
 )
 BOOL_COLUMNS = frozenset({"local_minimum"})
 STR_COLUMNS = frozenset(
-    {"run_id", "study", "planner", "status", "error", "end_reason", "sumo_version", *JSON_COLUMNS}
+    {
+        "run_id",
+        "study",
+        "planner",
+        "status",
+        "error",
+        "end_reason",
+        "sumo_version",
+        "delayed_departure_first",
+        *JSON_COLUMNS,
+    }
 )
 
 

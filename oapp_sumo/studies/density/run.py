@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import re
 import shutil
 import tempfile
 import time
@@ -29,6 +30,7 @@ from oapp_sumo.config.loader import (
 from oapp_sumo.exec import dask as exec_dask
 from oapp_sumo.exec.pool import Progress, TaskResult, default_workers, run_tasks
 from oapp_sumo.sim.callbacks import RunCallback
+from oapp_sumo.sim.outputs import fcd_problem
 from oapp_sumo.sim.sumo_files import read_road, read_vtype
 from oapp_sumo.studies.density.columns import EVENTS_KEY, SUMMARY_KEYS_IN_KEY, error_row, key_row
 from oapp_sumo.studies.density.metrics import StudyMetrics
@@ -45,6 +47,10 @@ from oapp_sumo.studies.density.traffic import (
 
 DASK_CONNECT_TIMEOUT = "10s"
 """How long to try to reach the Dask scheduler."""
+DASK_WORKER_WAIT_S = 10.0
+"""[s] How long to wait for the scheduler's first worker before giving up."""
+DASK_ADDRESS = re.compile(r"^((tcp|tls|ws|wss|ucx)://)?(\[[0-9a-fA-F:]+\]|[\w.-]+):\d{1,5}$")
+"""A scheduler address: ``[PROTOCOL://]HOST:PORT`` (an IPv6 host in brackets)."""
 
 
 def execute_run(spec: RunSpec, extra_callbacks: Sequence[RunCallback] = ()) -> dict[str, Any]:
@@ -119,6 +125,10 @@ def execute_run(spec: RunSpec, extra_callbacks: Sequence[RunCallback] = ()) -> d
         ).run()
     except Exception as exc:
         return error_row(spec, f"{type(exc).__name__}: {exc}")
+    if fcd is not None and (problem := fcd_problem(fcd)) is not None:
+        return error_row(spec, f"{fcd.name}: {problem}")
+    if summary.get("trace_error"):
+        return error_row(spec, str(summary["trace_error"]))
     (out / "lane_changes.json").write_text(
         json.dumps(
             {"events": changes.events, "cut_ins_unavailable": changes.cut_ins_unavailable},
@@ -335,9 +345,24 @@ def _dask_client(scheduler: str | None) -> Any:
         ) from None
     if not scheduler:
         raise UserError("--executor dask needs --scheduler ADDRESS (e.g. tcp://host:8786)")
+    if not DASK_ADDRESS.match(scheduler):
+        raise UserError(
+            f"--scheduler: value {scheduler!r} is not allowed; expected a Dask scheduler "
+            "address PROTOCOL://HOST:PORT (tcp, tls, ws, wss, ucx) or HOST:PORT, e.g. "
+            "tcp://10.0.0.5:8786"
+        )
     try:
-        return exec_dask.connect(scheduler, timeout=DASK_CONNECT_TIMEOUT)
+        client = exec_dask.connect(scheduler, timeout=DASK_CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError) as exc:
         raise UserError(
             f"--scheduler: cannot reach the Dask scheduler at {scheduler!r}: {exc}"
         ) from None
+    try:
+        client.wait_for_workers(1, timeout=DASK_WORKER_WAIT_S)
+    except (OSError, TimeoutError) as exc:
+        client.close()
+        raise UserError(
+            f"--scheduler: the Dask scheduler at {scheduler!r} has no workers (waited "
+            f"{DASK_WORKER_WAIT_S:g} s: {exc}); start some with 'dask worker {scheduler}'"
+        ) from None
+    return client

@@ -124,7 +124,12 @@ class ResultStore:
             for p in sorted(self.rows_dir.glob("*.json")):
                 if p.name.startswith("."):
                     continue
-                row = json.loads(p.read_text(encoding="utf-8"))
+                row = _read_json(p, "row")
+                if not isinstance(row, dict) or row.get("run_id") != p.stem:
+                    raise UserError(
+                        f"{p}: damaged row (not a row of run {p.stem!r}); delete it to run "
+                        "that run again with --resume"
+                    )
                 out[row["run_id"]] = row
         return out
 
@@ -164,7 +169,26 @@ class ResultStore:
 
     def _events(self, rid: str) -> list[dict[str, Any]]:
         p = self.events_dir / f"{rid}.json"
-        return json.loads(p.read_text(encoding="utf-8")) if p.is_file() else []
+        if not p.is_file():
+            return []
+        events = _read_json(p, "event list")
+        if not (isinstance(events, list) and all(isinstance(e, dict) for e in events)):
+            raise UserError(
+                f"{p}: damaged event list (expected a JSON list of events); delete it and "
+                f"results/{rid}.json to run that run again with --resume"
+            )
+        return events
+
+
+def _read_json(path: Path, what: str) -> Any:
+    """A JSON file of the study folder; a one-line UserError if it is damaged."""
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UserError(
+            f"{path}: damaged {what} (not JSON: {exc}); delete it to run that run again "
+            "with --resume"
+        ) from None
 
 
 def _json_default(value: Any) -> Any:
@@ -232,13 +256,58 @@ def write_events(root: Path, events: Sequence[Mapping[str, Any]]) -> None:
 
 
 def read_table(path: Path) -> list[dict[str, Any]]:
-    """Rows of a ``results.csv`` (typed as documented)."""
-    with path.open(newline="", encoding="utf-8") as f:
-        return [{k: parse_cell(k, v) for k, v in r.items()} for r in csv.DictReader(f)]
+    """Rows of a ``results.csv`` (typed as documented); a damaged table is a one-line
+    :class:`UserError` (``--report`` rebuilds it from ``results/`` once it is deleted)."""
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            rows = []
+            for r in reader:
+                if None in r or None in r.values():  # more or fewer cells than columns
+                    raise ValueError(f"line {reader.line_num} has the wrong number of cells")
+                rows.append({k: parse_cell(k, v) for k, v in r.items()})
+    except (UnicodeDecodeError, ValueError, csv.Error) as exc:
+        raise UserError(
+            f"{path}: damaged results table ({exc}); delete it and run --report again to "
+            "rebuild it from results/"
+        ) from None
+    if rows and "run_id" not in rows[0]:
+        raise UserError(f"{path}: damaged results table (no column run_id)")
+    return rows
 
 
 def _study_record(study: Study) -> dict[str, Any]:
-    return to_plain(study)
+    """The resolved study, and what its files hold (``inputs``), for ``--resume`` to check:
+    a planner, network or vType file edited at the same path is a different study."""
+    return {**to_plain(study), "inputs": input_fingerprints(study)}
+
+
+def _sha256(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def input_fingerprints(study: Study) -> dict[str, Any]:
+    """Per planner its resolved parameters and the SHA-256 of each file it reads; the
+    SHA-256 of the network and of the vType files."""
+    from oapp_sumo.config.parameter_sets import planner_files, resolve_planner
+    from oapp_sumo.studies.density.traffic import EGO_VTYPES, TRAFFIC_VTYPES
+
+    planners = {}
+    for spec in study.planners:
+        planners[spec] = {
+            "parameters": to_plain(resolve_planner(spec).resolved()),
+            "files": {str(p): _sha256(p) for p in planner_files(spec)},
+        }
+    vtypes = dict.fromkeys(
+        Path(p).resolve() for p in (EGO_VTYPES, study.traffic.vtypes or TRAFFIC_VTYPES)
+    )
+    return {
+        "planners": planners,
+        "network": {study.road.network: _sha256(Path(study.road.network))},
+        "vtypes": {str(p): _sha256(p) for p in vtypes},
+    }
 
 
 def _first_difference(a: Any, b: Any, prefix: str = "") -> str | None:
@@ -249,6 +318,20 @@ def _first_difference(a: Any, b: Any, prefix: str = "") -> str | None:
                 return d
         return None
     return None if a == b else prefix.rstrip(".") or "(top level)"
+
+
+def _describe_input(diff: str, specs: Sequence[str]) -> str:
+    """``inputs.planners.<spec>.files.<path>`` -> ``planner '<spec>': file <path>``."""
+    _, kind, rest = diff.split(".", 2)
+    if kind == "planners":
+        for spec in sorted(specs, key=len, reverse=True):
+            if rest.startswith(spec + "."):
+                what = rest[len(spec) + 1 :]
+                if what.startswith("files."):
+                    return f"planner {spec!r}: file {what.removeprefix('files.')}"
+                return f"planner {spec!r}: its resolved parameters ({what})"
+        return f"a planner ({rest})"
+    return f"the {'network' if kind == 'network' else 'vType file'} {rest}"
 
 
 LOCK_FILE = ".lock"
@@ -286,8 +369,22 @@ def prepare_folder(study: Study, out_dir: Path, resume: bool) -> ResultStore:
     has_rows = store.rows_dir.is_dir() and any(store.rows_dir.glob("*.json"))
     if resume:
         if meta.is_file():
-            old = yaml.safe_load(meta.read_text(encoding="utf-8"))
+            try:
+                old = yaml.safe_load(meta.read_text(encoding="utf-8"))
+            except (UnicodeDecodeError, yaml.YAMLError):
+                old = None
+            if not isinstance(old, dict):
+                raise UserError(
+                    f"--resume: {meta} is damaged (not the YAML mapping a study writes); "
+                    "restore it, or run the study into another --out"
+                )
             diff = _first_difference(old, record)
+            if diff and diff.startswith("inputs."):
+                raise UserError(
+                    f"--resume: {out_dir} was run with other inputs: "
+                    f"{_describe_input(diff, study.planners)} "
+                    "changed since; restore it, or run the study into another --out"
+                )
             if diff:
                 raise UserError(
                     f"--resume: {out_dir} holds a different study (key '{diff}' differs); "
