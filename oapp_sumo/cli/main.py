@@ -188,14 +188,9 @@ def run(
                 gui_delay_ms=delay_ms,
                 timeout_s=timeout_s,
             ).run()
-    except UserError:
-        # a run that got going (e.g. the ego never departed) still reports how it ended
-        written = out / "summary.json"
-        if not quiet and written.is_file():
-            click.echo(summary_line(json.loads(written.read_text(encoding="utf-8")), out))
-        raise
-    except PlannerError:
-        # the planner failed: the run's files and summary are kept; say how far it got
+    except (UserError, PlannerError):
+        # a run that got going (the ego never departed, the planner failed) keeps its files
+        # and still reports how it ended
         written = out / "summary.json"
         if not quiet and written.is_file():
             click.echo(summary_line(json.loads(written.read_text(encoding="utf-8")), out))

@@ -136,7 +136,7 @@ def staged_run_folder(out: Path) -> Iterator[Path]:
 
 #: [bytes] space set aside for ``summary.json`` when a run starts, so that a disk that fills
 #: up during the run still takes the summary
-SUMMARY_RESERVE_BYTES = 64 * 1024
+SUMMARY_RESERVE_BYTES = 16 * 1024
 
 
 def reserve(path: Path, size: int = SUMMARY_RESERVE_BYTES) -> Path:

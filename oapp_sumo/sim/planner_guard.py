@@ -61,7 +61,10 @@ def _planner_name(planner: Planner) -> str:
 
 
 def _is_number(value: object) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+    """A real number (a numpy scalar or 0-d array of one too), not a bool."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return value.dtype.kind in "iuf"
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
 
 
 def _path_arrays(path: object) -> list[np.ndarray] | str:

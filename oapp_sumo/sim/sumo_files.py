@@ -324,6 +324,8 @@ def check_demand(scenario: Scenario) -> None:
                     ids.add(vid)
                     if vid == ego:
                         _check_depart_speed(path, vid, el.get("departSpeed"))
+                        if not scenario.events:
+                            return  # nothing else to look for
                 elif vid is not None and tag in _FLOW_TAGS:
                     flows.add(vid)
                 if tag in (*_VEHICLE_TAGS, *_FLOW_TAGS):
