@@ -320,6 +320,39 @@ def _first_difference(a: Any, b: Any, prefix: str = "") -> str | None:
     return None if a == b else prefix.rstrip(".") or "(top level)"
 
 
+def _check_inputs(
+    out_dir: Path,
+    study: Study,
+    old: dict[str, Any],
+    new: dict[str, Any],
+    rows: Mapping[str, Mapping[str, Any]],
+) -> None:
+    """Refuse a ``--resume`` whose inputs changed for a planner that has results (a row with
+    status ``ok``): its runs would mix two planners under one label. A planner with only
+    failed rows may change (it was fixed; ``--retry-failed`` runs it again)."""
+    from oapp_sumo.studies.density.schema import planner_label
+
+    shared = _first_difference(
+        {k: old.get(k) for k in ("network", "vtypes")},
+        {k: new.get(k) for k in ("network", "vtypes")},
+        "inputs.",
+    )
+    for spec in study.planners:
+        before = (old.get("planners") or {}).get(spec)
+        diff = shared or _first_difference(
+            before, new["planners"][spec], f"inputs.planners.{spec}."
+        )
+        if not diff:
+            continue
+        label = planner_label(spec)
+        if any(r.get("planner") == label and r.get("status") == "ok" for r in rows.values()):
+            raise UserError(
+                f"--resume: {out_dir} was run with other inputs: "
+                f"{_describe_input(diff, study.planners)} changed since, and planner "
+                f"{label!r} has results; restore it, or run the study into another --out"
+            )
+
+
 def _describe_input(diff: str, specs: Sequence[str]) -> str:
     """``inputs.planners.<spec>.files.<path>`` -> ``planner '<spec>': file <path>``."""
     _, kind, rest = diff.split(".", 2)
@@ -378,18 +411,15 @@ def prepare_folder(study: Study, out_dir: Path, resume: bool) -> ResultStore:
                     f"--resume: {meta} is damaged (not the YAML mapping a study writes); "
                     "restore it, or run the study into another --out"
                 )
-            diff = _first_difference(old, record)
-            if diff and diff.startswith("inputs."):
-                raise UserError(
-                    f"--resume: {out_dir} was run with other inputs: "
-                    f"{_describe_input(diff, study.planners)} "
-                    "changed since; restore it, or run the study into another --out"
-                )
+            old_inputs = old.pop("inputs", None)
+            diff = _first_difference(old, {k: v for k, v in record.items() if k != "inputs"})
             if diff:
                 raise UserError(
                     f"--resume: {out_dir} holds a different study (key '{diff}' differs); "
                     "use another --out"
                 )
+            if isinstance(old_inputs, dict):  # folders of older versions recorded none
+                _check_inputs(out_dir, study, old_inputs, record["inputs"], store.rows())
         elif has_rows:
             raise UserError(f"--resume: {out_dir} has results but no study.yaml")
     elif has_rows or meta.is_file():
