@@ -3,8 +3,8 @@ key or option and the value, with exit status 2 (the user's input) or 1 (the pla
 fault, a full disk), and never a traceback (``docs/errors.md`` lists the error classes).
 
 Each row of :data:`CASES` writes its files into a fresh folder, runs ``oapp-sumo`` as a user
-does and checks the status and the words of the one line. Rows that fail before SUMO starts
-run the entry point in this process (fast); rows that need SUMO run in a subprocess.
+does (a process of its own, two at a time) and checks the status and the words of the one
+line.
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ from __future__ import annotations
 import csv
 import itertools
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -60,11 +59,9 @@ class Case:
     words: tuple[str, ...]
     files: dict[str, str | bytes] = field(default_factory=dict)
     status: int = 2
-    #: True: SUMO starts (run in a subprocess); False: fails before (run in-process)
-    sumo: bool = False
 
 
-def case(id: str, args: str, words: str, status: int = 2, sumo: bool = False, **files):
+def case(id: str, args: str, words: str, status: int = 2, **files):
     """``args`` and ``words`` are split on ' | '; file names use '__' for '.'."""
     return Case(
         id,
@@ -72,7 +69,6 @@ def case(id: str, args: str, words: str, status: int = 2, sumo: bool = False, **
         tuple(w for w in words.split(" | ") if w),
         {k.replace("__", "."): v for k, v in files.items()},
         status,
-        sumo,
     )
 
 
@@ -145,7 +141,7 @@ CASES = [
     case("ego-departSpeed-negative", RUN, "r.rou.xml | departSpeed '-3'",
          s__yaml=scenario(routes="{tmp}/r.rou.xml"),
          r__rou__xml=_routes(**{'departSpeed="30"': 'departSpeed="-3"'})),
-    case("ego-departLane-the-edge-lacks", RUN, "SUMO | departLane | 'ego'", sumo=True,
+    case("ego-departLane-the-edge-lacks", RUN, "SUMO | departLane | 'ego'",
          s__yaml=scenario(routes="{tmp}/r.rou.xml"),
          r__rou__xml=_routes(**{'departLane="0" departPos="12.25"':
                                 'departLane="7" departPos="12.25"'})),
@@ -181,7 +177,7 @@ CASES = [
     # -- a planner's fault mid-run: exit 1, the summary kept ----------------------------
     *(
         case(f"planner-{cls}", RUN + f" | --planner | reliability_planners:{cls} | --end | 4",
-             words, status=1, sumo=True, s__yaml=scenario())
+             words, status=1, s__yaml=scenario())
         for cls, words in (
             ("RaisesMidRun", "reliability_planners:RaisesMidRun | ZeroDivisionError | t = 2.5"),
             ("ReturnsText", "ReturnsText | returned str | 'turn left' | PlannerOutput"),
@@ -265,31 +261,45 @@ def _materialise(c: Case, tmp: Path) -> list[str]:
     return [fill(a) for a in c.args]
 
 
-def _in_process(args: list[str], cwd: Path, capsys: pytest.CaptureFixture[str]):
-    """The entry point in this process, from ``cwd`` (module:Class planners import from it),
-    as a CompletedProcess."""
-    from oapp_sumo.cli.main import main
+#: cases run at a time (each its own ``oapp-sumo`` process; the machine may be shared)
+PARALLEL = 2
 
-    old_cwd, old_path = Path.cwd(), list(sys.path)
-    os.chdir(cwd)
-    sys.path.insert(0, str(cwd))
-    try:
-        with pytest.raises(SystemExit) as exit_info:
-            main(args)
-    finally:
-        os.chdir(old_cwd)
-        sys.path[:] = old_path
-    out, err = capsys.readouterr()
-    return subprocess.CompletedProcess(args, exit_info.value.code, out, err)
+
+def _run_case(c: Case, folder: Path) -> subprocess.CompletedProcess[str]:
+    folder.mkdir(parents=True)
+    args = _materialise(c, folder)
+    # module:Class planners come from tests/reliability_planners.py or the case's folder
+    shutil.copy(TESTS / "reliability_planners.py", folder)
+    return run_cli(*args, cwd=folder)
+
+
+@pytest.fixture(scope="module")
+def outcomes(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> dict[str, subprocess.CompletedProcess[str]]:
+    """Every selected case run as a user runs it, each in a process of its own (a case that
+    wrongly reaches SUMO then fails alone instead of taking the test session with it),
+    :data:`PARALLEL` at a time."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    wanted = [
+        item.callspec.params["c"]
+        for item in request.session.items
+        if item.module is request.module
+        and hasattr(item, "callspec")
+        and "c" in item.callspec.params
+    ]
+    root = tmp_path_factory.mktemp("bad-inputs")
+    with ThreadPoolExecutor(PARALLEL) as pool:
+        futures = {c.id: pool.submit(_run_case, c, root / c.id) for c in wanted}
+        return {k: f.result() for k, f in futures.items()}
 
 
 @pytest.mark.parametrize("c", CASES, ids=[c.id for c in CASES])
-def test_bad_input_is_one_line(c: Case, tmp_path: Path, capsys: pytest.CaptureFixture[str]):
-    args = _materialise(c, tmp_path)
-    # module:Class planners come from tests/reliability_planners.py or the case's folder
-    for p in TESTS.glob("reliability_planners.py"):
-        shutil.copy(p, tmp_path / p.name)
-    proc = run_cli(*args, cwd=tmp_path) if c.sumo else _in_process(args, tmp_path, capsys)
+def test_bad_input_is_one_line(
+    c: Case, outcomes: dict[str, subprocess.CompletedProcess[str]]
+) -> None:
+    proc = outcomes[c.id]
     if c.status == 2:
         assert_user_error(proc, *c.words)
     else:
