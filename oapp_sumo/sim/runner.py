@@ -30,20 +30,23 @@ import yaml
 
 from oapp_sumo.config.loader import UserError, to_plain
 from oapp_sumo.config.parameter_sets import PlannerSet
-from oapp_sumo.config.scenario import Scenario
+from oapp_sumo.config.scenario import SUMO_MAX_SEED, Scenario
 from oapp_sumo.core import dynamics, frames
 from oapp_sumo.core.control import TrackingController
 from oapp_sumo.core.occlusion import SensorParams
 from oapp_sumo.core.perception import Perception
 from oapp_sumo.core.potential import RoadGeometry
 from oapp_sumo.sim.callbacks import Actor, CollisionMonitor, Metrics, RunCallback
+from oapp_sumo.sim.departures import DepartureWatch
 from oapp_sumo.sim.emergence import EmergenceAnalysis
 from oapp_sumo.sim.events import EventScheduler
+from oapp_sumo.sim.faults import PlannerError
 from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers
-from oapp_sumo.sim.recording import TraceWriter
+from oapp_sumo.sim.outputs import reserve, write_reserved
+from oapp_sumo.sim.recording import PlannerFallbacks, TraceWriter
 from oapp_sumo.sim.road_model import RouteRoad, lane_problem, route_view
 from oapp_sumo.sim.step import EgoSetup, StepRecord, ego_step
-from oapp_sumo.sim.sumo_adapter import SumoAdapter
+from oapp_sumo.sim.sumo_adapter import SumoAdapter, sumo_message
 from oapp_sumo.sim.sumo_cli import check_fcd_path, sumo_arguments
 from oapp_sumo.sim.sumo_files import network_file
 
@@ -116,8 +119,11 @@ class Simulation:
         self.scenario = scenario
         self.planners = planners
         self.seed = scenario.seed if seed is None else seed
-        if self.seed < 0:
-            raise UserError(f"--seed: value {self.seed} is not allowed; expected an integer >= 0")
+        if not 0 <= self.seed <= SUMO_MAX_SEED:
+            raise UserError(
+                f"--seed: value {self.seed} is not allowed; expected an integer in "
+                f"[0, {SUMO_MAX_SEED}] (SUMO's --seed)"
+            )
         self.end_s = scenario.duration_s if end_s is None else end_s
         if not (math.isfinite(self.end_s) and self.end_s >= scenario.step_length_s):
             raise UserError(
@@ -142,6 +148,7 @@ class Simulation:
         """Run to the end; writes summary.json, trace.csv and config.yaml into out_dir."""
         sc, ps = self.scenario, self.planners
         self.out_dir.mkdir(parents=True, exist_ok=True)
+        reserve(self.out_dir / "summary.json")  # a disk that fills up still takes it
         run = Run(sc, ps, self.seed, self.end_s, self.out_dir, self._arguments())
         dt = sc.step_length_s
         metrics = Metrics(step_s=dt, steer_limit_rad=ps.controller.steer_max_rad)
@@ -150,10 +157,11 @@ class Simulation:
         callbacks = [
             TraceWriter(self.out_dir / "trace.csv"),
             metrics,
+            PlannerFallbacks(),
             emergences,
             *self.extra_callbacks,
         ]
-        actors: list[Actor] = [events, *self.extra_actors]
+        actors: list[Actor] = [events, DepartureWatch(), *self.extra_actors]
         perception = Perception(
             SensorParams(range_m=sc.sensor.range_m, fov_rad=math.radians(sc.sensor.fov_deg)),
             ps.perception,
@@ -231,6 +239,9 @@ class Simulation:
             if end_reason != "ego_never_departed":
                 end_reason = "user_error"
             raise
+        except PlannerError as exc:  # the planner's failure: the summary says it
+            end_reason = f"planner_error: {exc}"
+            raise
         except Exception as exc:
             end_reason = f"error: {type(exc).__name__}: {exc}"
             raise
@@ -271,9 +282,7 @@ class Simulation:
                 summary.setdefault("sumo_version", None)
                 for cb in (*callbacks, *actors):
                     cb.on_end(summary)
-                (self.out_dir / "summary.json").write_text(
-                    json.dumps(summary, indent=2) + "\n", encoding="utf-8"
-                )
+                write_reserved(self.out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
             finally:
                 restore_handlers()
         return summary
@@ -313,7 +322,7 @@ class Simulation:
         except UserError:
             raise
         except Exception as exc:  # SUMO refused its inputs: a user error
-            raise UserError(f"SUMO did not start: {str(exc).strip().splitlines()[-1]}") from None
+            raise UserError(f"SUMO did not start: {sumo_message(exc)}") from None
 
     def _take_control(
         self, sumo: SumoAdapter, run: Run, controller: TrackingController
