@@ -41,7 +41,7 @@ def cli() -> None:
     "--planner",
     "planner_spec",
     default=None,
-    help="pf-cs, pf-sp, pf-oapp, a parameter-set YAML, or module:Class "
+    help="pf-cs, pf-sp, pf-oapp, pf-oapp-anticipate, a parameter-set YAML, or module:Class "
     "(default: the scenario's ego.planner).",
 )
 @click.option(

@@ -26,14 +26,35 @@ from oapp_sumo.core.control import ControllerParams
 from oapp_sumo.core.dynamics import BicycleParams
 from oapp_sumo.core.oapp import SpeedRefParams
 from oapp_sumo.core.perception import PerceptionParams
+from oapp_sumo.core.phantom import PhantomParams
 from oapp_sumo.core.potential import FieldParams
 from oapp_sumo.core.rss import RSSParams
+from oapp_sumo.planning.anticipate import AnticipatingPlanner
 from oapp_sumo.planning.planner import PFPlanner, PFPlannerConfig, Planner
 
-BUILTIN = ("pf-cs", "pf-sp", "pf-oapp", "paper-pf-cs", "paper-pf-sp", "paper-pf-oapp")
-"""Built-in ``--planner`` names: the drivable defaults (``controllers/pf-*.yaml``) and the
-paper's exact sets (``controllers/paper/pf-*.yaml``)."""
-SECTIONS = ("planner", "field", "rss", "speed", "perception", "controller", "vehicle")
+BUILTIN = (
+    "pf-cs",
+    "pf-sp",
+    "pf-oapp",
+    "pf-oapp-anticipate",
+    "paper-pf-cs",
+    "paper-pf-sp",
+    "paper-pf-oapp",
+)
+"""Built-in ``--planner`` names: the drivable defaults (``controllers/pf-*.yaml``, with our
+extension ``pf-oapp-anticipate``) and the paper's exact sets (``controllers/paper/pf-*.yaml``)."""
+SECTIONS = (
+    "planner",
+    "field",
+    "rss",
+    "speed",
+    "perception",
+    "controller",
+    "vehicle",
+    "phantoms",
+)
+"""``phantoms`` (optional): a set with it builds :class:`AnticipatingPlanner` (phantom
+vehicles in the blind area bound the speed; :mod:`oapp_sumo.core.phantom`)."""
 
 
 @dataclass(frozen=True)
@@ -71,6 +92,8 @@ class PlannerSet:
     #: the set's ``rss`` section: the run's ground-truth RSS check (for every planner,
     #: a user's class included, which takes the base set's)
     rss: RSSParams
+    #: the set's ``phantoms`` section (None: no phantoms, a plain PFPlanner)
+    phantoms: PhantomParams | None = None
 
     def resolved(self) -> dict[str, Any]:
         """Plain data of every parameter, for ``config.yaml`` next to the outputs."""
@@ -81,6 +104,7 @@ class PlannerSet:
             "perception": to_plain(self.perception),
             "controller": to_plain(self.controller),
             "vehicle": to_plain(self.vehicle),
+            **({"phantoms": to_plain(self.phantoms)} if self.phantoms else {}),
         }
 
 
@@ -120,10 +144,19 @@ def load_parameter_set(path: Path) -> PlannerSet:
         cfg = PFPlannerConfig(**asdict(section), field=field, rss=rss, speed=speed)
     except ValueError as exc:
         raise UserError(f"{src}: key 'planner': {exc}") from None
+    phantoms = (
+        build_dataclass(PhantomParams, data["phantoms"], src, "phantoms.")
+        if "phantoms" in data
+        else None
+    )
+
+    def make_planner() -> Planner:
+        return PFPlanner(cfg) if phantoms is None else AnticipatingPlanner(cfg, phantoms)
+
     return PlannerSet(
         name=cfg.name,
         source=src,
-        make_planner=lambda: PFPlanner(cfg),
+        make_planner=make_planner,
         planner_config=cfg,
         perception=build_dataclass(
             PerceptionParams, data.get("perception", {}), src, "perception."
@@ -133,6 +166,7 @@ def load_parameter_set(path: Path) -> PlannerSet:
         ),
         vehicle=build_dataclass(BicycleParams, data.get("vehicle", {}), src, "vehicle."),
         rss=rss,
+        phantoms=phantoms,
     )
 
 

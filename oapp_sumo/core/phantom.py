@@ -1,0 +1,278 @@
+"""Phantom vehicles: cars that may hide in the blind area, and the speed they allow the ego.
+
+Pure numpy geometry in the *road frame* of :mod:`oapp_sumo.core.potential` (X along the road,
+Y positive to the left, metres; the perceived vehicles as axis-aligned boxes there, which is
+exact on a straight road and a good approximation on gentle bends). Our extension, not in the
+paper (``docs/equations.md``, "pf-oapp-anticipate"); used by
+:class:`oapp_sumo.planning.anticipate.AnticipatingPlanner`.
+
+Rules (each numbered rule is matched by a ``# rule N`` comment)
+--------------------------------------------------------------
+1. **Blind area of one occluder on one line.** Seen from the sensor ``S = (x_s, y_s)``, a
+   point ``P = (x, y_L)`` on the line ``Y = y_L`` is hidden by the box
+   ``[x0, x1] x [y0, y1]`` iff the segment S -> P meets the box. With
+   ``t(y) = (y - y_s) / (y_L - y_s)`` the segment's parameter at height y, the segment is at
+   ``x_s + (x - x_s) t`` there, so P is hidden iff for some y of the box's Y range within
+   ``(y_s, y_L]`` (range ``[t_min, t_max]`` of t) ``x0 <= x_s + (x - x_s) t <= x1``. The
+   union over t of those x is one interval (:func:`hidden_interval`)::
+
+       x - x_s in [ (x0 - x_s) / t_max if x0 >= x_s else (x0 - x_s) / t_min,
+                    (x1 - x_s) / t_min if x1 >= x_s else (x1 - x_s) / t_max ]
+
+   (unbounded where ``t_min = 0``: the box spans the sensor's own Y).
+2. **A whole car must fit.** The shadow of a convex box from a point is convex, so a phantom
+   box ``[x, x + L] x [y_L - W/2, y_L + W/2]`` is hidden by one occluder iff
+   ``[x, x + L]`` lies in the intersection of the hidden intervals of its two side lines.
+   Only shadows of single occluders are used (a car hidden only by two together is missed).
+3. **Lanes.** Phantoms are placed in every lane other than the ego's within
+   ``lanes_each_side`` lanes of it, one per occluder and lane, with its rear bumper at the
+   nearest point of the hidden interval that is ahead of the ego's front bumper (a phantom
+   behind the ego is the responsible rear car in RSS, and one beside it cannot be avoided by
+   speed alone), and within ``range_m`` of the sensor.
+4. **Nothing known is in its place or its way.** A phantom may not overlap a perceived
+   vehicle, and its lane change towards the ego must not pass through one: where a perceived
+   vehicle occupies the phantom's lane or a lane between it and the ego's within
+   ``clearance_m`` of the phantom's extent along the road, the phantom moves forward to
+   ``clearance_m`` beyond that vehicle's front, and is dropped if it is then no longer
+   hidden (rule 2): such a car would be seen before it could cut in.
+5. **Speed.** A phantom drives at the occluder's speed along the road (``speed_source =
+   "occluder"``) or at the lane's speed limit (``"lane"``), never below 0.
+6. **Speed bound.** A phantom may start an abrupt lane change towards the ego at any moment.
+   Taken as the worst case, it is in the ego's lane at once, at its speed ``v_p``, with the
+   bumper gap ``g`` it has now. With criterion ``"brake_min"`` the ego must be able to keep
+   from hitting it by braking with ``b_min`` after the response time ``rho`` during which it
+   does not accelerate (the phantom keeps its speed, as a car cutting in does)::
+
+       (v - v_p) rho + (v - v_p)^2 / (2 b_min) <= g
+       =>  v <= v_p + b_min (sqrt(rho^2 + 2 g / b_min) - rho)
+
+   With criterion ``"rss"`` the ego must be RSS-safe w.r.t. it (the phantom braking with
+   ``b_max``, the ego accelerating during rho): ``v <= max_safe_speed(g, v_p)`` of
+   :func:`oapp_sumo.core.rss.max_safe_speed`, a much stricter bound at highway speeds.
+   Phantoms never exert a lateral force: they only bound the speed.
+7. **They vanish when the area is seen**: phantoms are recomputed from the perceived
+   vehicles at every call and keep no memory (an area seen empty and hidden again is
+   treated as if it had never been seen: conservative).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal, NamedTuple
+
+import numpy as np
+
+from oapp_sumo.core import rss
+from oapp_sumo.core.checks import finite, nonnegative, positive
+
+__all__ = [
+    "PhantomParams",
+    "Phantoms",
+    "brake_min_speed_bound",
+    "hidden_interval",
+    "phantom_speed_bound",
+    "place_phantoms",
+]
+
+
+@dataclass(frozen=True)
+class PhantomParams:
+    """Parameters of the phantom vehicles (module docstring, rules 2-6).
+
+    Attributes:
+        length_m, width_m: size of a phantom car [m].
+        lanes_each_side: lanes on each side of the ego's in which phantoms are placed [-].
+        range_m: largest distance of a phantom's rear bumper from the sensor along X [m].
+        clearance_m: free gap a phantom needs to a perceived vehicle in the lanes it
+            occupies or crosses [m].
+        speed_source: "occluder" (the occluder's speed) or "lane" (the speed limit).
+        criterion: "brake_min" or "rss" (rule 6).
+        decel_mps2: the largest deceleration the speed bound alone asks of the ego [m/s^2]:
+            the bound is approached at this rate (phantoms are hypothetical; an actual
+            emergence is answered by the RSS floor and the field).
+        sensor_ahead_m: the sensor's mounting point ahead of the ego's centre of gravity [m]
+            (the scenario's ``sensor.mount_x_m``; the planner is not told it).
+    """
+
+    length_m: float = 4.5
+    width_m: float = 1.8
+    lanes_each_side: int = 2
+    range_m: float = 150.0
+    clearance_m: float = 1.0
+    speed_source: Literal["occluder", "lane"] = "occluder"
+    criterion: Literal["brake_min", "rss"] = "brake_min"
+    decel_mps2: float = 3.0
+    sensor_ahead_m: float = 2.2
+
+    def __post_init__(self) -> None:
+        for name in ("length_m", "width_m", "range_m", "decel_mps2"):
+            positive(f"PhantomParams.{name}", getattr(self, name))
+        nonnegative("PhantomParams.clearance_m", self.clearance_m)
+        finite("PhantomParams.sensor_ahead_m", self.sensor_ahead_m)
+        if not (isinstance(self.lanes_each_side, int) and self.lanes_each_side >= 1):
+            raise ValueError(
+                "PhantomParams.lanes_each_side must be an integer >= 1, "
+                f"got {self.lanes_each_side!r}"
+            )
+        if self.speed_source not in ("occluder", "lane"):
+            raise ValueError(
+                "PhantomParams.speed_source must be 'occluder' or 'lane', "
+                f"got {self.speed_source!r}"
+            )
+        if self.criterion not in ("brake_min", "rss"):
+            raise ValueError(
+                f"PhantomParams.criterion must be 'brake_min' or 'rss', got {self.criterion!r}"
+            )
+
+
+class Phantoms(NamedTuple):
+    """The phantoms of one instant, arrays of shape (K,) in the road frame."""
+
+    rear_x_m: np.ndarray  # [m] rear bumper along the road
+    y_m: np.ndarray  # [m] centre across the road (its lane's centre)
+    speed_mps: np.ndarray  # [m/s] along the road
+    lane: np.ndarray  # lane index (0 rightmost)
+    occluder: np.ndarray  # index of the occluding perceived vehicle
+
+    @staticmethod
+    def empty() -> Phantoms:
+        z = np.zeros(0)
+        i = np.zeros(0, int)
+        return Phantoms(z, z, z, i, i)
+
+    def __len__(self) -> int:  # type: ignore[override]
+        return len(self.rear_x_m)
+
+
+def hidden_interval(
+    sensor_x_m: float,
+    sensor_y_m: float,
+    box_x_m: tuple[float, float],
+    box_y_m: tuple[float, float],
+    line_y_m: float,
+) -> tuple[float, float] | None:
+    """The X interval [m] of the line ``Y = line_y_m`` hidden by one axis-aligned box (rule 1).
+
+    ``box_x_m = (x0, x1)`` and ``box_y_m = (y0, y1)`` are the box's extents [m] (x0 < x1,
+    y0 < y1). None if the box hides no part of the line (it lies on the far side of the line
+    or behind the sensor's Y). Ends may be infinite. The part of the line inside the box
+    counts as hidden too (rule 4 keeps phantoms out of it).
+    """
+    xs, ys, yl = finite("sensor_x_m", sensor_x_m), finite("sensor_y_m", sensor_y_m), line_y_m
+    x0, x1 = box_x_m
+    y0, y1 = box_y_m
+    if yl == ys:
+        return None
+    lo_y, hi_y = (ys, yl) if yl > ys else (yl, ys)
+    a, b = max(y0, lo_y), min(y1, hi_y)
+    if a > b:
+        return None
+    t_a, t_b = (a - ys) / (yl - ys), (b - ys) / (yl - ys)
+    t_min, t_max = (t_a, t_b) if t_a <= t_b else (t_b, t_a)
+    t_min = max(t_min, 0.0)
+    if t_max <= 0.0:
+        return None
+
+    def div(num: float, t: float) -> float:
+        if t > 0.0:
+            return num / t
+        return math.inf if num > 0 else (-math.inf if num < 0 else 0.0)
+
+    lo = div(x0 - xs, t_max) if x0 >= xs else div(x0 - xs, t_min)
+    hi = div(x1 - xs, t_min) if x1 >= xs else div(x1 - xs, t_max)
+    return xs + lo, xs + hi
+
+
+def place_phantoms(
+    sensor_x_m: float,
+    sensor_y_m: float,
+    ego_front_x_m: float,
+    ego_lane: int,
+    lane_centers_y_m: np.ndarray,
+    ob_x_m: np.ndarray,
+    ob_y_m: np.ndarray,
+    ob_vx_mps: np.ndarray,
+    ob_length_m: np.ndarray,
+    ob_width_m: np.ndarray,
+    params: PhantomParams,
+    speed_limit_mps: float,
+) -> Phantoms:
+    """Phantoms behind the perceived vehicles (centres, road frame), rules 1-5.
+
+    ``lane_centers_y_m`` are the lane centres right to left [m], ``ego_lane`` the ego's lane
+    index, ``ego_front_x_m`` its front bumper along the road [m].
+    """
+    lanes = np.asarray(lane_centers_y_m, float)
+    ox, oy = np.asarray(ob_x_m, float), np.asarray(ob_y_m, float)
+    ol, ow = np.asarray(ob_length_m, float), np.asarray(ob_width_m, float)
+    ovx = np.asarray(ob_vx_mps, float)
+    bx0, bx1 = ox - 0.5 * ol, ox + 0.5 * ol
+    by0, by1 = oy - 0.5 * ow, oy + 0.5 * ow
+    length, half_w, c = params.length_m, 0.5 * params.width_m, params.clearance_m
+    out: list[tuple[float, float, float, int, int]] = []
+    for lane in range(len(lanes)):
+        if lane == ego_lane or abs(lane - ego_lane) > params.lanes_each_side:  # rule 3
+            continue
+        yl = float(lanes[lane])
+        between = lanes[min(lane, ego_lane) : max(lane, ego_lane) + 1]
+        crossed = between[between != lanes[ego_lane]]  # its own lane and those in between
+        # rule 4: the vehicles in the lanes the phantom occupies or crosses
+        in_way = np.zeros(len(ox), bool)
+        for y in crossed:
+            in_way |= (by0 <= y + half_w) & (by1 >= y - half_w)
+        for k in range(len(ox)):
+            sides = [
+                hidden_interval(sensor_x_m, sensor_y_m, (bx0[k], bx1[k]), (by0[k], by1[k]), y)
+                for y in (yl - half_w, yl + half_w)
+            ]
+            if sides[0] is None or sides[1] is None:
+                continue
+            lo = max(sides[0][0], sides[1][0])  # rule 2
+            hi = min(sides[0][1], sides[1][1])
+            x = max(lo, ego_front_x_m)  # rule 3: ahead of the ego
+            for _ in range(len(ox) + 1):  # rule 4: move past what is in its place or way
+                hit = in_way & (bx0 - c < x + length) & (bx1 + c > x)
+                if not hit.any():
+                    break
+                x = float(np.max(bx1[hit])) + c
+            else:
+                continue
+            if x + length > hi or x - sensor_x_m > params.range_m:  # rules 2, 3
+                continue
+            v = ovx[k] if params.speed_source == "occluder" else speed_limit_mps  # rule 5
+            out.append((x, yl, max(float(v), 0.0), lane, k))
+    if not out:
+        return Phantoms.empty()
+    # one per lane and occluder; several occluders may give the same lane several phantoms
+    arr = list(zip(*out, strict=True))
+    return Phantoms(
+        np.array(arr[0], float),
+        np.array(arr[1], float),
+        np.array(arr[2], float),
+        np.array(arr[3], int),
+        np.array(arr[4], int),
+    )
+
+
+def brake_min_speed_bound(gap_m, v_phantom_mps, params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS):
+    """Rule 6, "brake_min": ``v_p + b_min (sqrt(rho^2 + 2 g / b_min) - rho)`` [m/s].
+
+    ``gap_m`` [m] is floored at 0 (then the ego may not be faster than the phantom).
+    Scalars give a float, arrays an array.
+    """
+    g = np.maximum(finite("gap_m", gap_m, array=True), 0.0)
+    vp = nonnegative("v_phantom_mps", v_phantom_mps, array=True)
+    rho, b = params.response_time_s, params.brake_min_mps2
+    v = vp + b * (np.sqrt(rho * rho + 2.0 * g / b) - rho)
+    return float(v) if np.ndim(v) == 0 else v
+
+
+def phantom_speed_bound(
+    gap_m, v_phantom_mps, criterion: str, params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS
+):
+    """Rule 6: the largest ego speed [m/s] each phantom allows (``criterion`` as in
+    :class:`PhantomParams`)."""
+    if criterion == "rss":
+        return rss.max_safe_speed(np.maximum(gap_m, 0.0), v_phantom_mps, params)
+    return brake_min_speed_bound(gap_m, v_phantom_mps, params)

@@ -1,0 +1,20 @@
+# pf-oapp-anticipate: our extension beyond the paper, the default of
+# `--planner pf-oapp-anticipate`. pf-oapp.yaml plus phantom vehicles in the blind area: in
+# each lane near the ego that a blind area intersects, a car at the area's nearest boundary,
+# at the occluder's speed, that may start an abrupt lane change towards the ego at any
+# moment. Phantoms exert no force (the path is PF-OAPP's); they only bound the speed
+# reference so that such an emergence would need at most rss.brake_min_mps2 of the ego.
+# Formulas and reasons: docs/equations.md, "pf-oapp-anticipate"; oapp_sumo/core/phantom.py.
+extends: pf-oapp.yaml
+planner:
+  name: pf-oapp-anticipate
+phantoms:
+  length_m: 4.5                # [m] size of a phantom car
+  width_m: 1.8                 # [m]
+  lanes_each_side: 2           # [-] lanes on each side of the ego's that get phantoms
+  range_m: 150.0               # [m] farthest phantom (rear bumper) ahead of the sensor
+  clearance_m: 1.0             # [m] free gap to a perceived vehicle in the lanes it occupies or crosses
+  speed_source: occluder       # [-] occluder | lane: the phantom's speed
+  criterion: brake_min         # [-] brake_min | rss: what an emergence may ask of the ego
+  decel_mps2: 3.0              # [m/s^2] largest deceleration the phantoms alone ask for
+  sensor_ahead_m: 2.2          # [m] the sensor ahead of the CoG (the scenario's sensor.mount_x_m)

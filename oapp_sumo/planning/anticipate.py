@@ -1,0 +1,113 @@
+"""``pf-oapp-anticipate``: PF-OAPP that also reasons about what may hide in the blind area.
+
+Our extension, not in the paper (``docs/equations.md``, "pf-oapp-anticipate"). PF-OAPP
+reacts when an obstacle emerges; this planner also places *phantom* vehicles in the blind
+area (:mod:`oapp_sumo.core.phantom`): in each lane near the ego that a blind area intersects,
+a car at the area's nearest boundary, at the occluder's (or the lane's) speed, that may start
+an abrupt lane change towards the ego at any moment. Phantoms exert **no force**, so the path
+is PF-OAPP's (the point of PF-OAPP is no sway); they only bound the speed reference so that
+such an emergence would leave the ego needing at most ``rss.brake_min_mps2``
+(``phantoms.criterion: brake_min``) or find it RSS-safe (``rss``)::
+
+    v_ref = min(v_ref_PF-OAPP, max(v_phantom, v - a_ph T))
+
+with ``v_phantom`` the smallest bound over the phantoms (rule 6 of the core module), ``v`` the
+ego's speed, ``T`` the planner step (``speed.sample_time_s``) and ``a_ph``
+(``phantoms.decel_mps2``) the largest deceleration a phantom alone asks for. Phantoms vanish
+as soon as the area is seen (they are recomputed at every step from the perceived vehicles).
+Everything else (field, weights, RSS floor, path) is PF-OAPP's, with the same parameters.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from oapp_sumo.core import phantom, potential, rss
+from oapp_sumo.core.phantom import PhantomParams, Phantoms
+from oapp_sumo.planning.planner import (
+    PFPlanner,
+    PFPlannerConfig,
+    PlannerInput,
+    PlannerOutput,
+)
+
+
+class AnticipatingPlanner(PFPlanner):
+    """PF-OAPP plus the phantom speed bound (module docstring)."""
+
+    def __init__(
+        self, config: PFPlannerConfig | None = None, phantoms: PhantomParams | None = None
+    ) -> None:
+        super().__init__(config or PFPlannerConfig(name="pf-oapp-anticipate"))
+        self.phantom_params = phantoms or PhantomParams()
+        self._phantoms = Phantoms.empty()
+        self._bound_mps: float | None = None
+
+    def reset(self) -> None:
+        super().reset()
+        self._phantoms = Phantoms.empty()
+        self._bound_mps = None
+
+    def phantoms(self, inp: PlannerInput) -> Phantoms:
+        """The phantoms of this input (road frame), rules 1-5 of :mod:`oapp_sumo.core.phantom`."""
+        ego, ob, pp = inp.ego, inp.obstacles, self.phantom_params
+        if not len(ob):
+            return Phantoms.empty()
+        return phantom.place_phantoms(
+            ego.x_m + pp.sensor_ahead_m,
+            ego.y_m,
+            ego.x_m + 0.5 * ego.length_m,
+            inp.road.lane_index(ego.y_m),
+            inp.road.lane_centers_y_m,
+            ob.x_m,
+            ob.y_m,
+            np.maximum(ob.vx_mps, 0.0),
+            ob.length_m,
+            ob.width_m,
+            pp,
+            inp.road.speed_limit_mps,
+        )
+
+    def _speed_ref(
+        self, f: potential.NetForce, inp: PlannerInput, state: rss.RSSState | None
+    ) -> tuple[float, float]:
+        v_ref, a_des = super()._speed_ref(f, inp, state)
+        ph = self.phantoms(inp)
+        self._phantoms = ph
+        self._bound_mps = None
+        if not len(ph):
+            return v_ref, a_des
+        ego, cfg, pp = inp.ego, self.config, self.phantom_params
+        gaps = ph.rear_x_m - (ego.x_m + 0.5 * ego.length_m)
+        bounds = phantom.phantom_speed_bound(gaps, ph.speed_mps, pp.criterion, cfg.rss)
+        bound = float(np.min(bounds))
+        self._bound_mps = bound
+        t_s = cfg.speed.sample_time_s
+        floor = max(bound, ego.speed_mps - pp.decel_mps2 * t_s)
+        if floor < v_ref:
+            v_ref = floor
+            a_des = min(a_des, (floor - ego.speed_mps) / t_s)
+        return v_ref, a_des
+
+    def plan(self, inp: PlannerInput) -> PlannerOutput:
+        out = super().plan(inp)
+        extra = {
+            **out.diagnostics.extra,
+            "phantoms": len(self._phantoms),
+            "phantom_speed_bound_mps": self._bound_mps,
+        }
+        return dataclasses.replace(
+            out, diagnostics=dataclasses.replace(out.diagnostics, extra=extra)
+        )
+
+
+def pf_oapp_anticipate(phantoms: PhantomParams | None = None, **overrides) -> AnticipatingPlanner:
+    """pf-oapp-anticipate with PF-OAPP's switches (and the given config overrides)."""
+    return AnticipatingPlanner(
+        PFPlannerConfig(
+            name="pf-oapp-anticipate", speed_mode="field", occlusion_aware=True, **overrides
+        ),
+        phantoms,
+    )
