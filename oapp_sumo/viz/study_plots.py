@@ -1,7 +1,9 @@
-"""Plots of a study's statistics: a metric against the target traffic density.
+"""Plots of a study's statistics: a metric against the target traffic density, and the
+emergence events of each planner.
 
 The statistics come from :mod:`oapp_sumo.studies.density.aggregate`, which hands each
-planner's means and intervals over as a :class:`Curve`.
+planner's means and intervals over as a :class:`Curve`; the events from
+:mod:`oapp_sumo.studies.density.occlusion` as :class:`EventPoints`.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["DENSITY_LABEL", "Curve", "plot_curves"]
+__all__ = ["DENSITY_LABEL", "Curve", "EventPoints", "plot_curves", "plot_events_per_planner"]
 
 DENSITY_LABEL = "target traffic density [veh/km/lane]"
 
@@ -47,5 +49,42 @@ def plot_curves(
     ax.grid(True, alpha=0.3)
     if curves:
         ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+@dataclass(frozen=True)
+class EventPoints:
+    """The events of one planner: ``x``, ``y`` per event and a flag drawn in another colour."""
+
+    x: np.ndarray
+    y: np.ndarray
+    flagged: np.ndarray
+
+
+def plot_events_per_planner(
+    points: Mapping[str, EventPoints],
+    path: Path,
+    *,
+    xlabel: str,
+    ylabel: str,
+    flag_label: str,
+) -> None:
+    """One PNG, one panel per planner (shared axes): a dot per event, flagged ones in red."""
+    n = max(len(points), 1)
+    fig = Figure(figsize=(2.6 * n + 0.6, 3.0), dpi=100)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, n, sharex=True, sharey=True, squeeze=False)[0]
+    for ax, (label, p) in zip(axes, points.items(), strict=False):
+        f = np.asarray(p.flagged, bool)
+        ax.scatter(p.x[~f], p.y[~f], s=9, color="0.55", label="other")
+        ax.scatter(p.x[f], p.y[f], s=14, color="tab:red", label=flag_label)
+        ax.set_title(f"{label} ({len(p.x)} events, {int(f.sum())} flagged)", fontsize=8)
+        ax.set_xlabel(xlabel, fontsize=8)
+        ax.grid(True, alpha=0.3)
+        ax.tick_params(labelsize=7)
+    axes[0].set_ylabel(ylabel, fontsize=8)
+    if points:
+        axes[0].legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(path)

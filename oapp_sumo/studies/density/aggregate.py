@@ -11,7 +11,9 @@ Per cell (target density × planner), over the runs with status ``ok``:
 
 :func:`write_report` writes ``aggregate.csv`` (one row per cell and metric), ``summary.md``
 and one PNG per metric in ``plots/`` (the metric against the target density, one line per
-planner with its interval as a band, drawn by :mod:`oapp_sumo.viz.study_plots`).
+planner with its interval as a band, drawn by :mod:`oapp_sumo.viz.study_plots`), and the
+occlusion section (:mod:`oapp_sumo.studies.density.occlusion`: per planner, the runs with
+an RSS-unsafe emergence apart from those without; ``occlusion.csv``; emergence plots).
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ METRICS: tuple[MetricInfo, ...] = (
     MetricInfo("min_ttc_s", "Minimum time-to-collision (SSM)", "s"),
     MetricInfo("rss_violation_s", "Time in RSS violation", "s"),
     MetricInfo("hard_braking_events", "Hard-braking events", "-"),
+    MetricInfo("max_decel_mps2", "Peak deceleration", "m/s^2"),
     MetricInfo("unplanned_lane_departures", "Unplanned lane departures", "-"),
     MetricInfo("emergence_events", "Emergence events", "-"),
     MetricInfo("forced_lane_changes", "Forced two-lane changes", "-"),
@@ -299,5 +302,10 @@ def write_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -
         name = f"{m.column}.png"
         plot_metric(cells, m, plots_dir / name)
         names.append(name)
-    atomic_write_bytes(out_dir / "summary.md", summary_markdown(cells, rows, title, names).encode())
+    from oapp_sumo.studies.density.occlusion import write_occlusion_report
+
+    text = (
+        summary_markdown(cells, rows, title, names) + "\n" + write_occlusion_report(out_dir, rows)
+    )
+    atomic_write_bytes(out_dir / "summary.md", text.encode())
     return cells

@@ -33,6 +33,7 @@ STUDY_COLUMNS = (
     "distance_km",
     "mean_speed_mps",
     "hard_braking_events",
+    "max_decel_mps2",
     "unplanned_lane_departures",
     "emergence_events",
     "emergence_per_veh_km",

@@ -1,5 +1,5 @@
 """Study metrics of one run (a runner callback): realised and local density, distance, speed,
-hard braking, unplanned lane departures.
+hard braking, peak deceleration, unplanned lane departures.
 """
 
 from __future__ import annotations
@@ -37,6 +37,9 @@ class StudyMetrics(RunCallback):
     s_last_m: float = 0.0
     ego_depart_s: float | None = None
     hard_braking_events: int = 0
+    #: [m/s^2] the largest deceleration of the ego from one step to the next, from
+    #: ``cfg.decel_settle_s`` after its entry on (0: it never braked then)
+    max_decel_mps2: float = 0.0
     unplanned_lane_departures: int = 0
     density_samples: list[float] = field(default_factory=list)
     local_samples: list[float] = field(default_factory=list)
@@ -63,7 +66,10 @@ class StudyMetrics(RunCallback):
             self.ego_depart_s = float(r.time_s)
         self.s_last_m = float(r.s_m)
         if self._v_prev is not None:
-            hard = (self._v_prev - v) / self.step_s >= self.cfg.hard_braking_mps2
+            decel = (self._v_prev - v) / self.step_s
+            if r.time_s - (self.ego_depart_s or 0.0) >= self.cfg.decel_settle_s - 1e-9:
+                self.max_decel_mps2 = max(self.max_decel_mps2, decel)
+            hard = decel >= self.cfg.hard_braking_mps2
             if hard and not self._braking:
                 self.hard_braking_events += 1
             self._braking = hard
@@ -100,6 +106,7 @@ class StudyMetrics(RunCallback):
             "distance_km": distance_km,
             "mean_speed_mps": self.speed_sum_mps / self.steps if self.steps else None,
             "hard_braking_events": self.hard_braking_events,
+            "max_decel_mps2": self.max_decel_mps2,
             "unplanned_lane_departures": self.unplanned_lane_departures,
         }
 

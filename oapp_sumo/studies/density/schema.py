@@ -87,17 +87,26 @@ class MetricsConfig:
             this much [m/s^2], > 0.
         density_sample_s: interval of the realised-density samples [s], > 0.
         local_window_m: half length of the window around the ego of the local density [m].
+        decel_settle_s: the peak deceleration ``max_decel_mps2`` is measured from this long
+            after the ego's first controlled step [s], >= 0 (at entry the RSS floor brings the
+            speed the slot car had down to what the inherited gaps allow, often at the
+            vehicle's limit, whatever the planner).
     """
 
     hard_braking_mps2: float = 4.0
     density_sample_s: float = 1.0
     local_window_m: float = 200.0
+    decel_settle_s: float = 3.0
 
     def __post_init__(self) -> None:
         for name in ("hard_braking_mps2", "density_sample_s", "local_window_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"MetricsConfig.{name} must be > 0, got {value!r}")
+        if not (math.isfinite(self.decel_settle_s) and self.decel_settle_s >= 0):
+            raise ValueError(
+                f"MetricsConfig.decel_settle_s must be >= 0, got {self.decel_settle_s!r}"
+            )
 
 
 @dataclass(frozen=True)

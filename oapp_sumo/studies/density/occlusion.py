@@ -1,0 +1,303 @@
+"""The occlusion part of a study's report: what each planner does where occlusion bites.
+
+Per planner, pooled over the densities, the runs (status ``ok``) are split into those with
+at least one RSS-unsafe emergence (``emergences_rss_unsafe > 0``: a vehicle emerged from the
+blind area while the ego was in RSS violation with it) and those without. Over each group:
+
+- ``collisions``: the share of runs with an ego collision, Wilson score interval;
+- ``max_lateral_deviation_m``, ``max_abs_yaw_deg``, ``max_decel_mps2``, ``rss_violation_s``,
+  ``emergences_rss_unsafe``, ``mean_speed_mps``: mean and 95 % Student-t interval of the mean
+  (the runs are independent; n - 1 degrees of freedom; none for n < 2).
+
+``mean_speed_mps`` is also given over the runs without a cut-in (``cut_ins == 0``): the
+price of caution where nothing cut in.
+
+Paired check (:func:`pairs_differ`): for each (density, seed) the PF-SP and PF-OAPP runs meet
+the same traffic; where PF-SP's run had an emergence *near the ego* (an RSS-unsafe one whose
+centres were at most :data:`NEAR_EMERGENCE_M` apart), the two rows should differ in the
+ego's response (the reweighting acts only on such obstacles).
+
+:func:`write_occlusion_report` writes ``occlusion.csv`` (one row per planner, group and
+metric), returns the Markdown section for ``summary.md`` and draws the per-planner emergence
+plots (``plots/emergences_*.png``) from ``events.csv``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from oapp_sumo.studies.density.aggregate import CONFIDENCE, Estimate, mean_ci, wilson
+
+#: [m] an emergence is near the ego when the centres are at most this far apart
+NEAR_EMERGENCE_M = 40.0
+#: the run metrics of the occlusion table: (column, title, unit)
+OCCLUSION_METRICS: tuple[tuple[str, str, str], ...] = (
+    ("collisions", "runs with a collision", "-"),
+    ("max_lateral_deviation_m", "peak lateral deviation", "m"),
+    ("max_abs_yaw_deg", "peak abs. yaw", "deg"),
+    ("max_decel_mps2", "peak deceleration", "m/s²"),
+    ("rss_violation_s", "RSS-violation time", "s"),
+    ("emergences_rss_unsafe", "RSS-unsafe emergences", "-"),
+    ("mean_speed_mps", "mean speed", "m/s"),
+)
+#: the responses compared by the paired check
+RESPONSE_COLUMNS = ("max_lateral_deviation_m", "max_abs_yaw_deg", "max_abs_steer_deg")
+GROUPS = ("with", "without", "no_cut_in")
+GROUP_TITLES = {
+    "with": "runs with an RSS-unsafe emergence",
+    "without": "runs without one",
+    "no_cut_in": "runs without a cut-in",
+}
+OCCLUSION_COLUMNS = ("planner", "group", "metric", "n", "mean", "ci_low", "ci_high")
+
+
+def _num(v: Any) -> float | None:
+    if v is None or isinstance(v, str | bool):
+        return None
+    return float(v)
+
+
+def _groups(rows: Sequence[Mapping[str, Any]]) -> dict[str, list[Mapping[str, Any]]]:
+    ok = [r for r in rows if r.get("status") == "ok"]
+    return {
+        "with": [r for r in ok if (_num(r.get("emergences_rss_unsafe")) or 0) > 0],
+        "without": [r for r in ok if (_num(r.get("emergences_rss_unsafe")) or 0) == 0],
+        "no_cut_in": [r for r in ok if (_num(r.get("cut_ins")) or 0) == 0],
+    }
+
+
+def occlusion_table(
+    rows: Sequence[Mapping[str, Any]],
+) -> dict[str, dict[str, dict[str, Estimate]]]:
+    """planner -> group -> metric -> estimate (module docstring), planners in row order."""
+    planners = list(dict.fromkeys(r["planner"] for r in rows))
+    out: dict[str, dict[str, dict[str, Estimate]]] = {}
+    for p in planners:
+        groups = _groups([r for r in rows if r["planner"] == p])
+        out[p] = {}
+        for g, runs in groups.items():
+            est: dict[str, Estimate] = {}
+            for col, _, _ in OCCLUSION_METRICS:
+                if col == "collisions":
+                    hits = sum(1 for r in runs if (_num(r.get("collisions")) or 0) > 0)
+                    est[col] = wilson(hits, len(runs))
+                else:
+                    est[col] = mean_ci([_num(r.get(col)) for r in runs])
+            out[p][g] = est
+    return out
+
+
+def read_events(path: Path) -> list[dict[str, Any]]:
+    """Rows of ``events.csv`` (numbers as floats, flags as bools); [] if there is none."""
+    if not path.is_file():
+        return []
+    out = []
+    with path.open(newline="", encoding="utf-8") as f:
+        for r in csv.DictReader(f):
+            row: dict[str, Any] = {}
+            for k, v in r.items():
+                if v in ("true", "false"):
+                    row[k] = v == "true"
+                elif k in ("run_id", "vehicle") or v == "":
+                    row[k] = v or None
+                else:
+                    row[k] = float(v)
+            out.append(row)
+    return out
+
+
+def near_emergence_runs(events: Sequence[Mapping[str, Any]]) -> set[str]:
+    """Run ids with an RSS-unsafe emergence within :data:`NEAR_EMERGENCE_M` of the ego."""
+    return {
+        str(e["run_id"])
+        for e in events
+        if e.get("rss_violation") and (e.get("center_distance_m") or math.inf) <= NEAR_EMERGENCE_M
+    }
+
+
+def pairs_differ(
+    rows: Sequence[Mapping[str, Any]],
+    events: Sequence[Mapping[str, Any]],
+    a: str = "pf-sp",
+    b: str = "pf-oapp",
+) -> tuple[int, int, list[str]]:
+    """Among the (density, seed) cells whose ``a`` run had a near emergence: how many, how
+    many of them have ``a`` and ``b`` rows that differ in :data:`RESPONSE_COLUMNS`, and the
+    run ids of ``a`` where they do not."""
+    near = near_emergence_runs(events)
+    by_key = {
+        (r["planner"], float(r["density_veh_per_km_lane"]), int(r["seed_index"])): r
+        for r in rows
+        if r.get("status") == "ok"
+    }
+    n = differ = 0
+    same: list[str] = []
+    for (p, k, s), ra in sorted(by_key.items(), key=lambda kv: (kv[0][1], kv[0][2], kv[0][0])):
+        rb = by_key.get((b, k, s))
+        if p != a or rb is None or ra["run_id"] not in near:
+            continue
+        n += 1
+        if any(_num(ra.get(c)) != _num(rb.get(c)) for c in RESPONSE_COLUMNS):
+            differ += 1
+        else:
+            same.append(str(ra["run_id"]))
+    return n, differ, same
+
+
+def identical_cells(rows: Sequence[Mapping[str, Any]], a: str, b: str) -> tuple[int, int]:
+    """(cells with both an ``a`` and a ``b`` run, cells whose two rows are identical in
+    :data:`RESPONSE_COLUMNS`, ``max_decel_mps2`` and ``mean_speed_mps``)."""
+    cols = (*RESPONSE_COLUMNS, "max_decel_mps2", "mean_speed_mps")
+    by_key = {
+        (r["planner"], float(r["density_veh_per_km_lane"]), int(r["seed_index"])): r
+        for r in rows
+        if r.get("status") == "ok"
+    }
+    n = same = 0
+    for (p, k, s), ra in by_key.items():
+        rb = by_key.get((b, k, s))
+        if p != a or rb is None:
+            continue
+        n += 1
+        same += all(_num(ra.get(c)) == _num(rb.get(c)) for c in cols)
+    return n, same
+
+
+def _fmt(x: float) -> str:
+    return repr(round(x, 12)) if math.isfinite(x) else ""
+
+
+def occlusion_csv(table: Mapping[str, Mapping[str, Mapping[str, Estimate]]]) -> str:
+    """``occlusion.csv``: one row per planner, group and metric."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(OCCLUSION_COLUMNS)
+    for p, groups in table.items():
+        for g, est in groups.items():
+            for col, e in est.items():
+                w.writerow([p, g, col, e.n, _fmt(e.mean), _fmt(e.low), _fmt(e.high)])
+    return buf.getvalue()
+
+
+def _text(e: Estimate) -> str:
+    if e.n == 0 or not math.isfinite(e.mean):
+        return "–"
+    t = f"{e.mean:.3g}"
+    if math.isfinite(e.low):
+        t += f" [{e.low:.3g}, {e.high:.3g}]"
+    return t
+
+
+def occlusion_markdown(
+    table: Mapping[str, Mapping[str, Mapping[str, Estimate]]],
+    pairs: tuple[int, int, list[str]] | None,
+    plots: Sequence[str],
+    identical: Mapping[str, tuple[int, int]] | None = None,
+) -> str:
+    """The ``summary.md`` section: one table per group, the paired check, the plots."""
+    lines = [
+        "## Occlusion: runs with and without an RSS-unsafe emergence",
+        "",
+        f"Per planner, pooled over the densities. Mean and {CONFIDENCE:.0%} interval: "
+        "Student-t interval of the mean over runs; Wilson interval for the share of runs "
+        "with a collision. An RSS-unsafe emergence: a vehicle emerged from the blind area "
+        "while in RSS violation with the ego. Also in `occlusion.csv`.",
+        "",
+    ]
+    for g in GROUPS:
+        cols = OCCLUSION_METRICS if g != "no_cut_in" else (OCCLUSION_METRICS[-1],)
+        head = ["planner", "runs"] + [f"{t} [{u}]" for _, t, u in cols]
+        lines += [f"### Over the {GROUP_TITLES[g]}", ""]
+        lines.append("| " + " | ".join(head) + " |")
+        lines.append("|" + "|".join("---" for _ in head) + "|")
+        for p, groups in table.items():
+            est = groups[g]
+            n = est["collisions"].n
+            lines.append(
+                "| " + " | ".join([p, str(n), *(_text(est[c]) for c, _, _ in cols)]) + " |"
+            )
+        lines.append("")
+    if pairs is not None:
+        n, differ, same = pairs
+        lines += [
+            f"Paired check: {n} (density, seed) cells in which PF-SP's run had an RSS-unsafe "
+            f"emergence within {NEAR_EMERGENCE_M:g} m of the ego; in {differ} of them the "
+            "PF-SP and PF-OAPP rows differ in peak lateral deviation, yaw or steering."
+            + (f" Identical: {', '.join(same)}." if same else ""),
+            "",
+        ]
+    if identical:
+        lines += [
+            "Rows identical to PF-OAPP's in the same (density, seed) (peak lateral deviation, "
+            "yaw, steering, peak deceleration and mean speed all equal):",
+            "",
+            "| planner | cells | identical to pf-oapp |",
+            "|---|---|---|",
+        ]
+        for p, (n, same) in identical.items():
+            lines.append(f"| {p} | {n} | {same} |")
+        lines.append("")
+    for name in plots:
+        lines.append(f"![{name}](plots/{name})")
+    if plots:
+        lines.append("")
+    return "\n".join(lines)
+
+
+EVENT_PLOTS = (
+    ("max_lat_dev_m", "lateral deviation in the next 5 s [m]"),
+    ("peak_decel_mps2", "peak deceleration in the next 5 s [m/s²]"),
+)
+
+
+def write_occlusion_report(out_dir: Path, rows: Sequence[Mapping[str, Any]]) -> str:
+    """Write ``occlusion.csv`` and ``plots/emergences_*.png``; return the Markdown section."""
+    from oapp_sumo.studies.density.store import atomic_write_bytes
+    from oapp_sumo.viz.study_plots import EventPoints, plot_events_per_planner
+
+    table = occlusion_table(rows)
+    atomic_write_bytes(out_dir / "occlusion.csv", occlusion_csv(table).encode())
+    events = read_events(out_dir / "events.csv")
+    planners = {r["run_id"]: r["planner"] for r in rows}
+    labels = list(dict.fromkeys(r["planner"] for r in rows))
+    has = set(labels)
+    pairs = pairs_differ(rows, events) if {"pf-sp", "pf-oapp"} <= has else None
+    plots = []
+    (out_dir / "plots").mkdir(parents=True, exist_ok=True)
+    for col, ylabel in EVENT_PLOTS:
+        points = {}
+        for p in labels:
+            ev = [
+                e
+                for e in events
+                if planners.get(e["run_id"]) == p
+                and e.get("gap_m") is not None
+                and e.get(col) is not None
+            ]
+            points[p] = EventPoints(
+                x=np.array([float(e["gap_m"]) for e in ev]),
+                y=np.array([float(e[col]) for e in ev]),
+                flagged=np.array([bool(e["rss_violation"]) for e in ev], bool),
+            )
+        name = f"emergences_{col}.png"
+        plot_events_per_planner(
+            points,
+            out_dir / "plots" / name,
+            xlabel="bumper gap at emergence [m]",
+            ylabel=ylabel,
+            flag_label="RSS-unsafe at emergence",
+        )
+        plots.append(name)
+    identical = (
+        {p: identical_cells(rows, p, "pf-oapp") for p in labels if p != "pf-oapp"}
+        if "pf-oapp" in has
+        else None
+    )
+    return occlusion_markdown(table, pairs, plots, identical)
