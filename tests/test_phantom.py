@@ -163,9 +163,15 @@ def _truck_obstacle() -> PerceivedObstacles:
     )
 
 
+BRAKE_MIN_SET = "oapp_sumo/data/controllers/pf-oapp-anticipate-brake-min.yaml"
+
+
 def test_anticipate_only_bounds_the_speed_never_the_force():
+    from pathlib import Path
+
     oapp = resolve_planner("pf-oapp").make_planner()
-    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    root = Path(__file__).resolve().parents[1]
+    ant = resolve_planner(str(root / BRAKE_MIN_SET)).make_planner()
     assert isinstance(ant, AnticipatingPlanner)
     a = oapp.plan(_input(_truck_obstacle()))
     b = ant.plan(_input(_truck_obstacle()))
@@ -236,4 +242,23 @@ def test_cli_runs_pf_oapp_anticipate(tmp_path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     assert summary["planner"] == "pf-oapp-anticipate"
     config = (out / "config.yaml").read_text()
-    assert "phantoms:" in config and "criterion: brake_min" in config
+    assert "phantoms:" in config and "criterion: rss_response" in config
+
+
+def test_rss_response_criterion_is_rss_plus_one_step_of_brake_min():
+    # RSS-safe within one planner step T = 0.5 s of braking at b_min = 4: 2 m/s above v_safe
+    p = rss.DEFAULT_RSS_PARAMS
+    g = np.array([10.0, 40.0, 120.0])
+    loose = phantom_speed_bound(g, 20.0, "rss_response", p, 0.5)
+    assert loose == pytest.approx(rss.max_safe_speed(g, 20.0, p) + 2.0)
+
+
+def test_default_set_uses_rss_response():
+    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    assert ant.phantom_params.criterion == "rss_response"
+    # truck at 30 (lane-2 phantom gap as in the brake_min test): bound v_safe(g, 20) + 4 * 0.5
+    b = ant.plan(_input(_truck_obstacle()))
+    gap = 2.2 + 21.8 * 7.9 / 4.75 - 2.25
+    expected = rss.max_safe_speed(gap, 20.0, ant.config.rss) + 2.0
+    assert b.diagnostics.extra["phantom_speed_bound_mps"] == pytest.approx(expected)
+    assert b.speed_ref_mps == pytest.approx(max(expected, 30.0 - 3.0 * 0.5))

@@ -49,6 +49,9 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
    With criterion ``"rss"`` the ego must be RSS-safe w.r.t. it (the phantom braking with
    ``b_max``, the ego accelerating during rho): ``v <= max_safe_speed(g, v_p)`` of
    :func:`oapp_sumo.core.rss.max_safe_speed`, a much stricter bound at highway speeds.
+   With ``"rss_response"`` the emergence must find the ego RSS-safe or needing at most
+   ``b_min`` to become so within one planner step ``T`` (the RSS floor's response):
+   ``v <= max_safe_speed(g, v_p) + b_min T``.
    Phantoms never exert a lateral force: they only bound the speed.
 7. **They vanish when the area is seen**: phantoms are recomputed from the perceived
    vehicles at every call and keep no memory (an area seen empty and hidden again is
@@ -67,6 +70,7 @@ from oapp_sumo.core import rss
 from oapp_sumo.core.checks import finite, nonnegative, positive
 
 __all__ = [
+    "CRITERIA",
     "PhantomParams",
     "Phantoms",
     "brake_min_speed_bound",
@@ -74,6 +78,10 @@ __all__ = [
     "phantom_speed_bound",
     "place_phantoms",
 ]
+
+
+CRITERIA = ("brake_min", "rss", "rss_response")
+"""The speed-bound criteria of rule 6."""
 
 
 @dataclass(frozen=True)
@@ -87,7 +95,7 @@ class PhantomParams:
         clearance_m: free gap a phantom needs to a perceived vehicle in the lanes it
             occupies or crosses [m].
         speed_source: "occluder" (the occluder's speed) or "lane" (the speed limit).
-        criterion: "brake_min" or "rss" (rule 6).
+        criterion: "brake_min", "rss" or "rss_response" (rule 6).
         decel_mps2: the largest deceleration the speed bound alone asks of the ego [m/s^2]:
             the bound is approached at this rate (phantoms are hypothetical; an actual
             emergence is answered by the RSS floor and the field).
@@ -101,7 +109,7 @@ class PhantomParams:
     range_m: float = 150.0
     clearance_m: float = 1.0
     speed_source: Literal["occluder", "lane"] = "occluder"
-    criterion: Literal["brake_min", "rss"] = "brake_min"
+    criterion: Literal["brake_min", "rss", "rss_response"] = "rss_response"
     decel_mps2: float = 3.0
     sensor_ahead_m: float = 2.2
 
@@ -120,9 +128,10 @@ class PhantomParams:
                 "PhantomParams.speed_source must be 'occluder' or 'lane', "
                 f"got {self.speed_source!r}"
             )
-        if self.criterion not in ("brake_min", "rss"):
+        if self.criterion not in CRITERIA:
             raise ValueError(
-                f"PhantomParams.criterion must be 'brake_min' or 'rss', got {self.criterion!r}"
+                "PhantomParams.criterion must be 'brake_min', 'rss' or 'rss_response', "
+                f"got {self.criterion!r}"
             )
 
 
@@ -269,10 +278,17 @@ def brake_min_speed_bound(gap_m, v_phantom_mps, params: rss.RSSParams = rss.DEFA
 
 
 def phantom_speed_bound(
-    gap_m, v_phantom_mps, criterion: str, params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS
+    gap_m,
+    v_phantom_mps,
+    criterion: str,
+    params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS,
+    step_s: float = 0.5,
 ):
     """Rule 6: the largest ego speed [m/s] each phantom allows (``criterion`` as in
-    :class:`PhantomParams`)."""
-    if criterion == "rss":
-        return rss.max_safe_speed(np.maximum(gap_m, 0.0), v_phantom_mps, params)
+    :class:`PhantomParams`; ``step_s`` [s] is the planner step T of ``"rss_response"``)."""
+    if criterion in ("rss", "rss_response"):
+        v = rss.max_safe_speed(np.maximum(gap_m, 0.0), v_phantom_mps, params)
+        if criterion == "rss_response":
+            v = v + params.brake_min_mps2 * positive("step_s", step_s)
+        return v
     return brake_min_speed_bound(gap_m, v_phantom_mps, params)

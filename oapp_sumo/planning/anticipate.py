@@ -6,8 +6,9 @@ area (:mod:`oapp_sumo.core.phantom`): in each lane near the ego that a blind are
 a car at the area's nearest boundary, at the occluder's (or the lane's) speed, that may start
 an abrupt lane change towards the ego at any moment. Phantoms exert **no force**, so the path
 is PF-OAPP's (the point of PF-OAPP is no sway); they only bound the speed reference so that
-such an emergence would leave the ego needing at most ``rss.brake_min_mps2``
-(``phantoms.criterion: brake_min``) or find it RSS-safe (``rss``)::
+such an emergence would leave the ego needing at most ``rss.brake_min_mps2`` to avoid it
+(``phantoms.criterion: brake_min``), find it RSS-safe (``rss``), or RSS-safe within one
+step of braking at ``brake_min`` (``rss_response``)::
 
     v_ref = min(v_ref_PF-OAPP, max(v_phantom, v - a_ph T))
 
@@ -81,10 +82,10 @@ class AnticipatingPlanner(PFPlanner):
             return v_ref, a_des
         ego, cfg, pp = inp.ego, self.config, self.phantom_params
         gaps = ph.rear_x_m - (ego.x_m + 0.5 * ego.length_m)
-        bounds = phantom.phantom_speed_bound(gaps, ph.speed_mps, pp.criterion, cfg.rss)
+        t_s = cfg.speed.sample_time_s
+        bounds = phantom.phantom_speed_bound(gaps, ph.speed_mps, pp.criterion, cfg.rss, t_s)
         bound = float(np.min(bounds))
         self._bound_mps = bound
-        t_s = cfg.speed.sample_time_s
         floor = max(bound, ego.speed_mps - pp.decel_mps2 * t_s)
         if floor < v_ref:
             v_ref = floor

@@ -3,7 +3,8 @@
 # each lane near the ego that a blind area intersects, a car at the area's nearest boundary,
 # at the occluder's speed, that may start an abrupt lane change towards the ego at any
 # moment. Phantoms exert no force (the path is PF-OAPP's); they only bound the speed
-# reference so that such an emergence would need at most rss.brake_min_mps2 of the ego.
+# reference so that such an emergence would find the ego RSS-safe, or needing at most
+# rss.brake_min_mps2 for one planner step to become so (the RSS floor's response).
 # Formulas and reasons: docs/equations.md, "pf-oapp-anticipate"; oapp_sumo/core/phantom.py.
 extends: pf-oapp.yaml
 planner:
@@ -15,6 +16,6 @@ phantoms:
   range_m: 150.0               # [m] farthest phantom (rear bumper) ahead of the sensor
   clearance_m: 1.0             # [m] free gap to a perceived vehicle in the lanes it occupies or crosses
   speed_source: occluder       # [-] occluder | lane: the phantom's speed
-  criterion: brake_min         # [-] brake_min | rss: what an emergence may ask of the ego
+  criterion: rss_response      # [-] rss_response | rss | brake_min: what an emergence may ask of the ego
   decel_mps2: 3.0              # [m/s^2] largest deceleration the phantoms alone ask for
   sensor_ahead_m: 2.2          # [m] the sensor ahead of the CoG (the scenario's sensor.mount_x_m)
