@@ -8,6 +8,7 @@ planner's means and intervals over as a :class:`Curve`; the events from
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -70,20 +71,28 @@ def plot_events_per_planner(
     ylabel: str,
     flag_label: str,
 ) -> None:
-    """One PNG, one panel per planner (shared axes): a dot per event, flagged ones in red."""
+    """One PNG, one panel per planner (shared axes, three per row): a dot per event,
+    flagged ones in red."""
     n = max(len(points), 1)
-    fig = Figure(figsize=(2.6 * n + 0.6, 3.0), dpi=100)
+    cols = min(n, 3)
+    rows = math.ceil(n / cols)
+    fig = Figure(figsize=(3.4 * cols + 0.4, 2.7 * rows + 0.2), dpi=100)
     FigureCanvasAgg(fig)
-    axes = fig.subplots(1, n, sharex=True, sharey=True, squeeze=False)[0]
+    grid = fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False)
+    axes = list(grid.ravel())
+    for ax in axes[len(points) :]:
+        ax.set_visible(False)
     for ax, (label, p) in zip(axes, points.items(), strict=False):
         f = np.asarray(p.flagged, bool)
-        ax.scatter(p.x[~f], p.y[~f], s=9, color="0.55", label="other")
+        ax.scatter(p.x[~f], p.y[~f], s=8, color="0.6", label="other")
         ax.scatter(p.x[f], p.y[f], s=14, color="tab:red", label=flag_label)
-        ax.set_title(f"{label} ({len(p.x)} events, {int(f.sum())} flagged)", fontsize=8)
-        ax.set_xlabel(xlabel, fontsize=8)
+        ax.set_title(f"{label}\n{len(p.x)} events, {int(f.sum())} flagged", fontsize=8)
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=7)
-    axes[0].set_ylabel(ylabel, fontsize=8)
+    for ax in grid[-1]:
+        ax.set_xlabel(xlabel, fontsize=8)
+    for ax in grid[:, 0]:
+        ax.set_ylabel(ylabel, fontsize=8)
     if points:
         axes[0].legend(fontsize=7, loc="upper right")
     fig.tight_layout()

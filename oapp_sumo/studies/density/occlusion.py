@@ -170,6 +170,72 @@ def identical_cells(rows: Sequence[Mapping[str, Any]], a: str, b: str) -> tuple[
     return n, same
 
 
+PAIRED_COLUMNS = (
+    "max_lateral_deviation_m",
+    "max_abs_yaw_deg",
+    "max_decel_mps2",
+    "emergences_rss_unsafe",
+    "mean_speed_mps",
+)
+"""The columns of the paired comparisons."""
+
+
+def paired_differences(
+    rows: Sequence[Mapping[str, Any]], a: str, b: str, both_unsafe: bool
+) -> dict[str, Estimate]:
+    """Mean and 95 % t interval of ``a``'s value minus ``b``'s, per column of
+    :data:`PAIRED_COLUMNS`, over the (density, seed) cells with a run of each (only those
+    where both runs had an RSS-unsafe emergence if ``both_unsafe``): the planners of a cell
+    meet the same traffic, so the differences remove most of the spread between cells."""
+    by_key = {
+        (r["planner"], float(r["density_veh_per_km_lane"]), int(r["seed_index"])): r
+        for r in rows
+        if r.get("status") == "ok"
+    }
+    pairs = []
+    for (p, k, s), ra in by_key.items():
+        rb = by_key.get((b, k, s))
+        if p != a or rb is None:
+            continue
+        if both_unsafe and not (
+            (_num(ra.get("emergences_rss_unsafe")) or 0) > 0
+            and (_num(rb.get("emergences_rss_unsafe")) or 0) > 0
+        ):
+            continue
+        pairs.append((ra, rb))
+    out = {}
+    for c in PAIRED_COLUMNS:
+        diffs = []
+        for ra, rb in pairs:
+            va, vb = _num(ra.get(c)), _num(rb.get(c))
+            if va is not None and vb is not None:
+                diffs.append(va - vb)
+        out[c] = mean_ci(diffs)
+    return out
+
+
+EVENT_COLUMNS_RESPONSE = ("peak_decel_mps2", "max_lat_dev_m", "peak_lat_accel_mps2")
+"""The ego's response to an emergence, averaged over the RSS-unsafe events."""
+
+
+def unsafe_event_table(
+    rows: Sequence[Mapping[str, Any]], events: Sequence[Mapping[str, Any]]
+) -> dict[str, dict[str, Estimate]]:
+    """planner -> column -> mean and t interval over its RSS-unsafe emergence events (and
+    ``count`` with the largest value as ``high``)."""
+    planners = {r["run_id"]: r["planner"] for r in rows if r.get("status") == "ok"}
+    out: dict[str, dict[str, Estimate]] = {}
+    for p in dict.fromkeys(r["planner"] for r in rows):
+        ev = [e for e in events if planners.get(e["run_id"]) == p and e.get("rss_violation")]
+        est = {c: mean_ci([_num(e.get(c)) for e in ev]) for c in EVENT_COLUMNS_RESPONSE}
+        peaks = [_num(e.get("peak_decel_mps2")) or 0.0 for e in ev]
+        est["max_peak_decel_mps2"] = Estimate(
+            len(ev), max(peaks) if peaks else math.nan, math.nan, math.nan
+        )
+        out[p] = est
+    return out
+
+
 def _fmt(x: float) -> str:
     return repr(round(x, 12)) if math.isfinite(x) else ""
 
@@ -200,6 +266,8 @@ def occlusion_markdown(
     pairs: tuple[int, int, list[str]] | None,
     plots: Sequence[str],
     identical: Mapping[str, tuple[int, int]] | None = None,
+    paired: Mapping[str, Mapping[str, Estimate]] | None = None,
+    unsafe_events: Mapping[str, Mapping[str, Estimate]] | None = None,
 ) -> str:
     """The ``summary.md`` section: one table per group, the paired check, the plots."""
     lines = [
@@ -233,6 +301,37 @@ def occlusion_markdown(
             + (f" Identical: {', '.join(same)}." if same else ""),
             "",
         ]
+    if unsafe_events:
+        lines += [
+            "### The ego's response to each RSS-unsafe emergence (next 5 s)",
+            "",
+            "| planner | events | peak deceleration [m/s²] | largest [m/s²] | lateral deviation "
+            "[m] | peak lateral acceleration [m/s²] |",
+            "|---|---|---|---|---|---|",
+        ]
+        for p, est in unsafe_events.items():
+            cells = [
+                _text(est["peak_decel_mps2"]),
+                _text(est["max_peak_decel_mps2"]),
+                _text(est["max_lat_dev_m"]),
+                _text(est["peak_lat_accel_mps2"]),
+            ]
+            lines.append("| " + " | ".join([p, str(est["max_peak_decel_mps2"].n), *cells]) + " |")
+        lines.append("")
+    if paired:
+        head = ["difference", "cells", *PAIRED_COLUMNS]
+        lines += [
+            "Paired differences, per (density, seed) cell (the same traffic), mean and "
+            f"{CONFIDENCE:.0%} t interval:",
+            "",
+            "| " + " | ".join(head) + " |",
+            "|" + "|".join("---" for _ in head) + "|",
+        ]
+        for label, est in paired.items():
+            n = max(e.n for e in est.values())
+            cells = [_text(est[c]) for c in PAIRED_COLUMNS]
+            lines.append("| " + " | ".join([label, str(n), *cells]) + " |")
+        lines.append("")
     if identical:
         lines += [
             "Rows identical to PF-OAPP's in the same (density, seed) (peak lateral deviation, "
@@ -300,4 +399,16 @@ def write_occlusion_report(out_dir: Path, rows: Sequence[Mapping[str, Any]]) -> 
         if "pf-oapp" in has
         else None
     )
-    return occlusion_markdown(table, pairs, plots, identical)
+    paired: dict[str, dict[str, Estimate]] = {}
+    if {"pf-sp", "pf-oapp"} <= has:
+        paired["pf-sp − pf-oapp, both with an RSS-unsafe emergence"] = paired_differences(
+            rows, "pf-sp", "pf-oapp", both_unsafe=True
+        )
+    if "pf-oapp" in has:
+        for p in labels:
+            if p.startswith("pf-oapp-anticipate"):
+                paired[f"{p} − pf-oapp, all cells"] = paired_differences(
+                    rows, p, "pf-oapp", both_unsafe=False
+                )
+    unsafe_events = unsafe_event_table(rows, events) if events else None
+    return occlusion_markdown(table, pairs, plots, identical, paired, unsafe_events)

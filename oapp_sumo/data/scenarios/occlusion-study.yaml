@@ -1,0 +1,62 @@
+# Occlusion study (format: docs/study-format.md; results: docs/occlusion.md): what occlusion
+# awareness buys where it matters. A column of trucks in the middle lane of the straight
+# three-lane expressway hides the far lane from the ego in the right lane, and hidden cars
+# cut in from there into the ego's lane. Planners: PF-SP, PF-OAPP, our pf-oapp-anticipate
+# (phantom vehicles in the blind area bound the speed), PF-CS, and pf-oapp-anticipate's two
+# other criteria (rss: strictly RSS-safe; brake-min: only avoidable at brake_min).
+# 2 densities x 6 planners x 6 seeds = 72 runs; the planners of a (density, seed) meet the
+# same traffic. summary.md reports, per planner, the runs with an RSS-unsafe emergence apart
+# from those without one.
+#   oapp-sumo study scenarios/occlusion-study.yaml --workers 2          # the whole study
+#   oapp-sumo study scenarios/occlusion-study.yaml --quick --workers 2  # 6 runs (CI size)
+name: occlusion-study
+seed: 2026                                  # [-] the study's seed; every run's seeds derive from it
+road:
+  network: ../networks/straight/straight.net.xml
+  length_m: 1500.0                          # [m] traffic on the first 1.5 km of the 4 km road
+densities_veh_per_km_lane: [15, 25]         # [veh/km/lane] target densities
+planners:
+  - pf-sp
+  - pf-oapp
+  - pf-oapp-anticipate
+  - pf-cs
+  - ../controllers/pf-oapp-anticipate-rss.yaml        # strict: RSS-safe at emergence
+  - ../controllers/pf-oapp-anticipate-brake-min.yaml  # loose: avoidable at brake_min
+seeds: 6                                    # [-] runs per density x planner
+warmup_s: 8.0                               # [s] traffic only; then the ego enters
+duration_s: 25.0                            # [s] measured, ego under control
+step_length_s: 0.05                         # [s]
+lateral_resolution_m: 0.25                  # [m] SUMO sublane model
+traffic:
+  truck_share: 0.25                         # [-] trucks among the human vehicles: many occluders
+  truck_lanes: [1]                          # all in the middle lane (three in four of its vehicles)
+  speed_factor: {mean: 1.0, std: 0.1, min: 0.8, max: 1.2}   # [-] desired speed / limit
+lane_changes:
+  rate_per_veh_h: 600.0                     # [1/(veh h)] forced two-lane changes per candidate
+  cut_in_share: 1.0                         # [-] every event a cut-in from behind an occluder when one is possible
+  lateral_speed_mps: {mean: 2.5, std: 0.5, min: 1.5, max: 3.5}   # [m/s]
+  zone_ahead_m: 150.0                       # [m] candidates ahead of the ego
+  zone_behind_m: 50.0                       # [m] and behind it
+  cut_in_min_gap_m: 10.0                    # [m] bumper gap ahead of the ego for a cut-in
+  cut_in_max_gap_m: 120.0                   # [m]
+  clearance_m: 3.0                          # [m] free gap needed in the crossed lanes
+ego:
+  start_pos_m: 100.0                        # [m] where its slot car starts at t = 0
+  lane: 0                                   # rightmost: hidden cars cut in from lane 2 past the trucks of lane 1
+sensor:
+  range_m: 200.0                            # [m]
+  fov_deg: 360.0                            # [deg]
+metrics:
+  hard_braking_mps2: 4.0                    # [m/s^2]
+  density_sample_s: 1.0                     # [s]
+  local_window_m: 200.0                     # [m]
+  decel_settle_s: 3.0                       # [s] peak deceleration measured from 3 s after the ego's entry
+outputs:
+  fcd: none                                 # none | xml.gz | parquet
+  trace: false
+  ssm: false
+  routes: false
+quick:                                      # --quick: small enough for CI (6 runs, the
+  densities_veh_per_km_lane: [25]           # full study's k25 s000-s001 runs of these planners)
+  planners: [pf-sp, pf-oapp, pf-oapp-anticipate]
+  seeds: 2
