@@ -88,7 +88,10 @@ def test_quick_occlusion_study_report(quick: Path) -> None:
     n, differ, same = occlusion.pairs_differ(rows, events)
     assert n >= 1, "the quick seed has no RSS-unsafe emergence near the ego"
     assert differ == n, f"identical PF-SP and PF-OAPP rows: {same}"
-    assert f"in {differ} of them the PF-SP and PF-OAPP rows differ" in summary
+    assert (
+        f"in {differ} of them the PF-SP and PF-OAPP rows differ"
+        in (quick / "emergences.md").read_text()
+    )
 
 
 def test_pairs_differ_on_made_up_rows() -> None:

@@ -305,7 +305,9 @@ def write_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -
     from oapp_sumo.studies.density.occlusion import write_occlusion_report
 
     text = (
-        summary_markdown(cells, rows, title, names) + "\n" + write_occlusion_report(out_dir, rows)
+        summary_markdown(cells, rows, title, names)
+        + "\n"
+        + write_occlusion_report(out_dir, rows, title)
     )
     atomic_write_bytes(out_dir / "summary.md", text.encode())
     return cells

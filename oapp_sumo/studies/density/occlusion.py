@@ -18,8 +18,10 @@ centres were at most :data:`NEAR_EMERGENCE_M` apart), the two rows should differ
 ego's response (the reweighting acts only on such obstacles).
 
 :func:`write_occlusion_report` writes ``occlusion.csv`` (one row per planner, group and
-metric), returns the Markdown section for ``summary.md`` and draws the per-planner emergence
-plots (``plots/emergences_*.png``) from ``events.csv``.
+metric) and returns the Markdown section for ``summary.md``, both from the rows alone (so
+``--report`` from ``results.csv`` alone redraws them the same); from ``events.csv``, when
+the folder has one, it writes ``emergences.md`` (the paired check, the ego's response to
+each RSS-unsafe emergence) and the per-planner emergence plots ``plots/emergences_*.png``.
 """
 
 from __future__ import annotations
@@ -263,20 +265,19 @@ def _text(e: Estimate) -> str:
 
 def occlusion_markdown(
     table: Mapping[str, Mapping[str, Mapping[str, Estimate]]],
-    pairs: tuple[int, int, list[str]] | None,
-    plots: Sequence[str],
     identical: Mapping[str, tuple[int, int]] | None = None,
     paired: Mapping[str, Mapping[str, Estimate]] | None = None,
-    unsafe_events: Mapping[str, Mapping[str, Estimate]] | None = None,
 ) -> str:
-    """The ``summary.md`` section: one table per group, the paired check, the plots."""
+    """The ``summary.md`` section, from the rows alone: one table per group, the paired
+    differences, the rows identical to PF-OAPP's."""
     lines = [
         "## Occlusion: runs with and without an RSS-unsafe emergence",
         "",
         f"Per planner, pooled over the densities. Mean and {CONFIDENCE:.0%} interval: "
         "Student-t interval of the mean over runs; Wilson interval for the share of runs "
         "with a collision. An RSS-unsafe emergence: a vehicle emerged from the blind area "
-        "while in RSS violation with the ego. Also in `occlusion.csv`.",
+        "while in RSS violation with the ego. Also in `occlusion.csv`; the emergence events "
+        "one by one (from `events.csv`) are in `emergences.md`.",
         "",
     ]
     for g in GROUPS:
@@ -291,32 +292,6 @@ def occlusion_markdown(
             lines.append(
                 "| " + " | ".join([p, str(n), *(_text(est[c]) for c, _, _ in cols)]) + " |"
             )
-        lines.append("")
-    if pairs is not None:
-        n, differ, same = pairs
-        lines += [
-            f"Paired check: {n} (density, seed) cells in which PF-SP's run had an RSS-unsafe "
-            f"emergence within {NEAR_EMERGENCE_M:g} m of the ego; in {differ} of them the "
-            "PF-SP and PF-OAPP rows differ in peak lateral deviation, yaw or steering."
-            + (f" Identical: {', '.join(same)}." if same else ""),
-            "",
-        ]
-    if unsafe_events:
-        lines += [
-            "### The ego's response to each RSS-unsafe emergence (next 5 s)",
-            "",
-            "| planner | events | peak deceleration [m/s²] | largest [m/s²] | lateral deviation "
-            "[m] | peak lateral acceleration [m/s²] |",
-            "|---|---|---|---|---|---|",
-        ]
-        for p, est in unsafe_events.items():
-            cells = [
-                _text(est["peak_decel_mps2"]),
-                _text(est["max_peak_decel_mps2"]),
-                _text(est["max_lat_dev_m"]),
-                _text(est["peak_lat_accel_mps2"]),
-            ]
-            lines.append("| " + " | ".join([p, str(est["max_peak_decel_mps2"].n), *cells]) + " |")
         lines.append("")
     if paired:
         head = ["difference", "cells", *PAIRED_COLUMNS]
@@ -343,6 +318,45 @@ def occlusion_markdown(
         for p, (n, same) in identical.items():
             lines.append(f"| {p} | {n} | {same} |")
         lines.append("")
+    return "\n".join(lines)
+
+
+def emergences_markdown(
+    title: str,
+    pairs: tuple[int, int, list[str]] | None,
+    unsafe_events: Mapping[str, Mapping[str, Estimate]],
+    plots: Sequence[str],
+) -> str:
+    """``emergences.md``: the paired near-emergence check, the ego's response to the
+    RSS-unsafe emergences, the per-planner event plots."""
+    lines = [f"# Emergences of study {title}", "", "From `events.csv` and `results.csv`.", ""]
+    if pairs is not None:
+        n, differ, same = pairs
+        lines += [
+            f"Paired check: {n} (density, seed) cells in which PF-SP's run had an RSS-unsafe "
+            f"emergence within {NEAR_EMERGENCE_M:g} m of the ego; in {differ} of them the "
+            "PF-SP and PF-OAPP rows differ in peak lateral deviation, yaw or steering."
+            + (f" Identical: {', '.join(same)}." if same else ""),
+            "",
+        ]
+    lines += [
+        "## The ego's response to each RSS-unsafe emergence (next 5 s)",
+        "",
+        f"Mean and {CONFIDENCE:.0%} t interval over the events.",
+        "",
+        "| planner | events | peak deceleration [m/s²] | largest [m/s²] | lateral deviation "
+        "[m] | peak lateral acceleration [m/s²] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for p, est in unsafe_events.items():
+        cells = [
+            _text(est["peak_decel_mps2"]),
+            _text(est["max_peak_decel_mps2"]),
+            _text(est["max_lat_dev_m"]),
+            _text(est["peak_lat_accel_mps2"]),
+        ]
+        lines.append("| " + " | ".join([p, str(est["max_peak_decel_mps2"].n), *cells]) + " |")
+    lines.append("")
     for name in plots:
         lines.append(f"![{name}](plots/{name})")
     if plots:
@@ -356,18 +370,49 @@ EVENT_PLOTS = (
 )
 
 
-def write_occlusion_report(out_dir: Path, rows: Sequence[Mapping[str, Any]]) -> str:
-    """Write ``occlusion.csv`` and ``plots/emergences_*.png``; return the Markdown section."""
+def write_occlusion_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -> str:
+    """Write ``occlusion.csv`` and, if the folder has ``events.csv``, ``emergences.md`` and
+    ``plots/emergences_*.png``; return the ``summary.md`` section (from the rows alone)."""
     from oapp_sumo.studies.density.store import atomic_write_bytes
-    from oapp_sumo.viz.study_plots import EventPoints, plot_events_per_planner
 
     table = occlusion_table(rows)
     atomic_write_bytes(out_dir / "occlusion.csv", occlusion_csv(table).encode())
-    events = read_events(out_dir / "events.csv")
-    planners = {r["run_id"]: r["planner"] for r in rows}
     labels = list(dict.fromkeys(r["planner"] for r in rows))
     has = set(labels)
-    pairs = pairs_differ(rows, events) if {"pf-sp", "pf-oapp"} <= has else None
+    identical = (
+        {p: identical_cells(rows, p, "pf-oapp") for p in labels if p != "pf-oapp"}
+        if "pf-oapp" in has
+        else None
+    )
+    paired: dict[str, dict[str, Estimate]] = {}
+    if {"pf-sp", "pf-oapp"} <= has:
+        paired["pf-sp − pf-oapp, both with an RSS-unsafe emergence"] = paired_differences(
+            rows, "pf-sp", "pf-oapp", both_unsafe=True
+        )
+    if "pf-oapp" in has:
+        for p in labels:
+            if p.startswith("pf-oapp-anticipate"):
+                paired[f"{p} − pf-oapp, all cells"] = paired_differences(
+                    rows, p, "pf-oapp", both_unsafe=False
+                )
+    if (out_dir / "events.csv").is_file():
+        events = read_events(out_dir / "events.csv")
+        pairs = pairs_differ(rows, events) if {"pf-sp", "pf-oapp"} <= has else None
+        plots = _event_plots(out_dir, rows, events, labels)
+        text = emergences_markdown(title, pairs, unsafe_event_table(rows, events), plots)
+        atomic_write_bytes(out_dir / "emergences.md", text.encode())
+    return occlusion_markdown(table, identical, paired)
+
+
+def _event_plots(
+    out_dir: Path,
+    rows: Sequence[Mapping[str, Any]],
+    events: Sequence[Mapping[str, Any]],
+    labels: Sequence[str],
+) -> list[str]:
+    from oapp_sumo.viz.study_plots import EventPoints, plot_events_per_planner
+
+    planners = {r["run_id"]: r["planner"] for r in rows}
     plots = []
     (out_dir / "plots").mkdir(parents=True, exist_ok=True)
     for col, ylabel in EVENT_PLOTS:
@@ -394,21 +439,4 @@ def write_occlusion_report(out_dir: Path, rows: Sequence[Mapping[str, Any]]) -> 
             flag_label="RSS-unsafe at emergence",
         )
         plots.append(name)
-    identical = (
-        {p: identical_cells(rows, p, "pf-oapp") for p in labels if p != "pf-oapp"}
-        if "pf-oapp" in has
-        else None
-    )
-    paired: dict[str, dict[str, Estimate]] = {}
-    if {"pf-sp", "pf-oapp"} <= has:
-        paired["pf-sp − pf-oapp, both with an RSS-unsafe emergence"] = paired_differences(
-            rows, "pf-sp", "pf-oapp", both_unsafe=True
-        )
-    if "pf-oapp" in has:
-        for p in labels:
-            if p.startswith("pf-oapp-anticipate"):
-                paired[f"{p} − pf-oapp, all cells"] = paired_differences(
-                    rows, p, "pf-oapp", both_unsafe=False
-                )
-    unsafe_events = unsafe_event_table(rows, events) if events else None
-    return occlusion_markdown(table, pairs, plots, identical, paired, unsafe_events)
+    return plots
