@@ -1,11 +1,14 @@
-"""Plots of a study's statistics: a metric against the target traffic density.
+"""Plots of a study's statistics: a metric against the target traffic density, and the
+emergence events of each planner.
 
 The statistics come from :mod:`oapp_sumo.studies.density.aggregate`, which hands each
-planner's means and intervals over as a :class:`Curve`.
+planner's means and intervals over as a :class:`Curve`; the events from
+:mod:`oapp_sumo.studies.density.occlusion` as :class:`EventPoints`.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,7 +17,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["DENSITY_LABEL", "Curve", "plot_curves"]
+__all__ = ["DENSITY_LABEL", "Curve", "EventPoints", "plot_curves", "plot_events_per_planner"]
 
 DENSITY_LABEL = "target traffic density [veh/km/lane]"
 
@@ -47,5 +50,50 @@ def plot_curves(
     ax.grid(True, alpha=0.3)
     if curves:
         ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+@dataclass(frozen=True)
+class EventPoints:
+    """The events of one planner: ``x``, ``y`` per event and a flag drawn in another colour."""
+
+    x: np.ndarray
+    y: np.ndarray
+    flagged: np.ndarray
+
+
+def plot_events_per_planner(
+    points: Mapping[str, EventPoints],
+    path: Path,
+    *,
+    xlabel: str,
+    ylabel: str,
+    flag_label: str,
+) -> None:
+    """One PNG, one panel per planner (shared axes, three per row): a dot per event,
+    flagged ones in red."""
+    n = max(len(points), 1)
+    cols = min(n, 3)
+    rows = math.ceil(n / cols)
+    fig = Figure(figsize=(3.4 * cols + 0.4, 2.7 * rows + 0.2), dpi=100)
+    FigureCanvasAgg(fig)
+    grid = fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False)
+    axes = list(grid.ravel())
+    for ax in axes[len(points) :]:
+        ax.set_visible(False)
+    for ax, (label, p) in zip(axes, points.items(), strict=False):
+        f = np.asarray(p.flagged, bool)
+        ax.scatter(p.x[~f], p.y[~f], s=8, color="0.6", label="other")
+        ax.scatter(p.x[f], p.y[f], s=14, color="tab:red", label=flag_label)
+        ax.set_title(f"{label}\n{len(p.x)} events, {int(f.sum())} flagged", fontsize=8)
+        ax.grid(True, alpha=0.3)
+        ax.tick_params(labelsize=7)
+    for ax in grid[-1]:
+        ax.set_xlabel(xlabel, fontsize=8)
+    for ax in grid[:, 0]:
+        ax.set_ylabel(ylabel, fontsize=8)
+    if points:
+        axes[0].legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(path)
