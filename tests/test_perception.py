@@ -426,3 +426,41 @@ def test_update_validation():
     # a rejected update leaves the history untouched
     f = step(p, 1.0, {"tgt": car(20, 0)})
     assert f.label_of("tgt") == VIS
+
+
+# ---------------------------------------------- hidden_until_detected (the paper-timing option)
+UNTIL_DETECTED = PerceptionParams(min_occluded_s=0.1, hidden_until_detected=True)
+
+
+def test_hidden_until_detected_beyond_range_then_detected_is_an_emergence():
+    """Hidden by the occluder beyond the range, out of its shadow still beyond the range, then
+    in range: OCCLUDED throughout and an emergence at the detection (the option on)."""
+    p = Perception(SensorParams(range_m=50.0), UNTIL_DETECTED)
+    seq = [
+        ({"occ": OCCLUDER, "tgt": car(60, 0)}, OCC),  # beyond the range, in the shadow
+        ({"occ": OCCLUDER, "tgt": car(60, 0)}, OCC),
+        ({"occ": OCCLUDER, "tgt": car(60, 7)}, OCC),  # out of the shadow, not yet detected
+        ({"occ": OCCLUDER, "tgt": car(45, 7)}, EMG),  # in range and unoccluded: detected
+    ]
+    for k, (vehicles, expected) in enumerate(seq):
+        assert step(p, k * DT, vehicles).label_of("tgt") == expected, k
+    assert p.events == [EmergenceEvent(pytest.approx(0.3), "tgt")]
+
+
+def test_hidden_until_detected_is_off_by_default():
+    p = Perception(SensorParams(range_m=50.0), PerceptionParams(min_occluded_s=0.1))
+    labels = [
+        step(p, k * DT, {"occ": OCCLUDER, "tgt": car(x, y)}).label_of("tgt")
+        for k, (x, y) in enumerate([(60, 0), (60, 0), (60, 7), (45, 7)])
+    ]
+    assert labels == [OUT, OUT, OUT, VIS]
+    assert p.events == []
+
+
+def test_hidden_until_detected_never_hidden_car_entering_the_range_is_visible():
+    p = Perception(SensorParams(range_m=50.0), UNTIL_DETECTED)
+    labels = [
+        step(p, k * DT, {"tgt": car(x, 0)}).label_of("tgt") for k, x in enumerate((60, 55, 45))
+    ]
+    assert labels == [OUT, OUT, VIS]
+    assert p.events == []

@@ -18,13 +18,21 @@ from oapp_sumo.config.run_folder import RunFolder
 from oapp_sumo.config.scenario import load_scenario
 from oapp_sumo.studies.paper.reproduce import (
     CLAIMS,
+    PAPER_EMERGENCE_S,
     PAPER_SCENARIO,
+    PAPER_TIMING_RANGE_M,
     _read_set,
     check_claims,
+    paper_timing_range_m,
     render_report,
-    reproduce,
+    wilson_interval,
 )
-from oapp_sumo.studies.paper.variants import Variant, sweep_variants
+from oapp_sumo.studies.paper.variants import (
+    RANGES,
+    heldout_variants,
+    sweep_variants,
+    training_variants,
+)
 
 pytestmark = [pytest.mark.sumo, pytest.mark.slow]
 
@@ -43,8 +51,10 @@ PNGS = (
 
 @pytest.fixture(scope="module")
 def repro(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``oapp-sumo reproduce --sweep``: the nominal and paper-timing runs and the training and
+    held-out variants (114 runs, about 3 min on two cores)."""
     out = tmp_path_factory.mktemp("reproduce")
-    main(["reproduce", "--out", str(out), "--quiet", "--workers", "2"])
+    main(["reproduce", "--out", str(out), "--quiet", "--workers", "2", "--sweep"])
     return out
 
 
@@ -114,8 +124,10 @@ def test_report_verdicts_agree_with_check_claims(repro: Path) -> None:
     verdicts = check_claims(_read_set(repro / "runs"))
     got = _report_verdicts((repro / "report.md").read_text())
     assert got == {c.text: "PASS" if verdicts[c.key][0] else "FAIL" for c in CLAIMS}
-    # and a known one, checked here on the run's own summary: PF-CS swerves by a lane
-    assert got[CLAIMS[0].text] == "PASS"
+    # and a known one, checked here on the run's own summary: PF-OAPP stays in its lane
+    in_lane = next(c for c in CLAIMS if c.key == "oapp_in_lane")
+    assert _summary(repro, "pf-oapp")["max_lateral_deviation_m"] <= 0.5
+    assert got[in_lane.text] == "PASS"
 
 
 def _hand_made_run(name: str, **summary) -> RunFolder:
@@ -185,51 +197,51 @@ def test_emergence_from_the_blind_area(repro: Path) -> None:
 
 
 # --- the paper's claims, on the real run -------------------------------------------------
+# Known deviations of our reproduction (docs/reproduction.md): strict xfail, so that the
+# test fails loudly the day the claim starts to hold and the marker must go. The held-out
+# shares of every claim are in the report; the targets are asserted further down.
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="with the calibrated paper set PF-CS swerves right and leaves the road at 2.66 m "
+    "(the run ends there), so its deviation cannot reach a lane width",
+)
 def test_pf_cs_swerves_by_a_lane(repro: Path) -> None:
     assert _summary(repro, "pf-cs")["max_lateral_deviation_m"] >= 3.5
 
 
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="with the calibrated paper set PF-SP brakes in lane behind the cut-in car "
+    "(0.24 m); the paper has it swerve by 11 m",
+)
 def test_pf_sp_swerves_by_a_lane(repro: Path) -> None:
     assert _summary(repro, "pf-sp")["max_lateral_deviation_m"] >= 3.5
 
 
-RECALIBRATE = pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="since other cars' lateral speed is counted once (it was counted twice), the paper "
-    "set's parameters, fitted with the error, no longer hold PF-OAPP in lane: it deviates "
-    "3.93 m, yaw 9.8 deg; recalibration on held-out variants is its own issue",
-)
-
-
-@RECALIBRATE
 def test_pf_oapp_stays_in_its_lane(repro: Path) -> None:
     assert _summary(repro, "pf-oapp")["max_lateral_deviation_m"] <= 0.5
 
 
-# Known deviations of our reproduction (docs/reproduction.md): strict xfail, so that the
-# test fails loudly the day the claim starts to hold and the marker must go.
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="PF-OAPP's largest yaw is 9.8 deg (0.51 deg before other cars' lateral speed was "
-    "counted once), above the paper's 0.5 deg",
-)
 def test_pf_oapp_yaw_stays_under_half_a_degree(repro: Path) -> None:
     tr = _trace(repro, "pf-oapp")
     assert np.max(np.abs(tr["yaw_rel_deg"])) <= 0.5
 
 
-@RECALIBRATE
-def test_pf_oapp_yaw_stays_under_one_degree(repro: Path) -> None:
-    tr = _trace(repro, "pf-oapp")
-    assert np.max(np.abs(tr["yaw_rel_deg"])) <= 1.0
-
-
-@RECALIBRATE
-def test_pf_oapp_sideslip_and_steering_stay_small(repro: Path) -> None:
+def test_pf_oapp_sideslip_stays_small(repro: Path) -> None:
     tr = _trace(repro, "pf-oapp")
     assert np.max(np.abs(tr["sideslip_deg"])) <= 0.2
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="PF-OAPP steers up to 1.50 deg (paper: -1.00 to 0.25 deg) while it brakes behind "
+    "the cut-in car; yaw 0.31 deg and sideslip 0.15 deg are within the paper's bounds",
+)
+def test_pf_oapp_steering_stays_within_one_degree(repro: Path) -> None:
+    tr = _trace(repro, "pf-oapp")
     assert np.max(np.abs(tr["steer_deg"])) <= 1.0
 
 
@@ -239,12 +251,6 @@ def test_pf_cs_reaches_the_steering_limit(repro: Path) -> None:
     assert _summary(repro, "pf-cs")["steer_saturated_s"] > 0.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="PF-SP swerves behind the occluder and brakes for it (17.82 m/s); PF-OAPP, "
-    "which swerves too since the lateral-speed fix, bottoms out at 18.37 m/s",
-)
 def test_pf_oapp_slows_more_than_pf_sp(repro: Path) -> None:
     oapp, sp = _summary(repro, "pf-oapp"), _summary(repro, "pf-sp")
     assert oapp["min_speed_mps"] < sp["min_speed_mps"]
@@ -306,25 +312,124 @@ def test_sweep_design_balances_every_pair_of_factors(pair: tuple[str, str]) -> N
     assert set(counts.values()) == {len(vs) // 9}, counts
 
 
-def test_sweep_runs_variants_and_reports_shares(tmp_path: Path) -> None:
-    variants = (
-        Variant("early-slow", start_shift_s=-1.5, lateral_speed_mps=1.5, ego_dv_mps=1.0),
-        Variant("late-fast", start_shift_s=1.5, lateral_speed_mps=3.0, hidden_dv_mps=-1.0),
-    )
-    done = reproduce(tmp_path, sweep=True, workers=2, progress=False, variants=variants)
-    text = done.report.read_text()
-    assert "## Robustness sweep (2 variants)" in text
-    for c in CLAIMS:
-        assert any(
-            line.startswith(f"| {c.text} | ") and "/2 (" in line for line in text.splitlines()
-        )
-    rows = list(csv.DictReader((tmp_path / "sweep" / "sweep.csv").open()))
-    assert [r["variant"] for r in rows] == ["early-slow", "late-fast"]
-    # the variant really changed the scenario: the lane change starts 3 s apart
-    fired = [
-        json.loads((tmp_path / "sweep" / v.name / "pf-oapp" / "summary.json").read_text())[
-            "events_fired"
-        ]
-        for v in variants
+# --- the training and held-out variants -------------------------------------------------
+@pytest.mark.parametrize("make", [training_variants, heldout_variants], ids=["train", "held-out"])
+def test_drawn_variants_are_latin_hypercubes_in_the_ranges(make) -> None:
+    vs = make()
+    n = len(vs)
+    assert make() == vs  # deterministic
+    for key, (lo, hi) in RANGES.items():
+        x = np.array([getattr(v, key) for v in vs])
+        assert np.all((x >= lo - 1e-3) & (x <= hi + 1e-3)), key
+        strata = np.clip(((x - lo) / (hi - lo) * n).astype(int), 0, n - 1)
+        # one variant per stratum, up to the 3-decimal rounding at a stratum's edge
+        assert len(set(strata.tolist())) >= n - 1, key
+
+
+def test_training_and_held_out_sets_are_disjoint() -> None:
+    train, held = training_variants(), heldout_variants()
+    assert {v.split for v in train} == {"train"} and {v.split for v in held} == {"held-out"}
+    assert not {v.name for v in train} & {v.name for v in held}
+    inputs = lambda v: tuple(getattr(v, k) for k in RANGES)  # noqa: E731
+    assert not {inputs(v) for v in train} & {inputs(v) for v in held}
+    assert len(held) >= 20  # enough for a share of 90 % to mean something
+
+
+def test_wilson_interval() -> None:
+    lo, hi = wilson_interval(9, 10)
+    assert lo == pytest.approx(0.5958, abs=1e-3) and hi == pytest.approx(0.9821, abs=1e-3)
+    assert wilson_interval(0, 5)[0] == 0.0 and wilson_interval(5, 5)[1] == 1.0
+
+
+def _sweep_rows(out: Path) -> list[dict[str, str]]:
+    with (out / "sweep" / "sweep.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+def test_sweep_csv_has_one_row_per_variant_and_planner(repro: Path) -> None:
+    rows = _sweep_rows(repro)
+    variants = training_variants() + heldout_variants()
+    assert [(r["variant"], r["planner"]) for r in rows] == [
+        (v.name, p) for v in variants for p in PLANNERS
     ]
-    assert fired[0] != fired[1]
+    assert {r["split"] for r in rows} == {"train", "held-out"}
+    for r, (v, p) in zip(rows, [(v, p) for v in variants for p in PLANNERS], strict=True):
+        assert r["split"] == v.split
+        assert float(r["lateral_speed_mps"]) == v.lateral_speed_mps
+        s = _summary_at(repro / "sweep" / v.name / p)
+        for key, value in s.items():  # every scalar summary metric, as in summary.json
+            if isinstance(value, (bool, list, dict)) or value is None:
+                continue
+            assert key in r, key
+            if isinstance(value, (int, float)):
+                assert float(r[key]) == pytest.approx(value), (v.name, p, key)
+
+
+def _summary_at(folder: Path) -> dict:
+    return json.loads((folder / "summary.json").read_text())
+
+
+def test_sweep_variants_change_the_scenario(repro: Path) -> None:
+    fired = {
+        json.dumps(_summary_at(repro / "sweep" / v.name / "pf-oapp")["events_fired"])
+        for v in heldout_variants()
+    }
+    assert len(fired) > len(heldout_variants()) // 2  # lane changes start at other times
+
+
+def _heldout_share(out: Path, planner: str, ok) -> float:
+    held = heldout_variants()
+    return sum(1 for v in held if ok(_summary_at(out / "sweep" / v.name / planner))) / len(held)
+
+
+def test_held_out_pf_oapp_stays_in_lane_without_collision(repro: Path) -> None:
+    """Target of the calibration, on variants it never saw: >= 90 %."""
+    share = _heldout_share(
+        repro,
+        "pf-oapp",
+        lambda s: s["max_lateral_deviation_m"] <= 0.5 and s["collisions"] == 0,
+    )
+    assert share >= 0.9, share
+
+
+def test_held_out_pf_cs_swerves_by_a_lane(repro: Path) -> None:
+    share = _heldout_share(repro, "pf-cs", lambda s: s["max_lateral_deviation_m"] >= 3.5)
+    assert share >= 0.8, share
+
+
+def test_report_gives_the_shares_per_split_with_intervals(repro: Path) -> None:
+    text = (repro / "report.md").read_text()
+    n_train, n_held = len(training_variants()), len(heldout_variants())
+    assert f"## Robustness sweep ({n_train + n_held} variants)" in text
+    assert "| claim | train | held-out |" in text
+    rows = _sweep_rows(repro)
+    for c in CLAIMS:
+        line = next(ln for ln in text.splitlines() if ln.startswith(f"| {c.text} | ") and "/" in ln)
+        for split, n in (("train", n_train), ("held-out", n_held)):
+            k = sum(int(r[f"claim.{c.key}"]) for r in rows if r["split"] == split) // 3
+            lo, hi = wilson_interval(k, n)
+            assert f"{k}/{n} ({100.0 * k / n:.0f} %, {100 * lo:.0f}–{100 * hi:.0f} %)" in line
+
+
+# --- the paper's emergence time ----------------------------------------------------------
+def test_paper_timing_range_follows_from_the_paper_states() -> None:
+    assert paper_timing_range_m() == pytest.approx(100.5 - 3.0 * 13.96)
+    assert abs(PAPER_TIMING_RANGE_M - 58.62) <= 0.01
+
+
+@pytest.mark.parametrize("planner", PLANNERS)
+def test_paper_timing_emerges_at_the_papers_time(repro: Path, planner: str) -> None:
+    s = _summary_at(repro / "paper-timing" / planner)
+    assert s["emergence_vehicles"][:1] == ["hidden"]
+    assert abs(s["emergence_times_s"][0] - PAPER_EMERGENCE_S) <= 0.2
+    cfg = (repro / "paper-timing" / planner / "config.yaml").read_text()
+    assert "hidden_until_detected: true" in cfg
+
+
+def test_report_has_the_paper_timing_section(repro: Path) -> None:
+    text = (repro / "report.md").read_text()
+    section = text.split("## Paper timing", 1)[1].split("\n## ", 1)[0]
+    s = _summary_at(repro / "paper-timing" / "pf-oapp")
+    assert f"{s['emergence_times_s'][0]:.2f}" in section
+    assert f"{PAPER_TIMING_RANGE_M:.2f} m" in section
+    assert "| alpha1 | 1.33 |" in section

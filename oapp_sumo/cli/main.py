@@ -206,15 +206,34 @@ def summary_line(summary: dict[str, Any], out: Path) -> str:
 @cli.command()
 @out_option()
 @click.option(
-    "--sweep", is_flag=True, help="Also rerun the scenario over 27 variants (robustness)."
+    "--sweep",
+    is_flag=True,
+    help="Also rerun the scenario over the training and held-out variants (sweep.csv).",
+)
+@click.option(
+    "--calibrate",
+    is_flag=True,
+    help="Instead: fit the paper set's free parameters on the training variants and write "
+    "calibration.md, sensitivity.csv and sensitivity.png (docs/reproduction.md).",
 )
 @workers_option("Parallel runs, one process each (default: the number of cores).")
 @quiet_option
-def reproduce(out_dir: Path | None, sweep: bool, workers: int | None, quiet: bool) -> None:
+def reproduce(
+    out_dir: Path | None, sweep: bool, calibrate: bool, workers: int | None, quiet: bool
+) -> None:
     """Reproduce the paper: PF-CS, PF-SP and PF-OAPP, figures and report.md."""
     from oapp_sumo.studies.paper.reproduce import reproduce as run_reproduction
 
     out = out_dir or _default_out("reproduce", "paper")
+    if calibrate:
+        from oapp_sumo.exec.pool import default_workers
+        from oapp_sumo.studies.paper.calibrate import calibrate as run_calibration
+
+        cal = run_calibration(out, workers=workers or default_workers(), progress=not quiet)
+        if not quiet:
+            chosen = ", ".join(f"{k} {v:g}" for k, v in cal.chosen.items())
+            click.echo(f"chosen: {chosen} -> {out / 'calibration.md'}")
+        return
     done = run_reproduction(out, sweep=sweep, workers=workers, progress=not quiet)
     if not quiet:
         click.echo(f"claims: {done.passed}/{len(done.verdicts)} PASS -> {done.report}")

@@ -109,11 +109,18 @@ class PerceptionParams:
             this long for its reappearance to count as an emergence.
         occlusion_angle_tol_rad: [rad] >= 0; angular tolerance of the occlusion test
             (:func:`~oapp_sumo.core.occlusion.compute_occlusion`).
+        hidden_until_detected: False (default): rule 1 as stated. True (an assumption, used
+            by ``reproduce``'s "paper timing" variant only): out of range, a vehicle is
+            ``OCCLUDED`` instead of ``OUT_OF_RANGE`` while the occlusion geometry hides it
+            or its occluded period goes on (it has not been detected since it was hidden);
+            it emerges (rule 3) when it is first in range and unoccluded. A vehicle never
+            hidden that enters the range is ``VISIBLE`` as before.
     """
 
     emerged_clear_after_s: float = 1.0
     min_occluded_s: float = 0.1
     occlusion_angle_tol_rad: float = DEFAULT_ANGLE_TOL_RAD
+    hidden_until_detected: bool = False
 
     def __post_init__(self) -> None:
         names = ("emerged_clear_after_s", "min_occluded_s", "occlusion_angle_tol_rad")
@@ -305,9 +312,11 @@ class Perception:
         prev_safe = self._safe_since[rows]
         prev_held = self._held[rows]
 
-        hidden = in_range & geo.occluded  # rule 2
-        shown = in_range & ~geo.occluded
         was_occ = prev_label == _OCC
+        hidden = in_range & geo.occluded  # rule 2
+        if p.hidden_until_detected:  # out of range, still hidden until first detected
+            hidden = hidden | (~in_range & (geo.occluded | was_occ))
+        shown = in_range & ~geo.occluded
         was_em = prev_label == _EMG
         long_enough = t - prev_occ >= p.min_occluded_s - TIME_TOL_S
         emerge = shown & was_occ & long_enough  # rule 3
@@ -327,7 +336,7 @@ class Perception:
         label = np.full(n + 1, _VIS, dtype=np.int8)  # rule 6
         label[:n][hidden] = _OCC
         label[:n][starts | (still_em & ~cleared)] = _EMG
-        label[:n][~in_range] = _OUT  # rule 1
+        label[:n][~in_range & ~hidden] = _OUT  # rule 1 (hidden is in range unless the option)
         label[n] = _NEW
 
         emerged_now = tuple(ids[k] for k in np.flatnonzero(emerge)) if emerge.any() else ()

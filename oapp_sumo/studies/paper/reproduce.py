@@ -2,11 +2,15 @@
 
 Runs the three planners (one process per run: libsumo allows one simulation per process),
 draws the paper's figures (:mod:`oapp_sumo.viz.figures`) and writes ``report.md``: the paper's
-numbers next to ours, and a PASS/FAIL verdict per claim. With ``sweep=True`` the scenario is
-rerun over the 27 variants of :func:`oapp_sumo.studies.paper.variants.sweep_variants` and the
-report gives,
-per planner, the share of variants in which each claim holds. Every number of the report is
-read back from the runs' own ``summary.json`` and ``trace.csv``, which stay in the folder.
+numbers next to ours, and a PASS/FAIL verdict per claim. It also runs the "paper timing"
+variant (:func:`paper_timing`): the sensor range set so that the hidden car is first detected
+at the paper's 13.96 s, under the assumption that an undetected car counts as hidden, and
+reports its emergence time and alphas next to the nominal run's. With ``sweep=True`` the
+scenario is rerun over the training and held-out variants of
+:mod:`oapp_sumo.studies.paper.variants`; ``sweep/sweep.csv`` gets one row per variant and
+planner and the report gives, per split, the share of variants in which each claim holds with
+its 95 % Wilson interval. Every number of the report is read back from the runs' own
+``summary.json`` and ``trace.csv``, which stay in the folder.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -22,11 +26,40 @@ from oapp_sumo.config.resources import SCENARIOS_DIR
 from oapp_sumo.config.run_folder import RunFolder, is_run_folder, read_run_folder
 from oapp_sumo.config.scenario import Scenario, load_scenario
 from oapp_sumo.exec.pool import Progress, default_workers, run_tasks
-from oapp_sumo.studies.paper.variants import Variant, apply_variant, sweep_variants
+from oapp_sumo.studies.paper.variants import (
+    Variant,
+    apply_variant,
+    heldout_variants,
+    training_variants,
+)
 
 PAPER_SCENARIO = SCENARIOS_DIR / "paper-occlusion.yaml"
 PLANNERS = ("pf-cs", "pf-sp", "pf-oapp")
 LANE_WIDTH_M = 3.5
+
+#: [s] the paper's time of emergence
+PAPER_EMERGENCE_S = 13.96
+#: [s] how close the paper-timing variant's emergence must come to the paper's
+PAPER_TIMING_TOL_S = 0.2
+
+
+def paper_timing_range_m(t_s: float = PAPER_EMERGENCE_S) -> float:
+    """[m] the sensor range at which the hidden car's nearest point enters it at ``t_s``.
+
+    From the paper's initial states at constant speed (Sec. IV): the ego's sensor at its
+    front bumper, x = 10 + 2.25 m at 30 m/s; the hidden car's rear bumper at x = 115 - 2.25 m
+    at 27 m/s, in the ego's lane once its two-lane change is over (lateral offset 0). The
+    gap closes at 3 m/s: 100.5 - 3 t_s, 58.62 m at 13.96 s.
+    """
+    ego_sensor_x_m, ego_speed_mps = 10.0 + 2.25, 30.0
+    hidden_rear_x_m, hidden_speed_mps = 115.0 - 2.25, 27.0
+    return (hidden_rear_x_m - ego_sensor_x_m) - (ego_speed_mps - hidden_speed_mps) * t_s
+
+
+#: [m] sensor range of the paper-timing variant
+PAPER_TIMING_RANGE_M = round(paper_timing_range_m(), 2)
+#: parameter overrides of the paper-timing variant (the assumption that goes with the range)
+PAPER_TIMING_SET = {"perception.hidden_until_detected": True}
 
 #: The numbers the paper reports (Sec. IV), per planner; None where it reports none.
 PAPER: dict[str, dict[str, Any]] = {
@@ -220,8 +253,12 @@ def reproduce(
     base = load_scenario(scenario_path)
     runs_dir = out_dir / "runs"
     tasks = [_Task(base, f"paper-{p}", runs_dir / p, True) for p in PLANNERS]
+    timing_dir = out_dir / "paper-timing"
+    timing_sc, timing_sets = paper_timing(base, timing_dir / "sets")
+    tasks += [_Task(timing_sc, str(timing_sets[p]), timing_dir / p, False) for p in PLANNERS]
     errors = _run_all(tasks, workers, progress, "reproduce")
     runs = _read_set(runs_dir)
+    timing_runs = _read_set(timing_dir)
 
     figures: dict[str, Path] = {}
     figure_error = None
@@ -234,7 +271,9 @@ def reproduce(
 
     sweep_rows: list[dict[str, Any]] | None = None
     if sweep:
-        variants = tuple(variants) if variants is not None else sweep_variants()
+        variants = (
+            tuple(variants) if variants is not None else training_variants() + heldout_variants()
+        )
         sweep_dir = out_dir / "sweep"
         vtasks = []
         for v in variants:
@@ -251,41 +290,76 @@ def reproduce(
 
     report = out_dir / "report.md"
     report.write_text(
-        render_report(base, runs, figures, out_dir, errors, sweep_rows, figure_error),
+        render_report(base, runs, figures, out_dir, errors, sweep_rows, figure_error, timing_runs),
         encoding="utf-8",
     )
     return Reproduction(report, runs, check_claims(runs))
 
 
+def paper_timing(base: Scenario, sets_dir: Path) -> tuple[Scenario, dict[str, Path]]:
+    """The paper-timing variant: ``base`` with the sensor range :data:`PAPER_TIMING_RANGE_M`
+    and the paper sets with :data:`PAPER_TIMING_SET` (written into ``sets_dir``)."""
+    from oapp_sumo.studies.paper.calibrate import write_parameter_sets
+
+    sc = replace(base, sensor=replace(base.sensor, range_m=PAPER_TIMING_RANGE_M))
+    return sc, write_parameter_sets(sets_dir, PAPER_TIMING_SET)
+
+
+VARIANT_FIELDS = (
+    "start_shift_s",
+    "lateral_speed_mps",
+    "ego_dv_mps",
+    "occluder_dv_mps",
+    "hidden_dv_mps",
+)
+
+
+def _scalar_metrics(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """Every summary key holding a number, bool or string (lists and mappings left out)."""
+    keys: dict[str, None] = {}
+    for r in rows:
+        for run in r["runs"].values():
+            for k, v in run.summary.items():
+                if v is None or isinstance(v, (bool, int, float, str)):
+                    keys.setdefault(k)
+    return list(keys)
+
+
 def _write_sweep_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
-    fields = [
-        "variant",
-        "start_shift_s",
-        "lateral_speed_mps",
-        "ego_dv_mps",
-        "occluder_dv_mps",
-        "hidden_dv_mps",
-    ]
-    metrics = ["collisions", "max_lateral_deviation_m", "min_speed_mps", "max_abs_steer_deg"]
-    head = fields + [f"{p}.{m}" for p in PLANNERS for m in metrics] + [c.key for c in CLAIMS]
+    """``sweep.csv``: one row per variant and planner (a failed run: empty metrics).
+
+    Columns: ``split``, ``variant``, the variant's inputs, ``planner``, ``first_emergence_s``,
+    every scalar summary metric, and ``claim.<key>`` (1/0: the claim holds in this variant;
+    the same on the variant's three rows).
+    """
+    metrics = _scalar_metrics(rows)
+    head = ["split", "variant", *VARIANT_FIELDS, "planner", "first_emergence_s", *metrics]
+    head += [f"claim.{c.key}" for c in CLAIMS]
     with path.open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(head)
         for r in rows:
             v: Variant = r["variant"]
-            line: list[Any] = [
-                v.name,
-                v.start_shift_s,
-                v.lateral_speed_mps,
-                v.ego_dv_mps,
-                v.occluder_dv_mps,
-                v.hidden_dv_mps,
-            ]
             for p in PLANNERS:
-                s = r["runs"][p].summary if p in r["runs"] else {}
-                line += [s.get(m, "") for m in metrics]
-            line += [int(r["claims"][c.key][0]) for c in CLAIMS]
-            w.writerow(line)
+                run = r["runs"].get(p)
+                s = run.summary if run is not None else {}
+                em = run.emergence_s if run is not None else None
+                line: list[Any] = [v.split, v.name, *(getattr(v, k) for k in VARIANT_FIELDS), p]
+                line.append("" if em is None else em)
+                line += ["" if s.get(m) is None else s.get(m) for m in metrics]
+                line += [int(r["claims"][c.key][0]) for c in CLAIMS]
+                w.writerow(line)
+
+
+def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a share ``k / n`` (``(nan, nan)`` for n = 0)."""
+    if n == 0:
+        return float("nan"), float("nan")
+    p = k / n
+    den = 1.0 + z * z / n
+    mid = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1.0 - p) / n + z * z / (4 * n * n)) / den
+    return max(0.0, mid - half), min(1.0, mid + half)
 
 
 # --- the report ----------------------------------------------------------------------------
@@ -356,8 +430,9 @@ def render_report(
     errors: Mapping[Path, str | None],
     sweep_rows: Sequence[dict[str, Any]] | None,
     figure_error: str | None = None,
+    timing_runs: Mapping[str, RunFolder] | None = None,
 ) -> str:
-    """``report.md``: the paper's numbers next to ours, claims, sweep, figures."""
+    """``report.md``: the paper's numbers next to ours, claims, paper timing, sweep, figures."""
     lines = [
         "# Reproduction of PF-OAPP (Lin et al.) in SUMO",
         "",
@@ -402,6 +477,8 @@ def render_report(
         ok, why = verdicts[c.key]
         lines.append(f"| {c.text} | {'PASS' if ok else 'FAIL'} | {why} |")
     lines.append("")
+    if timing_runs is not None:
+        lines += _render_timing(runs, timing_runs)
     if sweep_rows is not None:
         lines += _render_sweep(sweep_rows)
     lines += ["## Figures", ""]
@@ -414,11 +491,12 @@ def render_report(
     lines += [
         "## Notes",
         "",
-        "- The emergence time differs from the paper's 13.96 s by construction: with the "
-        "paper's initial positions and speeds the hidden car cannot stay inside the "
-        "occluder's blind area after about 10.5 s (the occluder's shadow no longer reaches "
+        "- The nominal emergence time differs from the paper's 13.96 s by construction: with "
+        "the paper's initial positions and speeds the hidden car cannot stay inside the "
+        "occluder's blind area after about 9.3–9.8 s (the occluder's shadow no longer covers "
         "lane 2 at the hidden car's distance), so it emerges shortly after its lane change "
-        "starts. See docs/reproduction.md.",
+        "starts. The paper-timing variant above tests the one hypothesis that gives 13.96 s. "
+        "See docs/reproduction.md.",
         "- The paper's lateral deviations (11.46 m, 11.07 m) exceed the width of the "
         "three-lane road (10.5 m); the paper does not say from which reference they are "
         "measured. Ours is the largest distance of the ego's centre from the centre of the "
@@ -428,23 +506,101 @@ def render_report(
     return "\n".join(lines)
 
 
+def _alpha_at_emergence(r: RunFolder | None) -> tuple[float | None, float, float]:
+    """(first emergence [s] or None, alpha1, alpha2 there; NaN without an emergence)."""
+    if r is None or r.emergence_s is None:
+        return None, float("nan"), float("nan")
+    t = r.emergence_s
+    return t, r.at("alpha1", t), r.at("alpha2", t)
+
+
+def _render_timing(runs: Mapping[str, RunFolder], timing: Mapping[str, RunFolder]) -> list[str]:
+    lines = [
+        "## Paper timing",
+        "",
+        f"Assumption (not in the paper): detection also needs a range of "
+        f"{PAPER_TIMING_RANGE_M:.2f} m, the distance at which the hidden car's nearest point, "
+        f"from the paper's initial states at constant speeds, is reached at "
+        f"{PAPER_EMERGENCE_S} s; and a car hidden by the occluder counts as hidden until it is "
+        "first detected (`perception.hidden_until_detected: true`), so its detection is an "
+        "emergence. Same planners and parameters as the nominal run otherwise; runs in "
+        "`paper-timing/<planner>/`.",
+        "",
+        f"| planner | emergence, nominal [s] | emergence, paper timing [s] | "
+        f"within {PAPER_TIMING_TOL_S} s of {PAPER_EMERGENCE_S} s |",
+        "|---|---|---|---|",
+    ]
+    for p in PLANNERS:
+        tn = runs[p].emergence_s if p in runs else None
+        tt = timing[p].emergence_s if p in timing else None
+        ok = tt is not None and abs(tt - PAPER_EMERGENCE_S) <= PAPER_TIMING_TOL_S + 1e-9
+        within = "–" if tt is None else f"{'yes' if ok else 'no'} ({tt - PAPER_EMERGENCE_S:+.2f} s)"
+        lines.append(f"| {p} | {_f(tn)} | {_f(tt)} | {within} |")
+    _, a1n, a2n = _alpha_at_emergence(runs.get("pf-oapp"))
+    _, a1t, a2t = _alpha_at_emergence(timing.get("pf-oapp"))
+
+    def closer(nominal: float, timed: float, paper: float) -> str:
+        if math.isnan(nominal) or math.isnan(timed):
+            return "–"
+        return "paper timing" if abs(timed - paper) < abs(nominal - paper) else "nominal"
+
+    lines += [
+        "",
+        "| PF-OAPP at emergence | paper | nominal | paper timing | closer to the paper |",
+        "|---|---|---|---|---|",
+        f"| alpha1 | 1.33 | {_f(a1n, 3)} | {_f(a1t, 3)} | {closer(a1n, a1t, 1.33)} |",
+        f"| alpha2 | about 0.4 | {_f(a2n, 3)} | {_f(a2t, 3)} | {closer(a2n, a2t, 0.4)} |",
+        "",
+        "| claim | nominal | paper timing |",
+        "|---|---|---|",
+    ]
+    vn, vt = check_claims(runs), check_claims(timing)
+    for c in CLAIMS:
+        lines.append(
+            f"| {c.text} | {'PASS' if vn[c.key][0] else 'FAIL'} | "
+            f"{'PASS' if vt[c.key][0] else 'FAIL'}: {vt[c.key][1]} |"
+        )
+    lines.append("")
+    return lines
+
+
+def sweep_shares(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, tuple[int, int]]]:
+    """split -> claim key -> (variants where it holds, variants), over ``rows``."""
+    out: dict[str, dict[str, tuple[int, int]]] = {}
+    for split in dict.fromkeys(r["variant"].split for r in rows):
+        sel = [r for r in rows if r["variant"].split == split]
+        out[split] = {
+            c.key: (sum(1 for r in sel if r["claims"][c.key][0]), len(sel)) for c in CLAIMS
+        }
+    return out
+
+
 def _render_sweep(rows: Sequence[dict[str, Any]]) -> list[str]:
     n = len(rows)
+    shares = sweep_shares(rows)
+    splits = list(shares)
+    names = {s or "(no split)": s for s in splits}
     lines = [
         f"## Robustness sweep ({n} variants)",
         "",
-        "Hidden car's lane-change start shifted by −1.5/0/+1.5 s, its lateral speed "
-        "1.5/2.25/3 m/s, the initial speeds of ego, occluder and hidden car each −1/0/+1 m/s "
-        "(a 3^(5−2) fractional factorial design, `oapp_sumo/studies/paper/variants.py`); "
-        "the parameters in "
-        "`controllers/paper/*.yaml` are the same for all. Per-variant results: `sweep/sweep.csv`.",
+        "Each variant shifts the hidden car's lane-change start (−1.5 to +1.5 s), sets its "
+        "lateral speed (1.5 to 3 m/s) and offsets the initial speeds of ego, occluder and "
+        "hidden car (−1 to +1 m/s each). The training set (calibration of the free parameters, "
+        "`reproduce --calibrate`) and the held-out set (never seen by the calibration) are Latin "
+        "hypercubes drawn by different seeds (`oapp_sumo/studies/paper/variants.py`); the "
+        "parameters in `controllers/paper/*.yaml` are the same for all. Intervals: 95 % Wilson. "
+        "Per variant and planner: `sweep/sweep.csv`.",
         "",
-        "| claim | holds in |",
-        "|---|---|",
+        "| claim | " + " | ".join(f"{label}" for label in names) + " |",
+        "|---|" + "---|" * len(names),
     ]
     for c in CLAIMS:
-        k = sum(1 for r in rows if r["claims"][c.key][0])
-        lines.append(f"| {c.text} | {k}/{n} ({100.0 * k / n:.0f} %) |")
+        cells = []
+        for split in splits:
+            k, m = shares[split][c.key]
+            lo, hi = wilson_interval(k, m)
+            cells.append(f"{k}/{m} ({100.0 * k / m:.0f} %, {100 * lo:.0f}–{100 * hi:.0f} %)")
+        lines.append(f"| {c.text} | " + " | ".join(cells) + " |")
     lines += ["", "| planner | runs | collisions | runs with a collision | failed runs |"]
     lines.append("|---|---|---|---|---|")
     for p in PLANNERS:

@@ -1,12 +1,17 @@
-"""Variants of the paper's occlusion scenario for the robustness sweep of ``reproduce --sweep``.
+"""Variants of the paper's occlusion scenario: the training and held-out sets of the sweep.
 
 A variant shifts the hidden car's lane-change start, sets its lateral speed and offsets the
-initial speeds of the ego, the occluder and the hidden car. The 27 variants of
-:func:`sweep_variants` are a three-level fractional factorial design (3^(5-2), resolution
-III): the start shift, the lateral speed and the ego's speed run through all 27 combinations
-and the occluder's and hidden car's speed offsets follow from them by modular sums, so every
-level of every factor appears nine times and every pair of levels of two factors equally
-often. The nominal scenario is one of the 27.
+initial speeds of the ego, the occluder and the hidden car. ``reproduce --sweep`` and
+``reproduce --calibrate`` use two disjoint sets, each a Latin hypercube over the ranges of
+:data:`RANGES` drawn by its own seed (:func:`draw_variants`): the *training* set
+(:func:`training_variants`, seed :data:`TRAIN_SEED`), on which the paper set's free
+parameters are calibrated, and the *held-out* set (:func:`heldout_variants`, seed
+:data:`HELDOUT_SEED`), on which the claims are judged. In a Latin hypercube of n variants
+each factor's range is cut into n equal strata and every stratum holds exactly one variant.
+
+The three-level fractional factorial design of the earlier sweep (3^(5-2), 27 variants) is
+kept as :func:`sweep_variants`. Its centre level has the lateral speed 2.25 m/s, the nominal
+scenario 2.5 m/s: the nominal run is *not* one of its 27 variants (nor of the drawn sets).
 """
 
 from __future__ import annotations
@@ -22,6 +27,19 @@ START_SHIFT_S = (-1.5, 0.0, 1.5)
 LATERAL_SPEED_MPS = (1.5, 2.25, 3.0)
 SPEED_OFFSET_MPS = (-1.0, 0.0, 1.0)
 
+#: Ranges [low, high] of the drawn variants, the same as the factorial design's levels.
+RANGES: dict[str, tuple[float, float]] = {
+    "start_shift_s": (START_SHIFT_S[0], START_SHIFT_S[-1]),
+    "lateral_speed_mps": (LATERAL_SPEED_MPS[0], LATERAL_SPEED_MPS[-1]),
+    "ego_dv_mps": (SPEED_OFFSET_MPS[0], SPEED_OFFSET_MPS[-1]),
+    "occluder_dv_mps": (SPEED_OFFSET_MPS[0], SPEED_OFFSET_MPS[-1]),
+    "hidden_dv_mps": (SPEED_OFFSET_MPS[0], SPEED_OFFSET_MPS[-1]),
+}
+TRAIN_SEED = 1  #: seed of the training set
+HELDOUT_SEED = 2  #: seed of the held-out set (another seed: the two sets are disjoint)
+N_TRAIN = 10  #: variants in the training set
+N_HELDOUT = 24  #: variants in the held-out set
+
 
 @dataclass(frozen=True)
 class Variant:
@@ -32,6 +50,7 @@ class Variant:
         start_shift_s: shift of the hidden car's lane-change start [s].
         lateral_speed_mps: lateral speed of its two-lane change [m/s] (None: nominal).
         ego_dv_mps, occluder_dv_mps, hidden_dv_mps: initial-speed offsets [m/s].
+        split: the set it belongs to: ``"train"``, ``"held-out"`` or ``""`` (none).
     """
 
     name: str
@@ -40,6 +59,7 @@ class Variant:
     ego_dv_mps: float = 0.0
     occluder_dv_mps: float = 0.0
     hidden_dv_mps: float = 0.0
+    split: str = ""
 
 
 def _level(i: int) -> int:
@@ -48,7 +68,7 @@ def _level(i: int) -> int:
 
 
 def sweep_variants() -> tuple[Variant, ...]:
-    """The 27 variants of the robustness sweep (see the module docstring)."""
+    """The 27 variants of the earlier factorial sweep (see the module docstring)."""
     out = []
     for a in range(3):
         for b in range(3):
@@ -65,6 +85,39 @@ def sweep_variants() -> tuple[Variant, ...]:
                     )
                 )
     return tuple(out)
+
+
+def draw_variants(n: int, seed: int, prefix: str, split: str = "") -> tuple[Variant, ...]:
+    """``n`` variants of a Latin hypercube over :data:`RANGES`, drawn by ``seed``.
+
+    Every factor's range is cut into ``n`` equal strata; each stratum holds one variant, at a
+    uniformly drawn point inside it, and the strata of the factors are paired by independent
+    random permutations. Values are rounded to 3 decimals (ms, mm/s). Deterministic in
+    ``seed``; names are ``f"{prefix}{i:02d}"``.
+    """
+    import numpy as np
+
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    rng = np.random.default_rng(seed)
+    cols = {}
+    for key, (lo, hi) in RANGES.items():
+        u = (rng.permutation(n) + rng.uniform(size=n)) / n
+        cols[key] = np.round(lo + (hi - lo) * u, 3)
+    return tuple(
+        Variant(name=f"{prefix}{i:02d}", split=split, **{k: float(c[i]) for k, c in cols.items()})
+        for i in range(n)
+    )
+
+
+def training_variants(n: int = N_TRAIN) -> tuple[Variant, ...]:
+    """The training set: ``n`` variants drawn by :data:`TRAIN_SEED` (names ``t00``...)."""
+    return draw_variants(n, TRAIN_SEED, "t", "train")
+
+
+def heldout_variants(n: int = N_HELDOUT) -> tuple[Variant, ...]:
+    """The held-out set: ``n`` variants drawn by :data:`HELDOUT_SEED` (names ``h00``...)."""
+    return draw_variants(n, HELDOUT_SEED, "h", "held-out")
 
 
 SPEED_LIMIT_MPS = 33.33  # speed limit of the networks' lanes (departSpeed / speedFactor)
@@ -102,4 +155,11 @@ def apply_variant(
     return replace(base, routes=tuple(routes), events=tuple(events))
 
 
-__all__ = ["Variant", "apply_variant", "sweep_variants"]
+__all__ = [
+    "Variant",
+    "apply_variant",
+    "draw_variants",
+    "heldout_variants",
+    "sweep_variants",
+    "training_variants",
+]
