@@ -27,7 +27,7 @@ field:                         # potential field, Eqs. 1-6 (potentials in field 
   divider_amplitude: 1.2       # [field units] A_LD of Eq. 3 (calibrated, docs/reproduction.md)
   divider_width_m: 0.5833      # [m] Gaussian width s of a divider ridge (lane width / 6)
   edge_markings: true          # [-] also a divider ridge on each edge line: every lane centre is an equilibrium
-  obstacle_amplitude: 12.0     # [field units] A_OB of Eq. 4 (calibrated, docs/reproduction.md)
+  obstacle_amplitude: 8.52     # [field units] A_OB of Eq. 4 (calibrated, docs/reproduction.md)
   epsilon: 0.05                # [-] value of the obstacle Gaussian on the RSS boundary, in (0, 1)
   sigma_min_m: 0.1             # [m] floor of the RSS safe distances
   fx_floor: 0.001              # [field units / m] smallest F_x in the heading of Eq. 6
@@ -46,7 +46,7 @@ rss:                           # RSS safe distances (defaults of Intel's ad-rss-
   lat_margin_m: 0.1            # [m] lateral fluctuation margin mu (the paper's zeta)
 
 speed:                         # speed reference, Eqs. 9-10 (criterion force = lambda * D_p)
-  virtual_mass: 0.07           # [field units / m per m/s^2] M_v of Eq. 9 (calibrated)
+  virtual_mass: 0.0249         # [field units / m per m/s^2] M_v of Eq. 9 (calibrated)
   brake_max_mps2: 8.0          # [m/s^2] largest desired deceleration
   accel_max_mps2: 3.5          # [m/s^2] largest desired acceleration
   friction_mu: 0.8             # [-] friction in the curve speed limit sqrt(mu g / |kappa|)
@@ -66,7 +66,7 @@ controller:                    # tracking controller (oapp_sumo/core/control.py)
   lqr_q_cross_track_1pm2: 0.1  # [1/m^2] LQR weight on the cross-track error
   lqr_q_cross_track_rate_s2pm2: 0.0  # [s^2/m^2] LQR weight on its rate
   lqr_q_heading_1prad2: 30.0   # [1/rad^2] LQR weight on the heading error
-  lqr_q_heading_rate_s2prad2: 5.0  # [s^2/rad^2] LQR weight on its rate (damping; calibrated)
+  lqr_q_heading_rate_s2prad2: 3.55 # [s^2/rad^2] LQR weight on its rate (damping; calibrated)
   lqr_r_steer_1prad2: 100.0    # [1/rad^2] LQR weight on the steering angle
   preview_time_s: 0.2          # [s] curvature feedforward read v * preview ahead
   schedule_min_speed_mps: 2.0  # [m/s] lowest speed of the LQR gain schedule
