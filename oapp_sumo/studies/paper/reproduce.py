@@ -332,8 +332,9 @@ def _write_sweep_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
     every scalar summary metric, and ``claim.<key>`` (1/0: the claim holds in this variant;
     the same on the variant's three rows).
     """
-    metrics = _scalar_metrics(rows)
-    head = ["split", "variant", *VARIANT_FIELDS, "planner", "first_emergence_s", *metrics]
+    fixed = ["split", "variant", *VARIANT_FIELDS, "planner", "first_emergence_s"]
+    metrics = [m for m in _scalar_metrics(rows) if m not in fixed]  # summary's "planner" too
+    head = [*fixed, *metrics]
     head += [f"claim.{c.key}" for c in CLAIMS]
     with path.open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
