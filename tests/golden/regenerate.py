@@ -2,7 +2,8 @@
 
 Run only when a change of behaviour is intended, and say so in the commit message:
 
-    python tests/golden/regenerate.py
+    python tests/golden/regenerate.py              # every case
+    python tests/golden/regenerate.py CASE ...     # only these (names of CASES)
 
 Each case runs the ``oapp-sumo`` command line exactly as the test does and keeps the
 trace (gzip) and the summary with its wall times removed.
@@ -32,6 +33,13 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
         ["."],
     ),
     "curved-pf-oapp": (["run", "scenarios/paper-occlusion-curved.yaml"], ["."]),
+    # A user's own SUMO configuration with its own traffic (SUMO's default lane-change model,
+    # 0.1 s steps, a 7 km four-lane freeway): the run path that neither the paper scenarios
+    # nor the study take.
+    "public-i24": (
+        ["run", "tests/data/public/flow-i24/i24.sumocfg", "--ego", "ego", "--end", "40"],
+        ["."],
+    ),
     "study": (
         ["study", "tests/golden/golden-study.yaml", "--workers", "2"],
         ["runs/k30-pf-sp-s000", "runs/k30-pf-oapp-s000"],
@@ -55,9 +63,14 @@ def run_case(name: str, out: Path) -> None:
     subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True)
 
 
-def main() -> None:
+def main(names: list[str]) -> None:
+    unknown = sorted(set(names) - set(CASES))
+    if unknown:
+        sys.exit(f"unknown case {unknown[0]!r}; expected one of {', '.join(CASES)}")
     with tempfile.TemporaryDirectory() as tmp:
         for name, (_, folders) in CASES.items():
+            if names and name not in names:
+                continue
             out = Path(tmp) / name
             run_case(name, out)
             dst = HERE / name
@@ -74,4 +87,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])
