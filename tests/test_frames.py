@@ -254,3 +254,47 @@ def test_centerline_points_are_copied() -> None:
     assert line.length_m == 10.0
     assert line.points_xy[1, 0] == 10.0
     assert line.heading_at(5.0) == pytest.approx(0.0)
+
+
+def _long_winding_line() -> Centerline:
+    """5 km, sampled every metre: long enough for the pruned searches of ``to_frenet``."""
+    s = np.arange(0.0, 5000.0, 1.0)
+    heading = 0.8 * np.sin(s / 300.0) + 0.3 * np.sin(s / 47.0)
+    x = np.concatenate(([0.0], np.cumsum(np.cos(heading[:-1]))))
+    y = np.concatenate(([0.0], np.cumsum(np.sin(heading[:-1]))))
+    return Centerline(np.column_stack((x, y)))
+
+
+def _probe_points(line: Centerline, rng: np.random.Generator) -> np.ndarray:
+    s = rng.uniform(-50.0, line.length_m + 50.0, 1500)
+    d = rng.normal(0.0, 8.0, 1500)
+    x, y, _ = line.to_world(s, d)
+    lo, hi = line.points_xy.min(axis=0) - 100.0, line.points_xy.max(axis=0) + 100.0
+    vertices = line.points_xy[rng.integers(0, line.points_xy.shape[0], 100)]
+    return np.concatenate([np.column_stack((x, y)), rng.uniform(lo, hi, (400, 2)), vertices])
+
+
+def test_pruned_projection_is_the_full_search_bit_for_bit(monkeypatch) -> None:
+    """The projections that solve only the segments near a point give exactly what solving
+    every segment gives: on the road, far from it, beyond both ends and on vertices."""
+    from oapp_sumo.core import frames
+
+    line = _long_winding_line()
+    pts = _probe_points(line, np.random.default_rng(11))
+    full = line._frenet_chunk(pts[:, 0], pts[:, 1])
+    pruned = line.to_frenet(pts[:, 0], pts[:, 1])
+    for a, b in zip(full, pruned, strict=True):
+        np.testing.assert_array_equal(a, b)
+    pruned_scalar = [line._frenet_scalar_search(float(x), float(y)) for x, y in pts[::5]]
+    monkeypatch.setattr(frames, "_SMALL_SEGMENTS_SCALAR", 10**9)  # search every segment
+    full_scalar = [line._frenet_scalar_search(float(x), float(y)) for x, y in pts[::5]]
+    assert pruned_scalar == full_scalar
+
+
+def test_scalar_projection_remembers_only_the_last_point() -> None:
+    line = _long_winding_line()
+    a = line.to_frenet(1000.0, 20.0)
+    assert line.to_frenet(1000.0, 20.0) == a
+    b = line.to_frenet(1000.0, 21.0)
+    assert b != a
+    assert line.to_frenet(1000.0, 20.0) == a

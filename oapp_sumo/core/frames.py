@@ -41,6 +41,19 @@ __all__ = [
 ]
 
 _TWO_PI = 2.0 * math.pi
+#: segments per block of the projection's pruning (see :meth:`Centerline.to_frenet`): about
+#: sqrt(segments / 6), which balances the bound of every block against the segments solved
+_MIN_BLOCK = 16
+_MAX_BLOCK = 256
+#: relative and absolute [m] slack on the pruning bounds, and the widening [m] of the blocks'
+#: rectangles (all far above rounding)
+_PRUNE_REL = 1e-9
+_PRUNE_ABS_M = 1e-9
+_PRUNE_PAD_M = 1e-6
+#: lines of at most this many segments are searched whole (cheaper than pruning), by the
+#: projection of arrays and of one point
+_SMALL_SEGMENTS = 64
+_SMALL_SEGMENTS_SCALAR = 4096
 
 
 def _is_scalar(value: object) -> bool:
@@ -141,7 +154,11 @@ class Centerline:
         to_world(s, d) = B(t) + d · N(t)/|N(t)|,   s = s_i + t · |P_{i+1} − P_i|.
 
     ``to_frenet`` inverts this exactly: on each segment, ``p − B(t) ∥ N(t)`` is a quadratic
-    in t; the solution with t ∈ [0, 1] and the smallest |d| wins. Because the normals are
+    in t; the solution with t ∈ [0, 1] and the smallest |d| wins (the first segment of
+    equals). Only segments that can hold it are solved: |d| on a segment is at least the
+    distance to it, and that at least the distance to a rectangle around a block of
+    consecutive segments, so blocks farther than a known |d| are skipped; the answer is
+    bit for bit the one of solving every segment. Because the normals are
     continuous at the vertices, s and d are continuous everywhere near the line, and the
     round trip ``to_frenet(to_world(s, d))`` is exact to rounding.
 
@@ -239,6 +256,34 @@ class Centerline:
             math.atan2(-vtx_normal[0, 0], vtx_normal[0, 1]),
             math.atan2(-vtx_normal[-1, 0], vtx_normal[-1, 1]),
         )
+        # Blocks of B consecutive segments, each inside a rectangle aligned with its
+        # chord (origin o, unit u along, ranges [u0, u1] x [v0, v1] across, a little
+        # widened): a point's distance to any segment of a block is at least its distance
+        # to the block's rectangle (segments lie in the convex hull of their ends).
+        n_seg = seg.shape[0]
+        blk = min(max(round(math.sqrt(n_seg / 6.0)), _MIN_BLOCK), _MAX_BLOCK)
+        n_blk = -(-n_seg // blk)
+        vidx = np.minimum(np.arange(n_blk)[:, None] * blk + np.arange(blk + 1), n_seg)
+        v = pts[vidx]  # (n_blk, B + 1, 2) the vertices of each block's segments
+        chord = v[:, -1] - v[:, 0]
+        c_len = np.hypot(chord[:, 0], chord[:, 1])
+        long = c_len > 1e-6
+        ux = np.where(long, chord[:, 0] / np.where(long, c_len, 1.0), 1.0)
+        uy = np.where(long, chord[:, 1] / np.where(long, c_len, 1.0), 0.0)
+        rx = v[..., 0] - v[:, :1, 0]
+        ry = v[..., 1] - v[:, :1, 1]
+        along = rx * ux[:, None] + ry * uy[:, None]
+        across = ry * ux[:, None] - rx * uy[:, None]
+        self._blk_o = v[:, 0].T.copy()  # (2, n_blk)
+        self._blk_u = np.stack([ux, uy])
+        self._blk_lo = np.stack([along.min(axis=1), across.min(axis=1)]) - _PRUNE_PAD_M
+        self._blk_hi = np.stack([along.max(axis=1), across.max(axis=1)]) + _PRUNE_PAD_M
+        self._block = blk
+        self._blk_seg = np.arange(blk)
+        self._seed_blk = np.arange(-1, 2)
+        # The last (x, y) -> (s, d, heading) of the scalar path (the runner asks for the
+        # ego's new pose after a step and again at the next step).
+        self._memo: tuple[float, float, tuple[float, float, float]] | None = None
         # Plain-Python copies for fast scalar calls.
         self._s_list = s_vtx.tolist()
         self._seg_rows = [
@@ -306,19 +351,64 @@ class Centerline:
         d = (wx - t * ex) * nx + (wy - t * ey) * ny
         return self._s_list[i] + t * seg_len, d, math.atan2(-nx, ny)
 
+    def _seg_dist2(self, px: float, py: float, idx: np.ndarray | slice) -> np.ndarray:
+        """Squared distance [m^2] of one point to the (closed) segments ``idx``."""
+        wx = px - self._pts[:-1, 0][idx]
+        wy = py - self._pts[:-1, 1][idx]
+        t = np.clip(wx * self._proj[idx, 0] + wy * self._proj[idx, 1], 0.0, 1.0)
+        rx = wx - t * self._seg[idx, 0]
+        ry = wy - t * self._seg[idx, 1]
+        return rx * rx + ry * ry
+
+    def _block_segments(self, blocks: np.ndarray) -> np.ndarray:
+        """The segment indices of ``blocks`` (increasing blocks give increasing segments)."""
+        idx = (blocks[:, None] * self._block + self._blk_seg[None, :]).ravel()
+        return idx[idx < self._seg_len.shape[0]]
+
+    def _block_lb2(self, px, py) -> np.ndarray:
+        """Squared distance [m^2] of points (scalars or (n,) arrays) to the blocks'
+        rectangles, shape (n_blk,) or (n, n_blk): a lower bound for each segment in them."""
+        wx = np.subtract.outer(px, self._blk_o[0])
+        wy = np.subtract.outer(py, self._blk_o[1])
+        ux, uy = self._blk_u
+        along = wx * ux + wy * uy
+        across = wy * ux - wx * uy
+        lo, hi = self._blk_lo, self._blk_hi
+        da = np.maximum(np.maximum(lo[0] - along, along - hi[0]), 0.0)
+        dc = np.maximum(np.maximum(lo[1] - across, across - hi[1]), 0.0)
+        return da * da + dc * dc
+
     def _frenet_scalar(self, px: float, py: float):
-        """Frenet coordinates of one point.
+        """Frenet coordinates of one point (the last point's are remembered).
 
         |d| on segment i is at least the point's distance to that (closed) segment, so only
-        segments closer than the best |d| found so far need solving.
+        segments closer than the best |d| found so far need solving; and a segment of a
+        block is no nearer than the block's circle, so only blocks that near are searched.
+        The result is the one of a search over every segment (same candidates, same order).
         """
-        wx = px - self._pts[:-1, 0]
-        wy = py - self._pts[:-1, 1]
-        t = np.clip(wx * self._proj[:, 0] + wy * self._proj[:, 1], 0.0, 1.0)
-        rx = wx - t * self._seg[:, 0]
-        ry = wy - t * self._seg[:, 1]
-        dist2 = rx * rx + ry * ry
-        k = int(np.argmin(dist2))
+        memo = self._memo
+        if memo is not None and memo[0] == px and memo[1] == py:
+            return memo[2]
+        res = self._frenet_scalar_search(px, py)
+        self._memo = (px, py, res)
+        return res
+
+    def _frenet_scalar_search(self, px: float, py: float):
+        small = self._seg_len.shape[0] <= _SMALL_SEGMENTS_SCALAR
+        if small:
+            lb2 = None
+            near_d2 = self._seg_dist2(px, py, slice(None))
+            k = int(np.argmin(near_d2))
+        else:
+            # The nearest segment k (the first of equals) is no farther than the nearest
+            # one of the block whose rectangle is nearest.
+            lb2 = self._block_lb2(px, py)
+            first = self._block_segments(np.array([int(np.argmin(lb2))]))
+            reach = math.sqrt(float(self._seg_dist2(px, py, first).min()))
+            reach = reach * (1.0 + _PRUNE_REL) + _PRUNE_ABS_M
+            near = self._block_segments(np.flatnonzero(lb2 <= reach * reach))
+            near_d2 = self._seg_dist2(px, py, near)
+            k = int(near[int(np.argmin(near_d2))])
         best = None
         best_abs = math.inf
         s_start, d_start, s_end, d_end = self._extensions(px, py)
@@ -337,7 +427,15 @@ class Centerline:
                     best_abs = abs(res[1])
                     best = res
         bound = best_abs * best_abs * (1.0 + 1e-9) + 1e-18
-        cand = [i for i in np.flatnonzero(dist2 < bound).tolist() if i not in solved]
+        if small:
+            hits = np.flatnonzero(near_d2 < bound)
+        elif math.isfinite(bound):
+            reach = math.sqrt(bound) * (1.0 + _PRUNE_REL) + _PRUNE_ABS_M
+            idx = self._block_segments(np.flatnonzero(lb2 <= reach * reach))
+            hits = idx[self._seg_dist2(px, py, idx) < bound]
+        else:
+            hits = np.flatnonzero(self._seg_dist2(px, py, slice(None)) < bound)
+        cand = [i for i in hits.tolist() if i not in solved]
         if len(cand) > 64:
             s, d, h = self._frenet_chunk(np.array([px]), np.array([py]))
             return float(s[0]), float(d[0]), float(h[0])
@@ -351,15 +449,15 @@ class Centerline:
             return float(s[0]), float(d[0]), float(h[0])
         return best
 
-    def _frenet_chunk(self, px: np.ndarray, py: np.ndarray):
-        """Frenet coordinates for 1-D arrays of points (broadcast over all segments)."""
-        wx = px[:, None] - self._pts[None, :-1, 0]
-        wy = py[:, None] - self._pts[None, :-1, 1]
-        n0x, n0y = self._nrm0[:, 0], self._nrm0[:, 1]
-        dnx, dny = self._dnrm[:, 0], self._dnrm[:, 1]
+    def _pair_terms(self, wx: np.ndarray, wy: np.ndarray, seg: np.ndarray | slice):
+        """(t, valid, nx, ny, d) of the points (offsets ``wx``, ``wy`` from each segment's
+        start) on the segments ``seg``: element-wise, so any subset of the point-segment
+        pairs gives the values of the full array."""
+        n0x, n0y = self._nrm0[seg, 0], self._nrm0[seg, 1]
+        dnx, dny = self._dnrm[seg, 0], self._dnrm[seg, 1]
         # cross(w - t e, N0 + t dN) = 0  <=>  A t^2 + B t + C = 0
-        qa = self._qa[None, :]
-        qb = (wx * dny - wy * dnx) + self._qb0[None, :]
+        qa = self._qa[seg]
+        qb = (wx * dny - wy * dnx) + self._qb0[seg]
         qc = wx * n0y - wy * n0x
         disc = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
         # Stable root near -C/B (B ≈ -|e| < 0): t = 2C / (sqrt(disc) - B).
@@ -368,20 +466,98 @@ class Centerline:
             t = np.where(denom > 0.0, 2.0 * qc / denom, np.inf)
         valid = (t >= -1e-12) & (t <= 1.0 + 1e-12)
         t = np.clip(np.where(valid, t, 0.0), 0.0, 1.0)
-        nx = n0x[None, :] + t * dnx[None, :]
-        ny = n0y[None, :] + t * dny[None, :]
+        nx = n0x + t * dnx
+        ny = n0y + t * dny
         nlen = np.hypot(nx, ny)
         nx = nx / nlen
         ny = ny / nlen
-        d = (wx - t * self._seg[None, :, 0]) * nx + (wy - t * self._seg[None, :, 1]) * ny
-        score = np.where(valid, np.abs(d), np.inf)
-        idx = np.argmin(score, axis=1)
-        rows = np.arange(px.shape[0])
-        best_abs = score[rows, idx]
-        s = self._s_vtx[idx] + t[rows, idx] * self._seg_len[idx]
-        d_best = d[rows, idx]
-        heading = np.arctan2(-nx[rows, idx], ny[rows, idx])
+        d = (wx - t * self._seg[seg, 0]) * nx + (wy - t * self._seg[seg, 1]) * ny
+        return t, valid, nx, ny, d
 
+    def _frenet_pruned(self, px: np.ndarray, py: np.ndarray):
+        """Frenet coordinates for 1-D arrays of points, solving only the segments that can
+        hold the answer; bit for bit the result of :meth:`_frenet_chunk`.
+
+        |d| on a segment is at least the point's distance to it, which is at least the
+        distance to its block's rectangle. Per point, the block whose rectangle is nearest
+        and its two neighbours are solved; their smallest |d|, or that of a straight
+        extension the point lies on, bounds the answer's. If no other block is within that
+        bound, the answer is theirs; else every block within it is solved. The smallest |d|
+        wins (the first segment of equals, as ``argmin`` over all segments does); without a
+        bound every segment is solved.
+        """
+        n = px.shape[0]
+        n_seg = self._seg_len.shape[0]
+        n_blk = self._blk_u.shape[1]
+        rows = np.arange(n)
+        lb2 = self._block_lb2(px, py)  # (n, n_blk)
+        seed = np.clip(np.argmin(lb2, axis=1)[:, None] + self._seed_blk, 0, n_blk - 1)
+        # Clipped at the ends, a block repeats: its segments come again after their first
+        # appearance, so the first of equals is still the lowest segment index.
+        seg = np.minimum((seed[:, :, None] * self._block + self._blk_seg).reshape(n, -1), n_seg - 1)
+        t, valid, nx, ny, d = self._pair_terms(
+            px[:, None] - self._pts[seg, 0], py[:, None] - self._pts[seg, 1], seg
+        )
+        score = np.where(valid, np.abs(d), np.inf)
+        j = np.argmin(score, axis=1)
+        best_abs = score[rows, j]
+        idx = seg[rows, j]
+        t, nx, ny, d = t[rows, j], nx[rows, j], ny[rows, j], d[rows, j]
+        s_start, d_start, s_end, d_end = self._extensions(px, py)
+        ub = np.minimum(best_abs, np.where(s_start < 0.0, np.abs(d_start), np.inf))
+        ub = np.minimum(ub, np.where(s_end > self._length, np.abs(d_end), np.inf))
+        reach = ub * (1.0 + _PRUNE_REL) + _PRUNE_ABS_M
+        within = lb2 <= (reach * reach)[:, None]
+        within[rows[:, None], seed] = False
+        more = np.flatnonzero(within.any(axis=1))
+        if more.size:
+            within[rows[:, None], seed] = True  # solve the seeds again with the others
+            m_best, m_idx, m_t, m_nx, m_ny, m_d = self._solve_blocks(
+                px[more], py[more], within[more]
+            )
+            best_abs[more], idx[more], t[more] = m_best, m_idx, m_t
+            nx[more], ny[more], d[more] = m_nx, m_ny, m_d
+        s = self._s_vtx[idx] + t * self._seg_len[idx]
+        heading = np.arctan2(-nx, ny)
+        return self._with_extensions(px, py, best_abs, s, d, heading)
+
+    def _solve_blocks(self, px: np.ndarray, py: np.ndarray, blocks: np.ndarray):
+        """(best |d|, segment, t, nx, ny, d) per point over the segments of its blocks
+        (``blocks`` (n, n_blk) bool); the first of equals wins. A point without blocks
+        gets |d| = inf (an extension nearer than every segment decides)."""
+        n = px.shape[0]
+        n_seg = self._seg_len.shape[0]
+        pt, blk = np.nonzero(blocks)  # by point, then block: segments increase
+        seg = (blk[:, None] * self._block + self._blk_seg).ravel()
+        pair_pt = np.repeat(pt, self._block)
+        if n_seg % self._block:
+            keep = seg < n_seg
+            seg, pair_pt = seg[keep], pair_pt[keep]
+        t, valid, nx, ny, d = self._pair_terms(
+            px[pair_pt] - self._pts[seg, 0], py[pair_pt] - self._pts[seg, 1], seg
+        )
+        score = np.where(valid, np.abs(d), np.inf)
+        out = (np.full(n, np.inf), np.zeros(n, np.intp), *(np.zeros(n) for _ in range(4)))
+        if not pair_pt.shape[0]:
+            return out
+        new = np.empty(pair_pt.shape[0], bool)
+        new[0] = True
+        np.not_equal(pair_pt[1:], pair_pt[:-1], out=new[1:])
+        low = np.full(n, np.inf)
+        low[pair_pt[new]] = np.minimum.reduceat(score, np.flatnonzero(new))
+        hit = np.flatnonzero(score == low[pair_pt])
+        hp = pair_pt[hit]
+        lead = np.empty(hit.shape[0], bool)
+        lead[0] = True
+        np.not_equal(hp[1:], hp[:-1], out=lead[1:])
+        first = hit[lead]
+        at = pair_pt[first]
+        for arr, val in zip(out, (score, seg, t, nx, ny, d), strict=True):
+            arr[at] = val[first]
+        return out
+
+    def _with_extensions(self, px, py, best_abs, s, d_best, heading):
+        """The straight extensions where they are nearer than the best segment."""
         s_start, d_start, s_end, d_end = self._extensions(px, py)
         use_start = (s_start < 0.0) & (np.abs(d_start) < best_abs)
         best_abs = np.where(use_start, np.abs(d_start), best_abs)
@@ -391,6 +567,20 @@ class Centerline:
         h0, h1 = self._end_heading
         heading = np.where(use_end, h1, np.where(use_start, h0, heading))
         return s, d_best, heading
+
+    def _frenet_chunk(self, px: np.ndarray, py: np.ndarray):
+        """Frenet coordinates for 1-D arrays of points (broadcast over all segments)."""
+        wx = px[:, None] - self._pts[None, :-1, 0]
+        wy = py[:, None] - self._pts[None, :-1, 1]
+        t, valid, nx, ny, d = self._pair_terms(wx, wy, slice(None))
+        score = np.where(valid, np.abs(d), np.inf)
+        idx = np.argmin(score, axis=1)
+        rows = np.arange(px.shape[0])
+        best_abs = score[rows, idx]
+        s = self._s_vtx[idx] + t[rows, idx] * self._seg_len[idx]
+        d_best = d[rows, idx]
+        heading = np.arctan2(-nx[rows, idx], ny[rows, idx])
+        return self._with_extensions(px, py, best_abs, s, d_best, heading)
 
     def to_frenet(self, x_m, y_m):
         """World (x, y) [m] → (s [m], d [m, left +], road heading [rad, CCW from +x]).
@@ -404,11 +594,12 @@ class Centerline:
         shape = px.shape
         px = px.ravel()
         py = py.ravel()
-        chunk = max(1, 200_000 // self._seg_len.shape[0])
-        parts = [
-            self._frenet_chunk(px[i : i + chunk], py[i : i + chunk])
-            for i in range(0, max(px.shape[0], 1), chunk)
-        ]
+        if px.shape[0] == 0:
+            return (np.zeros(shape),) * 3
+        small = self._seg_len.shape[0] <= _SMALL_SEGMENTS
+        solve = self._frenet_chunk if small else self._frenet_pruned
+        chunk = max(1, 200_000 // (self._seg_len.shape[0] if small else self._blk_u.shape[1]))
+        parts = [solve(px[i : i + chunk], py[i : i + chunk]) for i in range(0, px.shape[0], chunk)]
         s, d, h = (np.concatenate([p[j] for p in parts]).reshape(shape) for j in range(3))
         return s, d, h
 
