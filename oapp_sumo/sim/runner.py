@@ -46,6 +46,7 @@ from oapp_sumo.sim.step import EgoSetup, StepRecord, ego_step
 from oapp_sumo.sim.sumo_adapter import SumoAdapter
 from oapp_sumo.sim.sumo_cli import check_fcd_path, sumo_arguments
 from oapp_sumo.sim.sumo_files import network_file
+from oapp_sumo.sim.timing import StepTimer
 
 #: [m] how far the ego's centre may be beyond an outer edge line before the run ends
 #: with ``end_reason = "left_road"`` (half a car width: the car is then mostly off the road).
@@ -110,6 +111,7 @@ class Simulation:
         backend: str = "libsumo",
         gui_delay_ms: int = 0,
         timeout_s: float | None = None,
+        step_timer: StepTimer | None = None,
     ) -> None:
         if fcd_path is not None:
             check_fcd_path(fcd_path)
@@ -136,6 +138,8 @@ class Simulation:
         #: the SumoAdapter backend: "libsumo" (headless) or "traci" (sumo-gui)
         self.backend = backend
         self.gui_delay_ms = gui_delay_ms
+        #: times each phase of every controlled step (benchmarks), or None
+        self.step_timer = step_timer
 
     # ------------------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
@@ -178,11 +182,16 @@ class Simulation:
                     f"{dt} s read from its configuration; give the step length in the scenario"
                 )
             bar = self._progress_bar(round(self.end_s / dt))
+            timer = self.step_timer
             for _ in range(round(self.end_s / dt)):
                 if self.timeout_s is not None and time.perf_counter() - wall0 > self.timeout_s:
                     end_reason = "timeout"
                     break
+                if timer is not None:
+                    timer.start()
                 t = sumo.step() - dt  # the state after the step belongs to t (as in FCD)
+                if timer is not None:
+                    timer.lap("sumo_step")
                 sim_time = t + dt
                 if bar is not None:
                     bar.update(1)
@@ -203,19 +212,37 @@ class Simulation:
                     break
                 sumo_collisions = sumo.collisions()
                 around = sumo.read_around(sc.ego.id)  # observe
+                if timer is not None:
+                    timer.lap("read")
                 state, record = ego_step(  # plan, control, propagate
-                    t, dt, state, around, road_model, setup, perception, planner, controller
+                    t,
+                    dt,
+                    state,
+                    around,
+                    road_model,
+                    setup,
+                    perception,
+                    planner,
+                    controller,
+                    timer=timer,
                 )
                 last_s_m = record.s_m
                 s_next, d_next = road_model.locate(state.x_m, state.y_m)
                 problem = lane_problem(road_model, s_next, d_next, OFF_ROAD_MARGIN_M)
                 if problem is None:  # SUMO can crash on a disallowed or no lane: never go there
                     sumo.place_ego(sc.ego.id, state, ps.vehicle.dist_cog_to_front_bumper_m)
-                collisions.update(record, sumo_collisions)
+                if timer is not None:
+                    timer.lap("move")
                 for actor in actors:
                     actor.act(run, record)
+                if timer is not None:
+                    timer.lap("actors")
+                collisions.update(record, sumo_collisions)
                 for cb in callbacks:  # record
                     cb.on_step(record)
+                if timer is not None:
+                    timer.lap("record")
+                    timer.commit()
                 reason = problem or _end_reason(record, run)
                 if reason is not None:
                     end_reason = reason

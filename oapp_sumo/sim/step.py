@@ -30,6 +30,7 @@ from oapp_sumo.planning.planner import (
 )
 from oapp_sumo.sim.road_model import RouteRoad, route_view, speed_ahead_mps
 from oapp_sumo.sim.sumo_adapter import VehicleBatch
+from oapp_sumo.sim.timing import StepTimer
 
 
 @dataclass(frozen=True)
@@ -197,8 +198,13 @@ def ego_step(
     perception: Perception,
     planner: Planner,
     controller: TrackingController,
+    *,
+    timer: StepTimer | None = None,
 ) -> tuple[dynamics.BicycleState, StepRecord]:
-    """Perceive, plan, track and integrate the ego from ``t`` to ``t + dt`` [s]."""
+    """Perceive, plan, track and integrate the ego from ``t`` to ``t + dt`` [s].
+
+    ``timer`` (benchmarks) gets a lap after each phase: state, perception, planner, control.
+    """
     line, veh = road_model.reference, setup.vehicle
     # Observe: the ego and the others in the road frame.
     s_e, d_e, h_e = line.to_frenet(state.x_m, state.y_m)
@@ -222,6 +228,8 @@ def ego_step(
     violation = gt.violation
     rel_v = np.stack([vs - ego_rf.road_vx_mps, vd - ego_rf.road_vy_mps], -1).reshape(-1, 2)
     closing = closing_mask(s_o - s_e, d_o - d_e, rel_v[:, 0], rel_v[:, 1], gt.gap_x_m)
+    if timer is not None:
+        timer.lap("state")
     # Perceive.
     cy, sy = math.cos(state.yaw_rad), math.sin(state.yaw_rad)
     mx, my = setup.sensor_mount_m
@@ -229,6 +237,8 @@ def ego_step(
     frame = perception.update(
         t, sensor_xy, state.yaw_rad, around.ids, around.boxes(), ~violation, closing
     )
+    if timer is not None:
+        timer.lap("perception")
     # The planner gets what the sensor sees on our carriageway: a car on another road (a
     # parallel ramp, the other direction) blocks the view but is no obstacle of ours.
     on_road = _on_carriageway(road_model, s_o, d_o, around.width_m)
@@ -273,6 +283,8 @@ def ego_step(
             lane_end_m=view.lane_end_m,
         )
     )
+    if timer is not None:
+        timer.lap("planner")
     # Control and propagate.
     p = plan.path
     px, py, ph = line.to_world(p.x_m, p.y_m)
@@ -289,6 +301,8 @@ def ego_step(
         new_state = dynamics.step(
             new_state, controller.command(new_state, path_xy, path_yaw, v_ref, h), h, veh
         )
+    if timer is not None:
+        timer.lap("control")
     record = StepRecord(
         time_s=t,
         ego=state,

@@ -30,6 +30,7 @@ from oapp_sumo.exec import dask as exec_dask
 from oapp_sumo.exec.pool import Progress, TaskResult, default_workers, run_tasks
 from oapp_sumo.sim.callbacks import RunCallback
 from oapp_sumo.sim.sumo_files import read_road, read_vtype
+from oapp_sumo.sim.timing import StepTimer
 from oapp_sumo.studies.density.columns import EVENTS_KEY, SUMMARY_KEYS_IN_KEY, error_row, key_row
 from oapp_sumo.studies.density.metrics import StudyMetrics
 from oapp_sumo.studies.density.schema import Study
@@ -47,10 +48,15 @@ DASK_CONNECT_TIMEOUT = "10s"
 """How long to try to reach the Dask scheduler."""
 
 
-def execute_run(spec: RunSpec, extra_callbacks: Sequence[RunCallback] = ()) -> dict[str, Any]:
+def execute_run(
+    spec: RunSpec,
+    extra_callbacks: Sequence[RunCallback] = (),
+    step_timer: StepTimer | None = None,
+) -> dict[str, Any]:
     """Carry out one run in this process (call it in a fresh process) and return its row.
 
-    ``extra_callbacks`` are added to the run's own (e.g. a timer of a benchmark).
+    ``extra_callbacks`` are added to the run's own (e.g. a timer of a benchmark);
+    ``step_timer`` times the phases of every controlled step (benchmarks).
     """
     from oapp_sumo.config.parameter_sets import resolve_planner
     from oapp_sumo.config.scenario import EgoConfig, Scenario
@@ -116,6 +122,7 @@ def execute_run(spec: RunSpec, extra_callbacks: Sequence[RunCallback] = ()) -> d
             callbacks=[metrics, *extra_callbacks],
             actors=[EgoEntry(study.warmup_s, study.ego.vtype), changes],
             progress=False,
+            step_timer=step_timer,
         ).run()
     except Exception as exc:
         return error_row(spec, f"{type(exc).__name__}: {exc}")
