@@ -202,3 +202,75 @@ def test_the_yaml_planner_section_mirrors_the_config() -> None:
     nested = {"field", "rss", "speed"}
     assert set(section) == {f.name for f in dataclasses.fields(config)} - nested
     assert section == {name: getattr(config, name) for name in section}
+
+
+def _reference_path(planner: pl.PFPlanner, inp: pl.PlannerInput) -> pl.LocalPath:
+    """The local path by its definition: every obstacle in the field at every point."""
+    from oapp_sumo.core import potential
+
+    cfg = planner.config
+    out = planner.plan(inp)  # for the ellipses, weights and speed of this input
+    ob, d = inp.obstacles, out.diagnostics
+    if len(ob):
+        a_x, a_y = potential.ellipse_semi_axes(
+            d.rss.sigma_x_m, d.rss.sigma_y_m, 4.5, 1.8, ob.length_m, ob.width_m, cfg.field
+        )
+    n = round(cfg.horizon_s / cfg.path_dt_s) + 1
+    t = np.arange(n) * cfg.path_dt_s
+    step_m = max(out.speed_ref_mps, pl.MIN_PATH_SPEED_MPS) * cfg.path_dt_s
+    f0 = math.atan2(out.path.y_m[1] - out.path.y_m[0], out.path.x_m[1] - out.path.x_m[0])
+    x, y, heading = inp.ego.x_m, inp.ego.y_m, out.path.yaw_rad[0]
+    turn = math.inf
+    if cfg.max_lateral_accel_mps2 is not None:
+        turn = cfg.max_lateral_accel_mps2 / max(out.speed_ref_mps, 5.0) ** 2 * step_m
+    assert f0 == pytest.approx(heading, abs=1e-9)
+    xs, ys, yaws = [x], [y], [heading]
+    for k in range(1, n):
+        x += step_m * math.cos(heading)
+        y += step_m * math.sin(heading)
+        if len(ob):
+            moved = potential.Obstacles(
+                ob.x_m + ob.vx_mps * t[k],
+                ob.y_m + ob.vy_mps * t[k],
+                np.asarray(a_x),
+                np.asarray(a_y),
+                np.ones(len(ob)),
+                np.ones(len(ob)),
+            )
+        else:
+            moved = potential.Obstacles.empty()
+        target = potential.net_force(x, y, inp.road, 1.8, moved, cfg.field).heading_rad
+        heading += max(-turn, min(turn, target - heading))
+        xs.append(x)
+        ys.append(y)
+        yaws.append(heading)
+    return pl.LocalPath(t, np.array(xs), np.array(ys), np.array(yaws))
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("n", [6, 40])
+@pytest.mark.parametrize("a_lat", [None, 4.0])
+def test_culled_path_is_the_full_field_path_bit_for_bit(
+    seed: int, n: int, a_lat: float | None
+) -> None:
+    """The local path evaluates at each point only the obstacles whose RSS ellipse can reach
+    it; that path is exactly the one of the whole field (light and dense traffic)."""
+    rng = np.random.default_rng(seed)
+    ob = pl.PerceivedObstacles(
+        ids=tuple(f"v{i}" for i in range(n)),
+        x_m=rng.uniform(-60.0, 150.0, n),
+        y_m=rng.choice([-3.5, 0.0, 3.5, 7.0], n) + rng.normal(0.0, 0.4, n),
+        vx_mps=rng.uniform(15.0, 35.0, n),
+        vy_mps=rng.normal(0.0, 0.8, n),
+        length_m=np.full(n, 4.5),
+        width_m=np.full(n, 1.8),
+        labels=np.full(n, Label.VISIBLE, np.int8),
+    )
+    road = RoadGeometry(y_lower_m=-5.25, y_upper_m=8.75)
+    ego = pl.EgoState(x_m=0.0, y_m=rng.normal(0.0, 0.5), yaw_rad=rng.normal(0, 0.03), speed_mps=28)
+    inp = pl.PlannerInput(time_s=0.0, ego=ego, obstacles=ob, road=road)
+    planner = pl.pf_sp(max_lateral_accel_mps2=a_lat)
+    got = planner.plan(inp).path
+    want = _reference_path(pl.pf_sp(max_lateral_accel_mps2=a_lat), inp)
+    for name in ("x_m", "y_m", "yaw_rad"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(want, name))

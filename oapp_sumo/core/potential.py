@@ -23,6 +23,7 @@ axis) without a Python loop per obstacle.
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import functools
 import itertools
@@ -226,7 +227,7 @@ class RoadCorridor:
 
     def at(self, x_m: float) -> RoadGeometry:
         """The cross-section at X [m]."""
-        i = int(np.searchsorted(self.x_m, x_m, side="right")) - 1
+        i = bisect.bisect_right(self.x_m, x_m) - 1
         return self.sections[max(i, 0)]
 
 
@@ -570,3 +571,146 @@ def net_force(
         state=field_state(fx, params),
         route_y=f_route,
     )
+
+
+# --- Eq. 6 along a local path -----------------------------------------------------------------
+#: relative and absolute [m] widening of the ellipses' boxes in the reach test of
+#: :class:`PathField`, and the slack on "outside the ellipse" (all far above rounding)
+_REACH_REL = 1e-9
+_REACH_ABS_M = 1e-9
+_OUTSIDE_Q = 1.0 + 1e-9
+
+
+class PathField:
+    """theta_des of Eq. 6 at the points of a local path, with the obstacles moving at
+    constant velocity: ``heading(k, x, y, road)`` equals
+    ``net_force(x, y, road, ego_width_m, moved_k, params).heading_rad`` bit for bit, where
+    ``moved_k`` holds the obstacles at ``t_s[k]``.
+
+    An obstacle's potential (Eq. 4) is exactly zero outside its RSS ellipse, so the field at
+    point k needs only the obstacles whose ellipse at ``t_s[k]`` can reach the box
+    ``[x_lo[k], x_hi[k]] x [y_lo[k], y_hi[k]]`` that holds point k (the caller's bound on
+    where the path can go). The test of every (point, obstacle) pair is one vectorised call
+    here; at each point only the few obstacles left are evaluated, and only those whose
+    ellipse holds the point contribute (in the order and with the rounding of
+    :func:`net_force`, which sums over all obstacles, the others adding exact zeros).
+
+    Args:
+        obstacles: the obstacles at time 0 (ellipses and weights).
+        vx_mps, vy_mps: their velocities along / across the road (N,) [m/s].
+        t_s: times of the path's points (K,) [s].
+        x_lo_m, x_hi_m, y_lo_m, y_hi_m: (K,) bounds of each point's position [m].
+        ego_width_m: the ego's width [m] (road edges, Eq. 2).
+        params: the field's gains.
+    """
+
+    def __init__(
+        self,
+        obstacles: Obstacles,
+        vx_mps: ArrayLike,
+        vy_mps: ArrayLike,
+        t_s: ArrayLike,
+        x_lo_m: ArrayLike,
+        x_hi_m: ArrayLike,
+        y_lo_m: ArrayLike,
+        y_hi_m: ArrayLike,
+        ego_width_m: float,
+        params: FieldParams,
+    ) -> None:
+        self.params = params
+        self.ego_width_m = ego_width_m
+        self._n = n = len(obstacles)
+        t = np.asarray(t_s, dtype=float)
+        # Per point k, the obstacles that pass the reach test: rows _start[k]:_start[k + 1]
+        # of the flat lists in _near (x, y, a_x, a_y, w_x, w_y, index), as Python floats.
+        self._start = [0] * (t.shape[0] + 1)
+        self._near: tuple[list, ...] = ([],) * 7
+        self._markings: dict[int, tuple[RoadGeometry, tuple[float, ...]]] = {}
+        if not n:
+            return
+        ax, ay = obstacles.a_x_m, obstacles.a_y_m
+        # The obstacles at every point's time, as net_force gets them: x + v t.
+        ox = obstacles.x_m + np.asarray(vx_mps, dtype=float) * t[:, None]
+        oy = obstacles.y_m + np.asarray(vy_mps, dtype=float) * t[:, None]
+        rx = ax * (1.0 + _REACH_REL) + _REACH_ABS_M
+        ry = ay * (1.0 + _REACH_REL) + _REACH_ABS_M
+        reach = (
+            (ox - rx <= np.asarray(x_hi_m, dtype=float)[:, None])
+            & (ox + rx >= np.asarray(x_lo_m, dtype=float)[:, None])
+            & (oy - ry <= np.asarray(y_hi_m, dtype=float)[:, None])
+            & (oy + ry >= np.asarray(y_lo_m, dtype=float)[:, None])
+        )
+        kk, jj = np.nonzero(reach)  # by point, then obstacle
+        if not kk.size:
+            return
+        self._start = np.searchsorted(kk, np.arange(t.shape[0] + 1)).tolist()
+        self._near = (
+            ox[kk, jj].tolist(),
+            oy[kk, jj].tolist(),
+            ax[jj].tolist(),
+            ay[jj].tolist(),
+            obstacles.weight_x[jj].tolist(),
+            obstacles.weight_y[jj].tolist(),
+            jj.tolist(),
+        )
+
+    def candidates(self, k: int) -> int:
+        """How many obstacles may act at point ``k`` (passed the reach test)."""
+        return self._start[k + 1] - self._start[k]
+
+    def _road_markings(self, road: RoadGeometry) -> tuple[float, ...]:
+        hit = self._markings.get(id(road))
+        if hit is None or hit[0] is not road:
+            hit = (road, _markings(road, self.params))
+            self._markings[id(road)] = hit
+        return hit[1]
+
+    def heading(self, k: int, x_m: float, y_m: float, road: RoadGeometry) -> float:
+        """theta_des [rad] at point ``k`` at (x_m, y_m) [m], on the cross-section ``road``."""
+        p = self.params
+        fa = p.attractive_force
+        f_edge = -_edge_pair(y_m, road, self.ego_width_m, p)[1]
+        f_div = -_divider_pair(y_m, self._road_markings(road), p)[1]
+        f_route = route_force(y_m, road, p)
+        if not self._n:
+            return desired_heading(fa, f_edge + f_div + f_route, p)
+        eps = p.epsilon
+        k_exp = -math.log(eps)
+        scale = p.obstacle_amplitude / (1.0 - eps)
+        terms: list[tuple[int, float, float]] = []
+        a, b = self._start[k], self._start[k + 1]
+        for ox, oy, ax, ay, wx, wy, j in zip(*(c[a:b] for c in self._near), strict=True):
+            dx = x_m - ox
+            dy = y_m - oy
+            qx = dx / ax
+            qy = dy / ay
+            q = qx * qx + qy * qy
+            if q >= _OUTSIDE_Q:  # outside the ellipse: e <= eps, an exact zero
+                continue
+            e = float(np.exp(-k_exp * q))  # numpy's exp, as in _obstacle_terms
+            if not e > eps:
+                continue
+            common = -scale * e * k_exp * 2.0
+            gx = common * dx / (ax * ax)
+            gy = common * dy / (ay * ay)
+            terms.append((j, -wx * gx, -wy * gy))
+        sx, sy = self._sums(terms)
+        return desired_heading(fa + sx, f_edge + f_div + f_route + sy, p)
+
+    def _sums(self, terms: list[tuple[int, float, float]]) -> tuple[float, float]:
+        """The sums over all obstacles of net_force, where only ``terms`` are not zero.
+
+        With at most two non-zero values any order of summation gives their rounded sum;
+        with more, numpy sums the zero-filled array as net_force does."""
+        if not terms:
+            return 0.0, 0.0
+        if len(terms) == 1:
+            return terms[0][1], terms[0][2]
+        if len(terms) == 2:
+            return terms[0][1] + terms[1][1], terms[0][2] + terms[1][2]
+        fox = np.zeros(self._n)
+        foy = np.zeros(self._n)
+        for j, fx, fy in terms:
+            fox[j] = fx
+            foy[j] = fy
+        return float(fox.sum()), float(foy.sum())

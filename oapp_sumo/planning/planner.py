@@ -205,6 +205,53 @@ class Planner(ABC):
         """Plan from a frozen perception snapshot."""
 
 
+#: [rad] slack on the heading bounds of :func:`_reach_boxes` and [m] on its position bounds
+#: (per metre of path and absolute): far above the rounding of the path's recurrence
+_REACH_HEADING_RAD = 1e-9
+_REACH_REL = 1e-9
+_REACH_ABS_M = 1e-6
+
+
+def _reach_boxes(
+    x0_m: float,
+    y0_m: float,
+    heading0_rad: float,
+    n: int,
+    step_m: float,
+    turn_max_rad: float,
+    heading_max_rad: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(x_lo, x_hi, y_lo, y_hi) (n,) [m]: a box that holds point k of :meth:`PFPlanner._path`.
+
+    Point 0 is (x0, y0) with heading h_0 = ``heading0_rad``; point k lies ``step_m`` from
+    point k-1 along h_(k-1), and h_k turns from h_(k-1) towards the field's heading (within
+    +-``heading_max_rad``, Eq. 6) by at most ``turn_max_rad`` (inf: all the way). So h_k
+    stays in [lo_k, hi_k] with lo_k = max(lo_(k-1) - turn, min(lo_(k-1), -heading_max)) and
+    likewise hi_k, and the boxes add up step * [min, max] of cos and sin over those ranges.
+    """
+    k = np.arange(n)
+    turned = k * turn_max_rad if math.isfinite(turn_max_rad) else np.where(k, math.inf, 0.0)
+    lo = np.maximum(heading0_rad - turned, min(heading0_rad, -heading_max_rad))
+    hi = np.minimum(heading0_rad + turned, max(heading0_rad, heading_max_rad))
+    lo -= _REACH_HEADING_RAD
+    hi += _REACH_HEADING_RAD
+    half_pi = 0.5 * math.pi
+    tame = (lo >= -half_pi) & (hi <= half_pi)  # cos and sin are easy on [-pi/2, pi/2]
+    c_lo, c_hi, s_lo, s_hi = np.cos(lo), np.cos(hi), np.sin(lo), np.sin(hi)
+    cos_min = np.where(tame, np.minimum(c_lo, c_hi), -1.0)
+    cos_max = np.where(tame & ((lo > 0.0) | (hi < 0.0)), np.maximum(c_lo, c_hi), 1.0)
+    sin_min = np.where(tame, s_lo, -1.0)
+    sin_max = np.where(tame, s_hi, 1.0)
+    # Point k moves along h_(k-1): cumulative sums of the previous ranges.
+    zero = np.zeros(1)
+    x_lo = x0_m + step_m * np.concatenate((zero, np.cumsum(cos_min[:-1])))
+    x_hi = x0_m + step_m * np.concatenate((zero, np.cumsum(cos_max[:-1])))
+    y_lo = y0_m + step_m * np.concatenate((zero, np.cumsum(sin_min[:-1])))
+    y_hi = y0_m + step_m * np.concatenate((zero, np.cumsum(sin_max[:-1])))
+    slack = _REACH_ABS_M + _REACH_REL * (abs(x0_m) + abs(y0_m) + n * step_m)
+    return x_lo - slack, x_hi + slack, y_lo - slack, y_hi + slack
+
+
 SpeedRefMode = Literal["constant", "field"]
 #: [m/s] the speed below which the local path keeps the waypoint spacing of this speed
 MIN_PATH_SPEED_MPS = 1.0
@@ -304,6 +351,19 @@ class PFPlanner(Planner):
         self._alpha2 = oapp.Alpha2Filter(max_rate_per_s=self.config.alpha2_rate_per_s)
         self._cruise_mps: float | None = self.config.cruise_speed_mps
         self._last_time_s: float | None = None
+        self._speed_cache: tuple[float, oapp.SpeedRefParams] | None = None
+
+    def _speed_params(self, speed_limit_mps: float) -> oapp.SpeedRefParams:
+        """The speed parameters with another speed limit (the last one is kept: the
+        desired speed seldom changes from one step to the next)."""
+        last = self._speed_cache
+        if last is None or last[0] != speed_limit_mps:
+            last = (
+                speed_limit_mps,
+                dataclasses.replace(self.config.speed, speed_limit_mps=speed_limit_mps),
+            )
+            self._speed_cache = last
+        return last[1]
 
     def reset(self) -> None:
         self._alpha2.reset()
@@ -391,9 +451,7 @@ class PFPlanner(Planner):
             if tracking:
                 assert v_des is not None and cfg.desired_speed_gain_per_s is not None
                 fx += speed.virtual_mass * cfg.desired_speed_gain_per_s * (v_des - ego.speed_mps)
-                speed = dataclasses.replace(
-                    speed, speed_limit_mps=max(min(speed.speed_limit_mps, v_des), 1e-3)
-                )
+                speed = self._speed_params(max(min(speed.speed_limit_mps, v_des), 1e-3))
             ref = oapp.speed_command(fx, ego.speed_mps, inp.road.curvature_1pm, speed)
             v_ref, a_des = float(ref.v_ref_mps), float(ref.a_des_mps2)
         if cfg.rss_floor and inp.lane_end_m is not None:  # the lane ends: a standing "leader"
@@ -438,23 +496,22 @@ class PFPlanner(Planner):
             x, y, heading = inp.ego.x_m, inp.ego.y_m, inp.ego.yaw_rad
             turn_max = a_lat / max(speed_mps, 5.0) ** 2 * step_m
             heading += max(-turn_max, min(turn_max, first_heading - heading))
+        field = potential.PathField(
+            obstacles,
+            ob.vx_mps,
+            ob.vy_mps,
+            t,
+            *_reach_boxes(x, y, heading, n, step_m, turn_max, cfg.field.heading_max_rad),
+            inp.ego.width_m,
+            cfg.field,
+        )
+        corridor = inp.corridor
         for k in range(n):
             if k:
                 x += step_m * math.cos(heading)
                 y += step_m * math.sin(heading)
-                tk = t[k]
-                moved = Obstacles(
-                    obstacles.x_m + ob.vx_mps * tk,
-                    obstacles.y_m + ob.vy_mps * tk,
-                    obstacles.a_x_m,
-                    obstacles.a_y_m,
-                    obstacles.weight_x,
-                    obstacles.weight_y,
-                )
-                road = inp.road if inp.corridor is None else inp.corridor.at(x)
-                target = potential.net_force(
-                    x, y, road, inp.ego.width_m, moved, cfg.field
-                ).heading_rad
+                road = inp.road if corridor is None else corridor.at(x)
+                target = field.heading(k, x, y, road)
                 heading += max(-turn_max, min(turn_max, target - heading))
             xs[k], ys[k], yaws[k] = x, y, heading
         return LocalPath(t, xs, ys, yaws)
