@@ -48,13 +48,15 @@ def _number(name: str, value: object, array: bool) -> float | np.ndarray:
     if array and not isinstance(value, str | bytes):
         arr = np.asarray(value)
         if arr.dtype.kind in "iuf":
-            return arr.astype(float)
+            return arr.astype(float, copy=False)  # a float64 array is returned as it is
         raise NotANumberError(f"{name} must be real numbers, got {value!r}")
     raise NotANumberError(f"{name} must be a real number, got {value!r}")
 
 
 def _ok(v: float | np.ndarray, lo: float, hi: float, lo_open: bool, hi_open: bool) -> bool:
     """All of ``v`` within the bounds (NaN never is; ±inf only at a closed infinite bound)."""
+    if not isinstance(v, float) and lo == -math.inf and hi == math.inf and lo_open and hi_open:
+        return bool(np.isfinite(v).all())  # finite(): one pass over the array
     above = v > lo if lo_open else v >= lo
     below = v < hi if hi_open else v <= hi
     if isinstance(v, float):

@@ -42,7 +42,7 @@ __all__ = [
 
 _TWO_PI = 2.0 * math.pi
 #: segments per block of the projection's pruning (see :meth:`Centerline.to_frenet`): about
-#: sqrt(segments / 6), which balances the bound of every block against the segments solved
+#: sqrt(segments / 2), which balances the bound of every block against the segments solved
 _MIN_BLOCK = 16
 _MAX_BLOCK = 256
 #: relative and absolute [m] slack on the pruning bounds, and the widening [m] of the blocks'
@@ -261,7 +261,7 @@ class Centerline:
         # widened): a point's distance to any segment of a block is at least its distance
         # to the block's rectangle (segments lie in the convex hull of their ends).
         n_seg = seg.shape[0]
-        blk = min(max(round(math.sqrt(n_seg / 6.0)), _MIN_BLOCK), _MAX_BLOCK)
+        blk = min(max(round(math.sqrt(n_seg / 2.0)), _MIN_BLOCK), _MAX_BLOCK)
         n_blk = -(-n_seg // blk)
         vidx = np.minimum(np.arange(n_blk)[:, None] * blk + np.arange(blk + 1), n_seg)
         v = pts[vidx]  # (n_blk, B + 1, 2) the vertices of each block's segments
@@ -280,7 +280,6 @@ class Centerline:
         self._blk_hi = np.stack([along.max(axis=1), across.max(axis=1)]) + _PRUNE_PAD_M
         self._block = blk
         self._blk_seg = np.arange(blk)
-        self._seed_blk = np.arange(-1, 2)
         # The last (x, y) -> (s, d, heading) of the scalar path (the runner asks for the
         # ego's new pose after a step and again at the next step).
         self._memo: tuple[float, float, tuple[float, float, float]] | None = None
@@ -480,21 +479,20 @@ class Centerline:
 
         |d| on a segment is at least the point's distance to it, which is at least the
         distance to its block's rectangle. Per point, the block whose rectangle is nearest
-        and its two neighbours are solved; their smallest |d|, or that of a straight
-        extension the point lies on, bounds the answer's. If no other block is within that
+        is solved; its smallest |d|, or that of a straight extension the point lies on,
+        bounds the answer's. If no other block is within that
         bound, the answer is theirs; else every block within it is solved. The smallest |d|
         wins (the first segment of equals, as ``argmin`` over all segments does); without a
         bound every segment is solved.
         """
         n = px.shape[0]
         n_seg = self._seg_len.shape[0]
-        n_blk = self._blk_u.shape[1]
         rows = np.arange(n)
         lb2 = self._block_lb2(px, py)  # (n, n_blk)
-        seed = np.clip(np.argmin(lb2, axis=1)[:, None] + self._seed_blk, 0, n_blk - 1)
-        # Clipped at the ends, a block repeats: its segments come again after their first
-        # appearance, so the first of equals is still the lowest segment index.
-        seg = np.minimum((seed[:, :, None] * self._block + self._blk_seg).reshape(n, -1), n_seg - 1)
+        seed = np.argmin(lb2, axis=1)[:, None]
+        # The last block may be short: its last segment repeats, after its first appearance,
+        # so the first of equals is still the lowest segment index.
+        seg = np.minimum(seed * self._block + self._blk_seg, n_seg - 1)
         t, valid, nx, ny, d = self._pair_terms(
             px[:, None] - self._pts[seg, 0], py[:, None] - self._pts[seg, 1], seg
         )

@@ -69,10 +69,13 @@ _TWO_OVER_PI = 2.0 / math.pi
 
 
 def _out(arr: np.ndarray, *inputs):
-    """Float for all-scalar inputs, else an ndarray of the inputs' broadcast shape."""
-    if all(np.ndim(x) == 0 for x in inputs):
+    """Float for all-scalar inputs, else an ndarray of the inputs' broadcast shape (a fresh
+    result of that shape is returned as it is, not copied)."""
+    shapes = [np.shape(x) for x in inputs]
+    if not any(shapes):
         return arr.item()
-    return np.broadcast_to(arr, np.broadcast_shapes(*(np.shape(x) for x in inputs))).copy()
+    shape = np.broadcast_shapes(*shapes)
+    return arr if arr.shape == shape else np.broadcast_to(arr, shape).copy()
 
 
 def _ratios(gap_m, sigma_m, sigma_min_m: float, gap_name: str, sigma_name: str) -> np.ndarray:

@@ -107,9 +107,17 @@ class RSSState(NamedTuple):
 
 def _out(arr: np.ndarray, *inputs):
     """Float (or bool) for all-scalar inputs, else an ndarray of the inputs' broadcast shape."""
-    if all(np.ndim(x) == 0 for x in inputs):
-        return arr.item()
-    return np.broadcast_to(arr, np.broadcast_shapes(*(np.shape(x) for x in inputs))).copy()
+    return _outs((arr,), inputs)[0]
+
+
+def _outs(arrays: tuple[np.ndarray, ...], inputs: tuple) -> tuple:
+    """:func:`_out` of each of ``arrays`` (fresh results: one of the right shape is returned
+    as it is, not copied)."""
+    shapes = [np.shape(x) for x in inputs]
+    if not any(shapes):
+        return tuple(a.item() for a in arrays)
+    shape = np.broadcast_shapes(*shapes)
+    return tuple(a if a.shape == shape else np.broadcast_to(a, shape).copy() for a in arrays)
 
 
 def _lon(v_rear: np.ndarray, v_front: np.ndarray, p: RSSParams) -> np.ndarray:
@@ -195,8 +203,7 @@ def safe_distances(
     args = _check_kinematics(
         ego_x_m, ego_vx_mps, ego_y_m, ego_vy_mps, ob_x_m, ob_vx_mps, ob_y_m, ob_vy_mps
     )
-    sigma_x, sigma_y = _side_aware(*args, params)
-    return _out(sigma_x, *args), _out(sigma_y, *args)
+    return _outs(_side_aware(*args, params), args)
 
 
 def _check_kinematics(ex, evx, ey, evy, ox, ovx, oy, ovy):
@@ -247,7 +254,7 @@ def rss_state(
     lat_unsafe = gap_y <= sigma_y
     checked = (ex, evx, ey, evy, ox, ovx, oy, ovy, le, we, lo, wo)  # the inputs' shapes
     results = (gap_x, gap_y, sigma_x, sigma_y, lon_unsafe, lat_unsafe, lon_unsafe & lat_unsafe)
-    return RSSState(*(_out(a, *checked) for a in results))
+    return RSSState(*_outs(results, checked))
 
 
 def max_safe_speed(gap_m, v_front_mps, params: RSSParams = DEFAULT_RSS_PARAMS):

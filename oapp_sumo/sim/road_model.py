@@ -786,6 +786,22 @@ def _section(
     )
 
 
+def _same_as_previous(cs: CrossSection) -> np.ndarray:
+    """(n_s,) bool: row i holds the same lanes as row i - 1 (centres, widths, permissions,
+    speed limit; empty slots alike), so its :func:`_section` is the previous row's."""
+    same = np.zeros(cs.s_m.shape[0], bool)
+
+    def equal(a: np.ndarray) -> np.ndarray:
+        b, c = a[1:], a[:-1]
+        eq = (b == c) | (np.isnan(b) & np.isnan(c)) if a.dtype.kind == "f" else b == c
+        return eq.all(axis=1) if eq.ndim == 2 else eq
+
+    same[1:] = (
+        equal(cs.center_d_m) & equal(cs.width_m) & equal(cs.drivable) & equal(cs.speed_limit_mps)
+    )
+    return same
+
+
 def route_view(
     road: RouteRoad, s_m: float, d_m: float, speed_mps: float, ahead_m: float
 ) -> RouteView:
@@ -822,7 +838,9 @@ def route_view(
     # the curvature, only the speed reference at the ego does).
     xs, sections = [float(s_rows[0])], [here]
     last = here.boundaries_y_m, here.speed_limit_mps
-    for i in range(1, len(s_rows)):
+    for i in np.flatnonzero(~_same_as_previous(cs)).tolist():
+        if i == 0:
+            continue
         sec = _section(cs, i, here.curvature_1pm, target, pull, d_m, cache=last)
         if sec is not None:
             xs.append(float(s_rows[i]))
