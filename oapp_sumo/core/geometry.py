@@ -20,6 +20,17 @@ def boxes_overlap(box: ArrayLike, boxes: ArrayLike, margin_m: float = 0.0) -> ND
     b = np.atleast_2d(np.asarray(boxes, dtype=float))
     if b.shape[0] == 0:
         return np.zeros(0, dtype=bool)
+    # Boxes farther apart than the sum of their circumradii cannot overlap: only the others
+    # take the test (same answers; the radii are widened a little against rounding).
+    reach = 0.5 * (np.hypot(a[2], a[3]) + np.hypot(b[:, 2], b[:, 3])) * (1.0 + 1e-9) + 1e-9
+    reach = reach + max(-margin_m, 0.0)  # a negative margin counts boxes a little apart
+    gap = b[:, :2] - a[:2]
+    near = np.einsum("ij,ij->i", gap, gap) <= reach * reach
+    if not near.all():
+        out = np.zeros(b.shape[0], dtype=bool)
+        if near.any():
+            out[near] = boxes_overlap(a, b[near], margin_m)
+        return out
     d = b[:, :2] - a[:2]
     ca, sa = np.cos(a[4]), np.sin(a[4])
     cb, sb = np.cos(b[:, 4]), np.sin(b[:, 4])

@@ -206,7 +206,7 @@ class Simulation:
                     state, road_model, setup = self._take_control(sumo, run, controller)
                     for cb in (*actors, *callbacks):
                         cb.on_start(run)
-                elif not sumo.has_vehicle(sc.ego.id):  # SUMO let it arrive, or removed it
+                elif not sumo.ego_running(sc.ego.id):  # SUMO let it arrive, or removed it
                     near_end = last_s_m > run.centerline.length_m - ARRIVAL_M
                     end_reason = "end_of_route" if near_end else "ego_left"
                     break

@@ -178,6 +178,7 @@ class SumoAdapter:
         ]
         self._running = False
         self._static: dict[str, tuple[float, float]] = {}
+        self._ctx: tuple[float, str, dict] | None = None
 
     # -- lifecycle ----------------------------------------------------------------------
     def start(self, args: list[str]) -> None:
@@ -308,9 +309,24 @@ class SumoAdapter:
             ego, self._tc.CMD_GET_VEHICLE_VARIABLE, float(range_m), self._vars
         )
 
+    def _context(self, ego: str) -> dict:
+        """The context subscription's results of this step (read from SUMO once a step)."""
+        now = self._sumo.simulation.getTime()
+        cached = self._ctx
+        if cached is not None and cached[0] == now and cached[1] == ego:
+            return cached[2]
+        res = self._sumo.vehicle.getContextSubscriptionResults(ego)
+        self._ctx = (now, ego, res)
+        return res
+
+    def ego_running(self, ego: str) -> bool:
+        """The subscribed ego is still in the simulation: it is in its own context results
+        (cheap), else SUMO's list of vehicles decides (:meth:`has_vehicle`)."""
+        return ego in self._context(ego) or self.has_vehicle(ego)
+
     def read_around(self, ego: str) -> VehicleBatch:
         """Vehicles in the subscription range (ego excluded), converted to our frame."""
-        res = self._sumo.vehicle.getContextSubscriptionResults(ego)
+        res = self._context(ego)
         ids = tuple(v for v in res if v != ego)
         n = len(ids)
         tc = self._tc
