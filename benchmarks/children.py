@@ -19,7 +19,8 @@ SPEED_LIMIT_MPS = 33.33
 def write_freeway(folder: Path, vehicles: int) -> Path:
     """A user's SUMO configuration: a straight four-lane freeway long enough to hold
     ``vehicles`` cars at 25 veh/km/lane, all of them on the road from the first step
-    (the ego, ``ego``, a third of the way along), 0.1 s steps; returns the .sumocfg."""
+    (the ego, ``ego``, a third of the way along; all at 20 m/s, so that every one fits in
+    its gap), 0.1 s steps; returns the .sumocfg."""
     import sumolib
 
     folder.mkdir(parents=True, exist_ok=True)
@@ -56,10 +57,10 @@ def write_freeway(folder: Path, vehicles: int) -> Path:
             if k >= vehicles - 1:
                 break
             pos = 10.0 + i * spacing + lane * spacing / LANES
-            if lane == 1 and abs(pos - ego_pos) < 20.0:
-                pos += 25.0  # leave room for the ego
-            rows.append((pos, lane, f"h{k}"))
             k += 1
+            if lane == 1 and abs(pos - ego_pos) < 40.0:
+                continue  # room for the ego to depart
+            rows.append((pos, lane, f"h{k}"))
     rows.append((ego_pos, 1, "ego"))
     rows.sort()
     lines = [
@@ -70,7 +71,7 @@ def write_freeway(folder: Path, vehicles: int) -> Path:
     for pos, lane, vid in rows:
         lines.append(
             f'  <vehicle id="{vid}" type="car" route="r" depart="0" departLane="{lane}" '
-            f'departPos="{pos:.2f}" departSpeed="25"/>'
+            f'departPos="{pos:.2f}" departSpeed="20"/>'
         )
     lines.append("</routes>")
     (folder / "f.rou.xml").write_text("\n".join(lines) + "\n")

@@ -330,19 +330,18 @@ class SumoAdapter:
         ids = tuple(v for v in res if v != ego)
         n = len(ids)
         tc = self._tc
-        raw = np.empty((n, 7))
-        for i, vid in enumerate(ids):
-            r = res[vid]
-            pos = r[tc.VAR_POSITION]
-            raw[i] = (
-                pos[0],
-                pos[1],
-                r[tc.VAR_ANGLE],
-                r[tc.VAR_SPEED],
-                r[tc.VAR_SPEED_LAT],
-                r[tc.VAR_LENGTH],
-                r[tc.VAR_WIDTH],
-            )
+        p_, a_, s_, l_, n_, w_ = (
+            tc.VAR_POSITION,
+            tc.VAR_ANGLE,
+            tc.VAR_SPEED,
+            tc.VAR_SPEED_LAT,
+            tc.VAR_LENGTH,
+            tc.VAR_WIDTH,
+        )
+        raw = np.array(
+            [(*r[p_][:2], r[a_], r[s_], r[l_], r[n_], r[w_]) for r in (res[vid] for vid in ids)],
+            dtype=float,
+        ).reshape(n, 7)
         yaw = frames.sumo_angle_deg_to_yaw_rad(raw[:, 2])
         cx, cy = frames.front_bumper_to_centre(raw[:, 0], raw[:, 1], yaw, raw[:, 5])
         return VehicleBatch(
