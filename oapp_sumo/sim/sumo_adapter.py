@@ -223,6 +223,7 @@ class SumoAdapter:
         self._static: dict[str, tuple[float, float]] = {}
         #: SUMO runs the sublane model (``--lateral-resolution`` > 0); read at start
         self.sublane_model = False
+        self._ctx: tuple[float, str, dict] | None = None
 
     # -- lifecycle ----------------------------------------------------------------------
     def start(self, args: list[str]) -> None:
@@ -379,25 +380,39 @@ class SumoAdapter:
             ego, self._tc.CMD_GET_VEHICLE_VARIABLE, float(range_m), self._vars
         )
 
+    def _context(self, ego: str) -> dict:
+        """The context subscription's results of this step (read from SUMO once a step)."""
+        now = self._sumo.simulation.getTime()
+        cached = self._ctx
+        if cached is not None and cached[0] == now and cached[1] == ego:
+            return cached[2]
+        res = self._sumo.vehicle.getContextSubscriptionResults(ego)
+        self._ctx = (now, ego, res)
+        return res
+
+    def ego_running(self, ego: str) -> bool:
+        """The subscribed ego is still in the simulation: it is in its own context results
+        (cheap), else SUMO's list of vehicles decides (:meth:`has_vehicle`)."""
+        return ego in self._context(ego) or self.has_vehicle(ego)
+
     def read_around(self, ego: str) -> VehicleBatch:
         """Vehicles in the subscription range (ego excluded), converted to our frame."""
-        res = self._sumo.vehicle.getContextSubscriptionResults(ego)
+        res = self._context(ego)
         ids = tuple(v for v in res if v != ego)
         n = len(ids)
         tc = self._tc
-        raw = np.empty((n, 7))
-        for i, vid in enumerate(ids):
-            r = res[vid]
-            pos = r[tc.VAR_POSITION]
-            raw[i] = (
-                pos[0],
-                pos[1],
-                r[tc.VAR_ANGLE],
-                r[tc.VAR_SPEED],
-                r[tc.VAR_SPEED_LAT],
-                r[tc.VAR_LENGTH],
-                r[tc.VAR_WIDTH],
-            )
+        p_, a_, s_, l_, n_, w_ = (
+            tc.VAR_POSITION,
+            tc.VAR_ANGLE,
+            tc.VAR_SPEED,
+            tc.VAR_SPEED_LAT,
+            tc.VAR_LENGTH,
+            tc.VAR_WIDTH,
+        )
+        raw = np.array(
+            [(*r[p_][:2], r[a_], r[s_], r[l_], r[n_], r[w_]) for r in (res[vid] for vid in ids)],
+            dtype=float,
+        ).reshape(n, 7)
         yaw = frames.sumo_angle_deg_to_yaw_rad(raw[:, 2])
         cx, cy = frames.front_bumper_to_centre(raw[:, 0], raw[:, 1], yaw, raw[:, 5])
         return VehicleBatch(

@@ -32,6 +32,7 @@ from oapp_sumo.exec.pool import Progress, TaskResult, default_workers, run_tasks
 from oapp_sumo.sim.callbacks import RunCallback
 from oapp_sumo.sim.outputs import fcd_problem
 from oapp_sumo.sim.sumo_files import read_road, read_vtype
+from oapp_sumo.sim.timing import StepTimer
 from oapp_sumo.studies.density.columns import EVENTS_KEY, SUMMARY_KEYS_IN_KEY, error_row, key_row
 from oapp_sumo.studies.density.metrics import StudyMetrics
 from oapp_sumo.studies.density.schema import Study
@@ -54,10 +55,15 @@ DASK_ADDRESS = re.compile(r"^((tcp|tls|ws|wss|ucx)://)?(\[[0-9a-fA-F:]+\]|[\w.-]
 """A scheduler address: ``[PROTOCOL://]HOST:PORT`` (an IPv6 host in brackets)."""
 
 
-def execute_run(spec: RunSpec, extra_callbacks: Sequence[RunCallback] = ()) -> dict[str, Any]:
+def execute_run(
+    spec: RunSpec,
+    extra_callbacks: Sequence[RunCallback] = (),
+    step_timer: StepTimer | None = None,
+) -> dict[str, Any]:
     """Carry out one run in this process (call it in a fresh process) and return its row.
 
-    ``extra_callbacks`` are added to the run's own (e.g. a timer of a benchmark).
+    ``extra_callbacks`` are added to the run's own (e.g. a timer of a benchmark);
+    ``step_timer`` times the phases of every controlled step (benchmarks).
     """
     from oapp_sumo.config.parameter_sets import resolve_planner
     from oapp_sumo.config.scenario import EgoConfig, Scenario
@@ -124,6 +130,7 @@ def execute_run(spec: RunSpec, extra_callbacks: Sequence[RunCallback] = ()) -> d
             callbacks=[metrics, *extra_callbacks],
             actors=[EgoEntry(study.warmup_s, study.ego.vtype), changes],
             progress=False,
+            step_timer=step_timer,
         ).run()
     except Exception as exc:
         return error_row(spec, f"{type(exc).__name__}: {exc}")
