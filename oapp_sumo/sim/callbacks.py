@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from oapp_sumo.sim.step import StepRecord
 
 if TYPE_CHECKING:
@@ -61,6 +63,7 @@ class Metrics(RunCallback):
     steer_saturated_s: float = 0.0
     min_speed_mps: float = math.inf
     rss_violation_s: float = 0.0
+    rss_violation_ahead_s: float = 0.0
     local_minimum: bool = False
     local_minimum_first_s: float | None = None
     first_s_m: float | None = None
@@ -87,6 +90,9 @@ class Metrics(RunCallback):
         self.min_speed_mps = min(self.min_speed_mps, r.ego.vx_mps)
         if r.rss_violation:
             self.rss_violation_s += self.step_s
+            ahead = r.around_s_m > r.s_m  # the ego is the rear car: its duty to keep the gap
+            if bool(np.any(np.asarray(r.around_rss.violation) & ahead)):
+                self.rss_violation_ahead_s += self.step_s
         if r.plan.diagnostics.local_minimum and not self.local_minimum:
             self.local_minimum = True
             self.local_minimum_first_s = r.time_s
@@ -101,22 +107,33 @@ class Metrics(RunCallback):
             "steer_saturated_s": round(self.steer_saturated_s, 9),
             "min_speed_mps": None if self.steps == 0 else self.min_speed_mps,
             "distance_m": 0.0 if self.first_s_m is None else self.last_s_m - self.first_s_m,
+            "rss_violation_ahead_s": round(self.rss_violation_ahead_s, 9),
         }
 
 
 class CollisionMonitor:
-    """The ego's collisions: our oriented-box check plus SUMO's lane-based one.
+    """The ego's collisions: our oriented-box check plus SUMO's lane-based one, each with its
+    RSS blame (:func:`oapp_sumo.core.blame.collision_blame`).
 
-    One event per onset: a pair that keeps overlapping is one collision.
+    One event per onset: a pair that keeps overlapping is one collision. The blame is judged
+    from the two cars' states at the step before contact and at the blame time, the first
+    step of the RSS violation between them that led to it (tracked per vehicle).
     """
 
-    def __init__(self, ego_id: str) -> None:
+    def __init__(self, ego_id: str, rss_params: Any = None) -> None:
+        from oapp_sumo.core.rss import DEFAULT_RSS_PARAMS
+
         self.ego_id = ego_id
+        self.rss_params = rss_params or DEFAULT_RSS_PARAMS
         self.events: list[dict[str, Any]] = []
         self._pairs: set[str] = set()  # vehicles overlapping the ego at the previous step
+        #: per vehicle: (ego, other) road-frame states and (lon_unsafe, lat_unsafe) last step
+        self._last: dict[str, tuple[Any, Any, bool, bool]] = {}
+        self._onsets: dict[str, Any] = {}  # per vehicle in RSS violation: its blame time
 
     def update(self, record: StepRecord, sumo_collisions: list[Collision]) -> None:
         """Add the collisions that start at this step."""
+        from oapp_sumo.core.blame import collision_blame
         from oapp_sumo.core.geometry import boxes_overlap
 
         around, ego = record.around, self.ego_id
@@ -124,14 +141,85 @@ class CollisionMonitor:
         overlap = boxes_overlap(record.ego_box, around.boxes()) if len(around) else []
         boxed = {vid for vid, o in zip(around.ids, overlap, strict=True) if o}
         now = boxed | {c.victim if c.collider == ego else c.collider for c in mine}
+        last = self._last
+        current = self._track(record)
         for vid in sorted(now - self._pairs):
             kinds = sorted({c.kind for c in mine if vid in (c.collider, c.victim)})
-            self.events.append(
-                {
-                    "time_s": round(record.time_s, 6),
-                    "other": vid,
-                    "sumo_types": kinds,
-                    "box_overlap": vid in boxed,
-                }
-            )
+            event: dict[str, Any] = {
+                "time_s": round(record.time_s, 6),
+                "other": vid,
+                "sumo_types": kinds,
+                "box_overlap": vid in boxed,
+            }
+            before = last.get(vid) or current.get(vid)  # just before contact (or at it)
+            if before is None:  # SUMO's collision with a car we do not see: no states
+                event.update(blame=None, face=None, at_fault=None, ego_at_fault=None)
+            else:
+                b = collision_blame(before[0], before[1], self._onsets.get(vid), self.rss_params)
+                event.update(
+                    blame=b.label, face=b.face, at_fault=b.fault, ego_at_fault=b.ego_at_fault
+                )
+            self.events.append(event)
         self._pairs = now
+        self._last = current
+
+    def at_fault(self) -> int:
+        """How many of the collisions are the ego's fault (RSS blame ``ego`` or ``both``)."""
+        return sum(bool(e["ego_at_fault"]) for e in self.events)
+
+    def blame_counts(self) -> dict[str, int]:
+        """The collisions per blame label (``unknown``: a car never seen, no states)."""
+        counts: dict[str, int] = {}
+        for e in self.events:
+            label = e["blame"] or "unknown"
+            counts[label] = counts.get(label, 0) + 1
+        return dict(sorted(counts.items()))
+
+    def _track(self, record: StepRecord) -> dict[str, tuple[Any, Any, bool, bool]]:
+        """This step's states and RSS flags per vehicle; start or end their blame times."""
+        from oapp_sumo.core.blame import CarState, Onset
+
+        around = record.around
+        if not len(around):
+            self._onsets.clear()
+            return {}
+        e, yaw_rel = record.ego, record.yaw_rel_rad
+        c, s = math.cos(yaw_rel), math.sin(yaw_rel)
+        road_vx = max(e.vx_mps * c - e.vy_mps * s, 0.0)  # as EgoState.road_vx_mps
+        road_vy = e.vx_mps * s + e.vy_mps * c
+        box = record.ego_box
+        off = (box[0] - e.x_m) * math.cos(e.yaw_rad) + (box[1] - e.y_m) * math.sin(e.yaw_rad)
+        me = CarState(
+            record.s_m + off * c,
+            record.d_m + off * s,
+            road_vx,
+            road_vy,
+            float(box[2]),
+            float(box[3]),
+        )
+        gt, rel = record.around_rss, record.around_rel_v_mps
+        states: dict[str, tuple[Any, Any, bool, bool]] = {}
+        onsets: dict[str, Any] = {}
+        for i, vid in enumerate(around.ids):
+            other = CarState(
+                float(record.around_s_m[i]),
+                float(record.around_d_m[i]),
+                float(rel[i, 0]) + road_vx,
+                float(rel[i, 1]) + road_vy,
+                float(around.length_m[i]),
+                float(around.width_m[i]),
+            )
+            lon, lat = bool(gt.lon_unsafe[i]), bool(gt.lat_unsafe[i])
+            states[vid] = (me, other, lon, lat)
+            if lon and lat:  # in violation: keep its blame time, or this step starts one
+                onset = self._onsets.get(vid)
+                if onset is None:
+                    prev = self._last.get(vid)
+                    if prev is not None and prev[2] != prev[3]:
+                        cause = "longitudinal" if prev[3] else "lateral"  # what was safe before
+                        onset = Onset(me, other, cause)
+                    else:  # both turned unsafe at once, or it came in sight in danger
+                        onset = Onset(me, other, "both")
+                onsets[vid] = onset
+        self._onsets = onsets
+        return states

@@ -161,7 +161,7 @@ class Simulation:
         planner = ps.make_planner()
         planner.reset()
         controller = TrackingController(ps.controller, ps.vehicle)
-        collisions = CollisionMonitor(sc.ego.id)
+        collisions = CollisionMonitor(sc.ego.id, ps.rss)
         summary: dict[str, Any] = {"planner": ps.name, "scenario": sc.name, "seed": self.seed}
         wall0, sim_time, end_reason, last_s_m = time.perf_counter(), 0.0, "end_time", 0.0
         state: dynamics.BicycleState | None = None
@@ -255,6 +255,8 @@ class Simulation:
                         "sim_time_s": round(sim_time, 9),
                         "wall_time_s": round(time.perf_counter() - wall0, 3),
                         "collisions": len(collisions.events),
+                        "collisions_at_fault": collisions.at_fault(),
+                        "collision_blame": collisions.blame_counts(),
                         "collision_events": collisions.events,
                         **metrics.values(),
                         "emergence_times_s": [round(e.time_s, 6) for e in perception.events],
@@ -371,6 +373,10 @@ class RunJob:
     callbacks: tuple[Callable[[], RunCallback], ...] = ()
     base_dir: Path | None = None
     actors: tuple[Callable[[], Actor], ...] = ()
+    #: [s] wall time after which the run ends with ``end_reason = "timeout"`` (None: no limit)
+    timeout_s: float | None = None
+    #: show a progress bar on stderr
+    progress: bool = False
 
 
 def run_job(job: RunJob) -> tuple[dict[str, Any], list[Any]]:
@@ -388,7 +394,8 @@ def run_job(job: RunJob) -> tuple[dict[str, Any], list[Any]]:
         fcd_path=job.fcd_path,
         callbacks=callbacks,
         actors=actors,
-        progress=False,
+        progress=job.progress,
+        timeout_s=job.timeout_s,
     ).run()
     return summary, [cb.result() for cb in (*callbacks, *actors)]
 

@@ -44,6 +44,8 @@ STUDY_COLUMNS = (
 )
 SUMMARY_COLUMNS = (
     "collisions",
+    "collisions_at_fault",
+    "collision_blame",
     "max_lateral_deviation_m",
     "max_abs_yaw_deg",
     "max_abs_sideslip_deg",
@@ -55,6 +57,7 @@ SUMMARY_COLUMNS = (
     "local_minimum",
     "local_minimum_first_s",
     "rss_violation_s",
+    "rss_violation_ahead_s",
     "steps",
     "sim_time_s",
     "end_reason",
@@ -92,7 +95,13 @@ EVENTS_KEY = "emergence_event_rows"
 """Key of a row that carries its run's events to the store (not a column of results.csv)."""
 """Columns that differ between otherwise identical runs."""
 SUMMARY_KEYS_IN_KEY = ("planner", "scenario", "seed")
-JSON_COLUMNS = ("emergence_times_s", "emergence_vehicles", "collision_events", "events_fired")
+JSON_COLUMNS = (
+    "emergence_times_s",
+    "emergence_vehicles",
+    "collision_blame",
+    "collision_events",
+    "events_fired",
+)
 INT_COLUMNS = frozenset(
     {
         "seed_index",
@@ -111,6 +120,7 @@ INT_COLUMNS = frozenset(
         "cut_ins",
         "cut_ins_unavailable",
         "collisions",
+        "collisions_at_fault",
         "steps",
     }
 )

@@ -1,0 +1,100 @@
+"""Safety outcomes of real runs: every collision's RSS blame, crash isolation of ``run``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from helpers import run_cli
+
+ROOT = Path(__file__).resolve().parents[1]
+#: the working directory of runs with the planners of ``tests/safety_planners.py``
+TESTS = Path(__file__).resolve().parent
+LIMIT_MPS = 33.33  # the speed limit of networks/straight
+
+
+def _vehicle(vid: str, vtype: str, lane: int, pos_m: float, speed_mps: float) -> str:
+    return (
+        f'<vehicle id="{vid}" type="{vtype}" route="road" depart="0" departLane="{lane}" '
+        f'departPos="{pos_m}" departPosLat="center" departSpeed="{speed_mps}" '
+        f'speedFactor="{speed_mps / LIMIT_MPS}"/>'
+    )
+
+
+def _scenario(tmp_path: Path, vehicles: list[str], events: str = "", end_s: float = 8.0) -> Path:
+    routes = tmp_path / "case.rou.xml"
+    routes.write_text(
+        '<routes>\n<route id="road" edges="road"/>\n' + "\n".join(vehicles) + "\n</routes>\n"
+    )
+    path = tmp_path / "case.yaml"
+    path.write_text(
+        f"name: case\nnetwork: {ROOT / 'networks/straight/straight.net.xml'}\n"
+        f"additional: [{ROOT / 'routes/vtypes.add.xml'}]\nroutes: [{routes}]\n"
+        f"step_length_s: 0.05\nduration_s: {end_s}\nego: {{id: ego}}\n" + events
+    )
+    return path
+
+
+def _run(scenario: Path, out: Path, planner: str = "Blind"):
+    proc = run_cli(
+        "run",
+        str(scenario),
+        "--planner",
+        f"safety_planners:{planner}",
+        "--out",
+        str(out),
+        "--quiet",
+        cwd=TESTS,
+    )
+    return proc
+
+
+@pytest.mark.sumo
+def test_the_ego_running_into_a_slower_car_ahead_is_at_fault(tmp_path: Path) -> None:
+    sc = _scenario(
+        tmp_path,
+        [_vehicle("ego", "ego", 0, 12.25, 30.0), _vehicle("slow", "scripted_car", 0, 80.0, 10.0)],
+    )
+    proc = _run(sc, tmp_path / "run")
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert s["collisions"] == 1, s["collision_events"]
+    (event,) = s["collision_events"]
+    assert event["other"] == "slow"
+    assert (event["blame"], event["face"], event["at_fault"]) == (
+        "ego_rear_ended",
+        "rear_end",
+        "ego",
+    )
+    assert event["ego_at_fault"] is True
+    assert s["collisions_at_fault"] == 1
+    assert s["collision_blame"] == {"ego_rear_ended": 1}
+
+
+@pytest.mark.sumo
+def test_a_car_swerving_into_the_ego_from_beside_is_at_fault(tmp_path: Path) -> None:
+    sc = _scenario(
+        tmp_path,
+        [
+            _vehicle("ego", "ego", 0, 52.25, 25.0),
+            _vehicle("swerver", "scripted_car", 1, 52.25, 25.0),
+        ],
+        "events:\n  - {vehicle: swerver, action: lane_change, when: {at_s: 1.0}, to_lane: 0,"
+        " lateral_speed_mps: 2.0}\n",
+        end_s=4.0,
+    )
+    proc = _run(sc, tmp_path / "run")
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert s["collisions"] == 1, s["collision_events"]
+    (event,) = s["collision_events"]
+    assert (event["other"], event["blame"], event["face"], event["at_fault"]) == (
+        "swerver",
+        "side_swiped_by_other",
+        "side_swipe",
+        "other",
+    )
+    assert s["collisions_at_fault"] == 0
+    assert s["collision_blame"] == {"side_swiped_by_other": 1}
+
