@@ -5,8 +5,9 @@ Usage (from the repository root)::
     python networks/build.py            # regenerate curved sources, run netconvert, verify
     python networks/build.py --check    # rebuild into a temporary dir and compare (CI)
 
-The straight network's sources (``networks/straight/straight.{nod,edg}.xml``) are written
-by hand. The curved network's sources (``networks/curved/curved.{nod,edg}.xml``) are
+The straight networks' sources (``networks/straight/straight.{nod,edg}.xml`` and
+the 1.2 km ``networks/straight-short/straight-short.{nod,edg}.xml``) are written by
+hand. The curved network's sources (``networks/curved/curved.{nod,edg}.xml``) are
 generated here from the constants below, because the bend is one edge whose ``shape``
 samples the arc every ~1 m. All generated files are committed.
 
@@ -38,8 +39,12 @@ SPEED = 33.33  # m/s, lane speed limit
 # spreadType="center"; it runs at y = CENTRE_Y so that lane 0's centre is at y = 0.
 CENTRE_Y = LANE_WIDTH  # 3.5
 
-# --- straight network ----------------------------------------------------------------
+# --- straight networks (sources by hand) ---------------------------------------------
 STRAIGHT_LENGTH = 4000.0  # m
+#: [m] networks/straight-short: the same road, short (studies of many short runs)
+STRAIGHT_SHORT_LENGTH = 1200.0
+#: the straight networks and their lengths [m]
+STRAIGHT = {"straight": STRAIGHT_LENGTH, "straight-short": STRAIGHT_SHORT_LENGTH}
 
 # --- curved network: straight, constant-radius left bend, straight -------------------
 CURVE_STRAIGHT_IN = 1500.0  # m, along +x from x = 0
@@ -61,7 +66,7 @@ NETCONVERT_OPTIONS = [
     "3",
 ]
 
-NETWORKS = ("straight", "curved")
+NETWORKS = ("straight", "straight-short", "curved")
 
 
 def curved_nodes() -> dict[str, tuple[float, float]]:
@@ -208,7 +213,8 @@ def build(root: Path) -> None:
     write_curved_sources(root / "curved")
     for name in NETWORKS:
         netconvert(root / name, name)
-    lengths = {"straight": {EDGE_ID: STRAIGHT_LENGTH}, "curved": curved_edge_lengths()}
+    lengths = {name: {EDGE_ID: length} for name, length in STRAIGHT.items()}
+    lengths["curved"] = curved_edge_lengths()
     bad = []
     for name in NETWORKS:
         bad += [f"{name}: {p}" for p in verify(root / name / f"{name}.net.xml", lengths[name])]
@@ -229,8 +235,9 @@ def check() -> int:
         tmp_root = Path(tmp)
         for name in NETWORKS:
             (tmp_root / name).mkdir()
-        for src in ("straight.nod.xml", "straight.edg.xml"):
-            shutil.copy(HERE / "straight" / src, tmp_root / "straight" / src)
+        for name in STRAIGHT:
+            for src in (f"{name}.nod.xml", f"{name}.edg.xml"):
+                shutil.copy(HERE / name / src, tmp_root / name / src)
         build(tmp_root)
         status = 0
         for name in NETWORKS:
