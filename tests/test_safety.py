@@ -98,3 +98,66 @@ def test_a_car_swerving_into_the_ego_from_beside_is_at_fault(tmp_path: Path) -> 
     assert s["collisions_at_fault"] == 0
     assert s["collision_blame"] == {"side_swiped_by_other": 1}
 
+
+@pytest.mark.sumo
+def test_a_run_whose_process_dies_keeps_a_summary_and_the_trace_so_far(tmp_path: Path) -> None:
+    from safety_planners import CALLS_BEFORE_CRASH
+    from test_cli import _complete_rows
+
+    out = tmp_path / "run"
+    proc = run_cli(
+        "run",
+        "paper-occlusion",
+        "--planner",
+        "safety_planners:Segfaults",
+        "--out",
+        str(out),
+        cwd=TESTS,
+    )
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stderr, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert "signal 11 (SIGSEGV)" in line and "SUMO crashed" in line and str(out) in line, line
+    assert "sumo_crashed" in proc.stdout  # the run's one-line summary
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["end_reason"] == "sumo_crashed"
+    assert summary["crash"] == "crashed: signal 11 (SIGSEGV)"
+    assert (summary["planner"], summary["scenario"], summary["seed"]) == (
+        "segfaults",
+        "paper-occlusion",
+        42,
+    )
+    rows = _complete_rows(out / "trace.csv")  # every row whole
+    # the trace is flushed at least every simulated second: the rows of the last second may
+    # be lost with the process, none before
+    assert CALLS_BEFORE_CRASH - 20 <= len(rows) == summary["steps"] <= CALLS_BEFORE_CRASH
+    assert summary["sim_time_s"] == pytest.approx(float(rows[-1]["time_s"]) + 0.05)
+    assert (out / "config.yaml").is_file()
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]  # the staging folder moved into place
+
+
+@pytest.mark.sumo
+def test_a_run_stuck_inside_a_step_is_killed_after_its_timeout(tmp_path: Path) -> None:
+    from oapp_sumo.sim.supervise import TIMEOUT_GRACE_S
+
+    out = tmp_path / "run"
+    proc = run_cli(
+        "run",
+        "paper-occlusion",
+        "--planner",
+        "safety_planners:Hangs",
+        "--out",
+        str(out),
+        "--quiet",
+        "--timeout",
+        "5",
+        cwd=TESTS,
+        timeout_s=120,
+    )
+    assert proc.returncode == 1, proc.stderr
+    assert "timed out" in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["end_reason"] == "timeout"
+    assert summary["crash"] == f"timed out after {5 + TIMEOUT_GRACE_S:g} s"
+    assert summary["wall_time_s"] >= 5 + TIMEOUT_GRACE_S
+    assert summary["steps"] == 0  # it hung in the first step

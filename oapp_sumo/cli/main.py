@@ -119,7 +119,8 @@ def run(
         staged_path,
         staged_run_folder,
     )
-    from oapp_sumo.sim.runner import Simulation
+    from oapp_sumo.sim.runner import RunJob, Simulation
+    from oapp_sumo.sim.supervise import RunFailedError, SumoCrashedError, run_supervised
 
     if screenshot_dir is not None and not gui:
         raise UserError("--screenshot needs --gui (sumo-gui takes the screenshots)")
@@ -162,29 +163,57 @@ def run(
     try:
         # written into a temporary sibling, moved into place when the run ends
         with staged_run_folder(out) as stage:
-            summary = Simulation(
-                sc,
-                planners,
-                stage,
-                seed=seed,
-                end_s=end_s,
-                fcd_path=staged_path(fcd_path, out, stage),
-                callbacks=callbacks,
-                progress=not quiet,
-                backend="traci" if gui else "libsumo",
-                gui_delay_ms=delay_ms,
-                timeout_s=timeout_s,
-            ).run()
+            fcd = staged_path(fcd_path, out, stage)
+            if gui:  # sumo-gui is a process of its own already
+                summary = Simulation(
+                    sc,
+                    planners,
+                    stage,
+                    seed=seed,
+                    end_s=end_s,
+                    fcd_path=fcd,
+                    callbacks=callbacks,
+                    progress=not quiet,
+                    backend="traci",
+                    gui_delay_ms=delay_ms,
+                    timeout_s=timeout_s,
+                ).run()
+            else:  # in a child process: a SUMO crash costs the run, not its files
+                job = RunJob(
+                    sc,
+                    spec,
+                    stage,
+                    seed=seed,
+                    end_s=end_s,
+                    fcd_path=fcd,
+                    base_dir=scenario.parent,
+                    timeout_s=timeout_s,
+                    progress=not quiet,
+                )
+                summary = run_supervised(job, planners.name)
     except UserError:
         # a run that got going (e.g. the ego never departed) still reports how it ended
         written = out / "summary.json"
         if not quiet and written.is_file():
             click.echo(summary_line(json.loads(written.read_text(encoding="utf-8")), out))
         raise
+    except SumoCrashedError as exc:
+        if not quiet:
+            click.echo(summary_line(exc.summary, out))
+        raise click.ClickException(
+            f"SUMO crashed, the run's process ended ({exc}); the summary and the trace so far "
+            f"are in {out}"
+        ) from None
+    except RunFailedError as exc:
+        raise click.ClickException(f"the run failed: {exc}") from None
     if not quiet:
         click.echo(summary_line(summary, out))
     if summary["end_reason"] == "timeout":
         raise click.ClickException(f"the run timed out after {timeout_s:g} s (--timeout)")
+
+
+def _count(value: Any) -> str:
+    return "-" if value is None else str(value)
 
 
 def summary_line(summary: dict[str, Any], out: Path) -> str:
@@ -197,7 +226,7 @@ def summary_line(summary: dict[str, Any], out: Path) -> str:
     return (
         f"{summary.get('planner', '?')}: {summary.get('end_reason', '?')} at "
         f"{num('sim_time_s', 's')} simulated, {summary.get('steps', 0)} steps in "
-        f"{num('wall_time_s', 's')}; collisions {summary.get('collisions', 0)}, "
+        f"{num('wall_time_s', 's')}; collisions {_count(summary.get('collisions', 0))}, "
         f"max lateral deviation {num('max_lateral_deviation_m', 'm')}, "
         f"min speed {num('min_speed_mps', 'm/s')} -> {out}"
     )

@@ -22,6 +22,7 @@ place, so it is complete or absent) and its stdout/stderr go to a log file there
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import pickle
 import queue
@@ -161,6 +162,88 @@ def run_one(
     return res.value
 
 
+def run_foreground(
+    fn: Callable[..., Any],
+    arg: Any,
+    *,
+    env: Mapping[str, str] | None = None,
+    kill_after_s: float | None = None,
+    forward: tuple[int, ...] = (signal.SIGTERM, signal.SIGINT),
+    grace_s: float = 30.0,
+    send_as: int | None = None,
+) -> TaskResult:
+    """``fn(arg)`` in a fresh process that shares this one's terminal, as if run here.
+
+    The child has its own stdout/stderr (this process's) and its own session, so a terminal's
+    Ctrl-C reaches it once, through here: the signals in ``forward`` that this process gets
+    (in the main thread) are passed on to the child (as ``send_as`` if given), which is
+    expected to handle them and end its work cleanly; a child still running ``grace_s``
+    after the first one is killed. After
+    ``kill_after_s`` seconds the child is killed (``timed out``). Returns how it ended;
+    :attr:`TaskResult.arg` holds the numbers of the signals passed on (a tuple).
+    """
+    t0 = time.perf_counter()
+    forwarded: list[int] = []
+    with tempfile.TemporaryDirectory(prefix="oapp-task-") as tmp:
+        folder = Path(tmp)
+        try:
+            _write_task(folder / _TASK, fn, arg, _NO_SHARED)
+        except Exception as exc:
+            return _failure(0, (), exc, t0)
+        started: list[subprocess.Popen[bytes]] = []
+
+        def pass_on(signum: int, frame: Any) -> None:
+            forwarded.append(signum)
+            for child in started:  # none yet: the child is sent the first signal once it runs
+                with contextlib.suppress(OSError):
+                    child.send_signal(send_as or signum)
+
+        main = threading.current_thread() is threading.main_thread()
+        old = {s: signal.signal(s, pass_on) for s in forward} if main else {}
+        try:
+            proc = subprocess.Popen(
+                [sys.executable, "-c", _CHILD_CODE, tmp, str(os.getpid())],
+                stdin=subprocess.DEVNULL,
+                env={**os.environ, **(env or {})},
+                start_new_session=True,
+            )
+        except BaseException:
+            for s, h in old.items():
+                signal.signal(s, h)
+            raise
+        started.append(proc)
+        if forwarded:
+            with contextlib.suppress(OSError):
+                proc.send_signal(send_as or forwarded[0])
+        deadline = math.inf if kill_after_s is None else t0 + kill_after_s
+        grace_end = math.inf
+        killed: str | None = None
+        try:
+            while proc.poll() is None:
+                now = time.perf_counter()
+                if forwarded and grace_end == math.inf:
+                    grace_end = now + grace_s
+                if now >= deadline:
+                    killed = f"timed out after {kill_after_s:g} s"
+                elif now >= grace_end:
+                    name = _signal_name(forwarded[0])
+                    killed = f"killed: still running {grace_s:g} s after {name} was passed on"
+                if killed:
+                    break
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    proc.wait(timeout=0.05)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+            for s, h in old.items():
+                signal.signal(s, h)
+        wall = time.perf_counter() - t0
+        if killed:
+            return TaskResult(0, tuple(forwarded), error=killed, wall_s=wall)
+        return _read_result(folder, 0, tuple(forwarded), proc.returncode, wall)
+
+
 class _Pool:
     """Worker threads, each starting one child at a time and waiting for it."""
 
@@ -280,7 +363,8 @@ def _read_result(folder: Path, index: int, arg: Any, returncode: int, wall: floa
         if status == "ok":
             return TaskResult(index, arg, value=value, wall_s=wall)
         return TaskResult(index, arg, error=text, traceback=tb, wall_s=wall)
-    output = (folder / _LOG).read_bytes().decode(errors="replace")
+    log = folder / _LOG  # absent when the child wrote to this process's terminal
+    output = log.read_bytes().decode(errors="replace") if log.is_file() else ""
     lines = [ln for ln in output.splitlines() if ln.strip()]
     if returncode < 0:
         error = f"crashed: signal {-returncode} ({_signal_name(-returncode)})"
