@@ -229,7 +229,10 @@ def test_report_is_redrawn_from_results_csv_alone(two_workers: Path, tmp_path: P
     assert proc.returncode == 0, proc.stderr
     assert (folder / "aggregate.csv").read_text() == (two_workers / "aggregate.csv").read_text()
     assert (folder / "summary.md").read_text() == (two_workers / "summary.md").read_text()
-    assert len(list((folder / "plots").glob("*.png"))) == len(aggregate.METRICS)
+    assert (folder / "safety.md").read_text() == (two_workers / "safety.md").read_text()
+    # a plot per metric and the histogram of the minimum TTC (safety.md)
+    assert len(list((folder / "plots").glob("*.png"))) == len(aggregate.METRICS) + 1
+    assert (folder / "plots" / "min_ttc_hist.png").is_file()
 
 
 @pytest.mark.sumo

@@ -287,7 +287,9 @@ def plot_metric(cells: Sequence[Cell], metric: MetricInfo, path: Path) -> None:
 
 
 def write_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -> list[Cell]:
-    """Write ``aggregate.csv``, ``summary.md`` and ``plots/*.png`` into ``out_dir``."""
+    """Write ``aggregate.csv``, ``summary.md``, ``safety.md`` and ``plots/*.png`` into
+    ``out_dir``."""
+    from oapp_sumo.studies.density.safety import write_safety
     from oapp_sumo.studies.density.store import atomic_write_bytes
 
     cells = aggregate(rows)
@@ -300,4 +302,5 @@ def write_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -
         plot_metric(cells, m, plots_dir / name)
         names.append(name)
     atomic_write_bytes(out_dir / "summary.md", summary_markdown(cells, rows, title, names).encode())
+    write_safety(out_dir, rows, title)
     return cells
