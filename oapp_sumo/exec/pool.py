@@ -13,6 +13,10 @@ task as it finishes:
 - on Ctrl-C, SIGTERM, an exception of the caller or a ``break`` out of the loop every child is
   killed before the call returns; a child whose parent died (SIGKILL) ends itself.
 
+:func:`run_foreground` runs one task the same way in the foreground: the child shares the
+terminal, the SIGTERM/SIGINT the caller gets are passed on to it, and the call waits for it
+(``oapp-sumo run``, so that a crash of SUMO costs the run but not the command).
+
 Protocol with a child: the parent writes a pickle file (its ``sys.path``, its main script if
 the callable lives there, then the callable and argument) into a temporary folder and starts
 ``python -c`` on it; the child writes its result, pickled, into the same folder (renamed into
