@@ -2,7 +2,7 @@
 # collides, is at fault (RSS blame), violates RSS, how close it gets (minimum TTC) and leaves
 # its lane unplanned, in the density study's traffic with cut-ins from behind occluders, in
 # short runs so that many fit: 3 densities x 3 planners x 70 seeds = 630 runs, 210 per planner
-# (20 s measured at 10 Hz; about 5 CPU-s per run, docs/safety.md).
+# (20 s measured at 10 Hz; 2.7 CPU-s per run measured, results in docs/safety.md).
 #   oapp-sumo study scenarios/safety-study.yaml --out runs/safety-study --workers 2
 #   oapp-sumo study scenarios/safety-study.yaml --out runs/safety-study --resume   # continue
 name: safety-study
