@@ -290,7 +290,9 @@ def plot_metric(cells: Sequence[Cell], metric: MetricInfo, path: Path) -> None:
 
 
 def write_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -> list[Cell]:
-    """Write ``aggregate.csv``, ``summary.md`` and ``plots/*.png`` into ``out_dir``."""
+    """Write ``aggregate.csv``, ``summary.md``, ``safety.md`` and ``plots/*.png`` into
+    ``out_dir``."""
+    from oapp_sumo.studies.density.safety import write_safety
     from oapp_sumo.studies.density.store import atomic_write_bytes
 
     cells = aggregate(rows)
@@ -310,4 +312,5 @@ def write_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -
         + write_occlusion_report(out_dir, rows, title)
     )
     atomic_write_bytes(out_dir / "summary.md", text.encode())
+    write_safety(out_dir, rows, title)
     return cells

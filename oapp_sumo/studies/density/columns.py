@@ -45,6 +45,8 @@ STUDY_COLUMNS = (
 )
 SUMMARY_COLUMNS = (
     "collisions",
+    "collisions_at_fault",
+    "collision_blame",
     "max_lateral_deviation_m",
     "max_abs_yaw_deg",
     "max_abs_sideslip_deg",
@@ -61,6 +63,7 @@ SUMMARY_COLUMNS = (
     "delayed_departures",
     "delayed_departure_max_s",
     "delayed_departure_first",
+    "rss_violation_ahead_s",
     "steps",
     "sim_time_s",
     "end_reason",
@@ -98,7 +101,13 @@ EVENTS_KEY = "emergence_event_rows"
 """Key of a row that carries its run's events to the store (not a column of results.csv)."""
 """Columns that differ between otherwise identical runs."""
 SUMMARY_KEYS_IN_KEY = ("planner", "scenario", "seed")
-JSON_COLUMNS = ("emergence_times_s", "emergence_vehicles", "collision_events", "events_fired")
+JSON_COLUMNS = (
+    "emergence_times_s",
+    "emergence_vehicles",
+    "collision_blame",
+    "collision_events",
+    "events_fired",
+)
 INT_COLUMNS = frozenset(
     {
         "seed_index",
@@ -119,6 +128,7 @@ INT_COLUMNS = frozenset(
         "cut_ins",
         "cut_ins_unavailable",
         "collisions",
+        "collisions_at_fault",
         "steps",
     }
 )
