@@ -10,8 +10,10 @@ from hypothesis import strategies as st
 
 from oapp_sumo.core.rss import (
     RSSParams,
+    RSSState,
     lateral_safe_distance,
     longitudinal_safe_distance,
+    max_safe_speed,
     rss_state,
     safe_distances,
 )
@@ -328,3 +330,138 @@ def test_rss_state_is_translation_invariant(shift: tuple[float, float]) -> None:
     for name in ("lon_unsafe", "lat_unsafe", "violation"):
         np.testing.assert_array_equal(getattr(b, name), getattr(a, name), err_msg=name)
     assert np.any(a.violation) and not np.all(a.violation)  # the cases are not all alike
+
+
+# --- gaps found by mutation testing (docs/testing.md) -----------------------------------------
+
+_KIN = {"ego_x_m": 0.0, "ego_vx_mps": 30.0, "ego_y_m": 0.0, "ego_vy_mps": 0.0,
+        "ob_x_m": 40.0, "ob_vx_mps": 25.0, "ob_y_m": 3.5, "ob_vy_mps": 0.0}  # fmt: skip
+_DIMS = {"ego_length_m": 4.5, "ego_width_m": 1.8, "ob_length_m": 4.5, "ob_width_m": 1.8}
+_BAD = {"finite": math.nan, "nonnegative": -1.0}
+_KIND = {"ego_x_m": "finite", "ego_vx_mps": "nonnegative", "ego_y_m": "finite",
+         "ego_vy_mps": "finite", "ob_x_m": "finite", "ob_vx_mps": "nonnegative",
+         "ob_y_m": "finite", "ob_vy_mps": "finite"}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", list(_KIND) + list(_DIMS))
+def test_rss_state_error_names_the_argument(name: str) -> None:
+    """Each bad argument is reported under its own name, at the start of the message."""
+    bad = _BAD[_KIND.get(name, "nonnegative")]
+    args = {**_KIN, **_DIMS, name: bad}
+    with pytest.raises(ValueError, match=rf"^{name} must be finite"):
+        rss_state(*(args[k] for k in _KIN), **{k: args[k] for k in _DIMS})
+    if name in _KIN:
+        with pytest.raises(ValueError, match=rf"^{name} must be finite"):
+            safe_distances(**{**_KIN, name: bad})
+
+
+@pytest.mark.parametrize(
+    ("func", "args", "name"),
+    [
+        (longitudinal_safe_distance, (-1.0, 10.0), "v_rear_mps"),
+        (longitudinal_safe_distance, (10.0, -1.0), "v_front_mps"),
+        (lateral_safe_distance, (math.nan, 0.0), "u1_mps"),
+        (lateral_safe_distance, (0.0, math.inf), "u2_mps"),
+        (max_safe_speed, (math.nan, 10.0), "gap_m"),
+        (max_safe_speed, (10.0, -1.0), "v_front_mps"),
+    ],
+)
+def test_distance_error_names_the_argument(func, args, name: str) -> None:
+    with pytest.raises(ValueError, match=rf"^{name} must be finite"):
+        func(*args)
+
+
+def test_brake_order_error_names_both_fields() -> None:
+    with pytest.raises(
+        ValueError,
+        match=r"^RSSParams\.brake_max_mps2 must be >= brake_min_mps2 \(4\.0\), got 3\.0$",
+    ):
+        RSSParams(brake_max_mps2=3.0)
+
+
+def test_ego_kinematics_and_sizes_may_be_arrays() -> None:
+    """Vectorised over ego states too: each entry equals the scalar call."""
+    ex = np.array([0.0, 10.0])
+    evx = np.array([30.0, 20.0])
+    ey = np.array([0.0, 1.0])
+    evy = np.array([0.5, -0.5])
+    le = np.array([4.5, 5.0])
+    we = np.array([1.8, 2.0])
+    s = rss_state(ex, evx, ey, evy, 40.0, 25.0, 3.5, 0.0, ego_length_m=le, ego_width_m=we,
+                  ob_length_m=4.5, ob_width_m=1.8)  # fmt: skip
+    sx, sy = safe_distances(ex, evx, ey, evy, 40.0, 25.0, 3.5, 0.0)
+    for j in range(2):
+        one = rss_state(ex[j], evx[j], ey[j], evy[j], 40.0, 25.0, 3.5, 0.0, ego_length_m=le[j],
+                        ego_width_m=we[j], ob_length_m=4.5, ob_width_m=1.8)  # fmt: skip
+        for field in RSSState._fields:
+            assert getattr(s, field)[j] == getattr(one, field), field
+        assert (sx[j], sy[j]) == (one.sigma_x_m, one.sigma_y_m)
+    # hand values: x gap 40 - 4.5 and 30 - 4.75; y gap 3.5 - 1.8 and 2.5 - 1.9
+    np.testing.assert_allclose(s.gap_x_m, [35.5, 25.25])
+    np.testing.assert_allclose(s.gap_y_m, [1.7, 0.6])
+
+
+def test_level_obstacle_ego_is_the_rear_car() -> None:
+    """ob_x == ego_x: the ego counts as the rear car (module docstring: ob_x >= ego_x)."""
+    sx, _ = safe_distances(5.0, 30.0, 0.0, 0.0, 5.0, 20.0, 3.5, 0.0)
+    assert sx == longitudinal_safe_distance(30.0, 20.0)
+    assert sx != longitudinal_safe_distance(20.0, 30.0)
+
+
+@pytest.mark.parametrize(
+    ("ob_y", "ego_vy", "u_ego"),
+    [
+        (0.0, -1.0, 1.0),  # level, ego drifting right: the larger (right-hand) reading
+        (0.0, 1.0, 1.0),  # level, ego drifting left: the larger (left-hand) reading
+        (0.5, -1.0, -1.0),  # 0.5 m to the left, ego drifting right: moving apart
+        (-0.5, -1.0, 1.0),  # 0.5 m to the right, ego drifting right: towards it
+        (-0.5, 1.0, -1.0),  # 0.5 m to the right, ego drifting left: apart
+    ],
+)
+def test_lateral_side_with_ego_lateral_speed(ob_y: float, ego_vy: float, u_ego: float) -> None:
+    """The ego's own lateral speed towards the obstacle is +vy on the left, -vy on the right."""
+    _, sy = safe_distances(0.0, 30.0, 0.0, ego_vy, 10.0, 30.0, ob_y, 0.0)
+    assert sy == lateral_safe_distance(u_ego, 0.0)
+    assert lateral_safe_distance(1.0, 0.0) != lateral_safe_distance(-1.0, 0.0)
+
+
+def test_gap_equal_to_the_safe_distance_is_unsafe() -> None:
+    """A gap is safe only if it strictly exceeds the safe distance (binary-exact numbers).
+
+    sigma_x(0, 0) = a/2 + a^2/(2 b_min) = 1.75 + 1.53125 = 3.28125 m (rho = 1, a = 3.5, b = 4);
+    sigma_y(0, 0) = mu + 2 (a_lat/2 + a_lat^2/(2 b_lat)) = 0.25 + 2 (0.25 + 0.125) = 1 m.
+    """
+    p = RSSParams(lat_accel_max_mps2=0.5, lat_brake_min_mps2=1.0, lat_margin_m=0.25)
+    zero = {"ego_length_m": 0.0, "ego_width_m": 0.0, "ob_length_m": 0.0, "ob_width_m": 0.0}
+    s = rss_state(0.0, 0.0, 0.0, 0.0, 3.28125, 0.0, 1.0, 0.0, **zero, params=p)
+    assert (s.sigma_x_m, s.sigma_y_m) == (3.28125, 1.0)
+    assert (s.gap_x_m, s.gap_y_m) == (3.28125, 1.0)
+    assert s.lon_unsafe is True and s.lat_unsafe is True and s.violation is True
+    above = rss_state(0.0, 0.0, 0.0, 0.0, math.nextafter(3.28125, 9.0), 0.0,
+                      math.nextafter(1.0, 9.0), 0.0, **zero, params=p)  # fmt: skip
+    assert above.lon_unsafe is False and above.lat_unsafe is False
+
+
+@pytest.mark.parametrize("rho", [0.5, 2.0])
+def test_max_safe_speed_inverts_for_any_response_time(rho: float) -> None:
+    p = RSSParams(response_time_s=rho)
+    for v_rear, v_front in ((30.0, 27.0), (10.0, 0.0), (26.0, 30.0)):
+        gap = longitudinal_safe_distance(v_rear, v_front, p)
+        assert max_safe_speed(gap, v_front, p) == pytest.approx(v_rear, rel=1e-9)
+
+
+def test_max_safe_speed_small_discriminant() -> None:
+    """rho = 0.2 s, a = 1, b_min = 4: the quadratic v^2/8 + v/4 - 0.15625 = 0 for a 0.18125 m
+    gap (d_lon(0.5, 0) = 0.1 + 0.02 + 0.7^2/8) has discriminant 0.140625 < 1 and root 0.5."""
+    p = RSSParams(response_time_s=0.2, accel_max_mps2=1.0)
+    assert longitudinal_safe_distance(0.5, 0.0, p) == pytest.approx(0.18125, abs=1e-15)
+    assert max_safe_speed(0.18125, 0.0, p) == pytest.approx(0.5, abs=1e-12)
+
+
+def test_max_safe_speed_broadcasts_one_array_argument() -> None:
+    v = max_safe_speed(np.array([50.0, 100.0]), 20.0)
+    assert v.shape == (2,)
+    np.testing.assert_allclose(v, [max_safe_speed(50.0, 20.0), max_safe_speed(100.0, 20.0)])
+    w = max_safe_speed(50.0, np.array([0.0, 20.0, 30.0]))
+    assert w.shape == (3,)
+    assert w[1] == max_safe_speed(50.0, 20.0)
