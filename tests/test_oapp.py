@@ -255,3 +255,82 @@ def test_speed_params_invalid(field, value):
     kwargs = {"virtual_mass": 1.0, "criterion_force": 1.0, field: value}
     with pytest.raises(ValueError, match=field):
         SpeedRefParams(**kwargs)
+
+
+# --- gaps found by mutation testing (docs/testing.md) -----------------------------------------
+
+_SP = SpeedRefParams(virtual_mass=2.0, criterion_force=8.0, speed_limit_mps=33.0)
+
+
+@pytest.mark.parametrize(
+    ("call", "name"),
+    [
+        (lambda: alpha_weights(math.nan, 1.0, 10.0, 1.0), "gap_x_m"),
+        (lambda: alpha_weights(1.0, math.nan, 10.0, 1.0), "gap_y_m"),
+        (lambda: alpha_weights(1.0, 1.0, math.inf, 1.0), "sigma_x_m"),
+        (lambda: alpha_weights(1.0, 1.0, 10.0, math.nan), "sigma_y_m"),
+        (lambda: alpha_weights(1.0, 1.0, 10.0, 1.0, sigma_min_m=0.0), "sigma_min_m"),
+        (lambda: alpha2_smooth(math.nan, 1.0), "gap_y_m"),
+        (lambda: alpha2_smooth(1.0, math.nan), "sigma_y_m"),
+        (lambda: alpha2_smooth(1.0, 1.0, blend_width=0.0), "blend_width"),
+        (lambda: Alpha2Filter(max_rate_per_s=0.0), "max_rate_per_s"),
+        (lambda: Alpha2Filter().update(["a"], [math.nan], 0.1), "alpha2_raw"),
+        (lambda: Alpha2Filter().update(["a"], [0.5], -0.1), "dt_s"),
+        (lambda: Alpha2Filter().update(["a", "a"], [0.5, 0.5], 0.1), "ids"),
+        (lambda: speed_command(math.nan, 1.0, 0.0, _SP), "fx"),
+        (lambda: speed_command(1.0, -1.0, 0.0, _SP), "speed_mps"),
+        (lambda: speed_command(1.0, 1.0, math.nan, _SP), "curvature_1pm"),
+    ],
+)
+def test_error_message_starts_with_the_argument(call, name: str) -> None:
+    with pytest.raises(ValueError, match=rf"^{name} must"):
+        call()
+
+
+def test_alpha2_smooth_defaults_and_hand_values() -> None:
+    """blend_width = 0.1 and sigma_min_m = 0.1 by default; s = (1 + tanh((r - 1)/w))/2."""
+    assert alpha2_smooth(1.0, 1.0) == pytest.approx(0.5)  # s = 1/2, inner 0, outer 1
+    r = 1.05
+    s = 0.5 * (1.0 + math.tanh(0.05 / 0.1))
+    inner = 2 / math.pi * math.atan(1 - r)
+    outer = 2 / math.pi * math.atan2(1.0, r - 1)
+    assert alpha2_smooth(1.05, 1.0) == pytest.approx((1 - s) * inner + s * outer, rel=1e-12)
+    # sigma 0.05 m is floored at 0.1 m: gap 0.1 m is then at the safe distance
+    assert alpha2_smooth(0.1, 0.05) == pytest.approx(0.5)
+
+
+def test_alpha2_smooth_clips_a_negative_blend_at_zero() -> None:
+    """r = 100, w = 1000: s = (1 + tanh(0.099))/2 = 0.549 < (2/pi) atan(99) = 0.994, so the
+    blend s - (2/pi) atan(r - 1) is negative; the result is 0."""
+    assert alpha2_smooth(100.0, 1.0, blend_width=1000.0) == 0.0
+
+
+def test_alpha2_smooth_broadcasts_either_argument() -> None:
+    assert alpha2_smooth(1.0, np.array([1.0, 2.0])).shape == (2,)
+    assert alpha2_smooth(np.array([1.0, 2.0, 3.0]), 1.0).shape == (3,)
+
+
+def test_alpha2_filter_default_rate_and_scalar_input() -> None:
+    f = Alpha2Filter()
+    assert f.update(["a"], 0.0, 0.1).tolist() == [0.0]  # a scalar for one obstacle
+    assert f.update(["a"], np.array([[1.0]]), 0.1) == pytest.approx([0.2])  # 2 /s * 0.1 s
+    assert f.update(["a"], 1.0, 0.25) == pytest.approx([0.7])
+
+
+def test_speed_command_clips_the_acceleration_and_broadcasts() -> None:
+    assert speed_command(1e6, 10.0, 0.0, _SP).a_des_mps2 == _SP.accel_max_mps2
+    assert speed_command(-1e6, 10.0, 0.0, _SP).a_des_mps2 == -_SP.brake_max_mps2
+    r = speed_command(np.array([8.0, 9.0]), 30.0, 0.0, _SP)
+    assert r.v_max_mps.shape == r.a_des_mps2.shape == r.v_ref_mps.shape == (2,)
+    r = speed_command(8.0, np.array([10.0, 20.0]), np.array([0.0, -0.01]), _SP)
+    np.testing.assert_allclose(r.v_max_mps, [33.0, math.sqrt(0.8 * 9.81 / 0.01)])
+    np.testing.assert_allclose(r.v_ref_mps, [10.0, 20.0])
+
+
+def test_curvature_at_the_threshold_counts_as_curved() -> None:
+    """|kappa| below curvature_eps_1pm is straight; at it, the curve cap applies."""
+    p = SpeedRefParams(virtual_mass=2.0, criterion_force=8.0, curvature_eps_1pm=0.01)
+    assert speed_command(8.0, 30.0, 0.01, p).v_max_mps == pytest.approx(
+        math.sqrt(0.8 * 9.81 / 0.01)
+    )
+    assert speed_command(8.0, 30.0, math.nextafter(0.01, 0.0), p).v_max_mps == p.speed_limit_mps
