@@ -567,3 +567,103 @@ def test_invalid_sensor_and_tolerance_are_rejected():
         in_sensor_range((0, 0), 0.0, boxes, {"range_m": 5})
     with pytest.raises(ValueError, match="target_box"):
         two_line_occluded((0, 0), car(10, 0), [1, 2, 3])
+
+
+# ------------------------------------------- gaps found by mutation testing (docs/testing.md)
+def test_contains_point_off_the_origin_rotated_and_on_the_boundary():
+    """Inside or on the box (boundary widened by tol_m), in the box's own frame."""
+    box = np.array([car(10.0, 5.0, 0.0, 4.0, 2.0), car(-3.0, 7.0, math.pi / 2, 4.0, 2.0)])
+    assert contains_point((11.9, 5.9), box).tolist() == [True, False]
+    assert contains_point((12.0, 5.0), box, tol_m=0.0).tolist() == [True, False]  # front face
+    assert contains_point((10.0, 6.0), box, tol_m=0.0).tolist() == [True, False]  # left side
+    assert contains_point((12.0 + 2e-9, 5.0), box).tolist() == [False, False]
+    assert contains_point((12.0 + 0.5e-9, 5.0), box).tolist() == [True, False]
+    assert contains_point((10.0, 6.5), box).tolist() == [False, False]
+    assert contains_point((13.0, 5.0), box).tolist() == [False, False]
+    # heading +y: length along y, width along x
+    assert contains_point((-3.0, 9.0), box, tol_m=0.0).tolist() == [False, True]
+    assert contains_point((-2.0, 7.0), box, tol_m=0.0).tolist() == [False, True]
+    assert contains_point((-2.5, 5.5), box).tolist() == [False, True]
+    assert contains_point((-1.5, 7.0), box).tolist() == [False, False]
+    assert contains_point((-3.0, 9.5), box).tolist() == [False, False]
+
+
+def test_box_corners_of_a_rotated_wide_box():
+    """Heading +y, 6 m long and 4 m wide, centred at (10, 5)."""
+    c = box_corners(np.array([car(10.0, 5.0, math.pi / 2, 6.0, 4.0)]))[0]
+    np.testing.assert_allclose(c, [[12.0, 8.0], [8.0, 8.0], [8.0, 2.0], [12.0, 2.0]], atol=1e-12)
+
+
+def test_messages_start_with_the_argument_name():
+    boxes = np.array([car(10, 0)])
+    with pytest.raises(ValueError, match=r"^angle_tol_rad must be finite and >= 0"):
+        compute_occlusion((0, 0), boxes, angle_tol_rad=-1.0)
+    with pytest.raises(ValueError, match=r"^occluder_box must be finite$"):
+        two_line_occluded((0, 0), car(10, math.nan), car(20, 0))
+    with pytest.raises(ValueError, match=r"^target_box must be finite$"):
+        two_line_occluded((0, 0), car(10, 0), car(math.inf, 0))
+    with pytest.raises(ValueError, match=r"^occluder_box must have shape \(5,\)"):
+        two_line_occluded((0, 0), [1, 2], car(20, 0))
+    with pytest.raises(ValueError, match=r"^sensor_heading_rad must be finite"):
+        in_sensor_range((0, 0), math.nan, boxes, SensorParams())
+    with pytest.raises(ValueError, match=r"^params must be a SensorParams$"):
+        in_sensor_range((0, 0), 0.0, boxes, {"range_m": 5})
+
+
+def test_empty_scene_gives_typed_empty_arrays():
+    r = compute_occlusion((0, 0), np.zeros((0, 5)))
+    for a, dtype in ((r.occluded, bool), (r.visible_fraction, float), (r.contains_sensor, bool)):
+        assert a.shape == (0,) and a.dtype == dtype
+    for fov in (2 * math.pi, 1.0):
+        ok = in_sensor_range((0, 0), 0.0, np.zeros((0, 5)), SensorParams(fov_rad=fov))
+        assert ok.shape == (0,) and ok.dtype == bool
+
+
+def test_visible_fraction_uses_the_angle_tolerance():
+    """A car whose visible sliver (about 0.02 rad here) is narrower than angle_tol_rad counts
+    as hidden: 0. The nearer car spans 2 atan(0.9 / 7.75) = 0.23 rad and stays at 1."""
+    boxes = [car(10, 0), car(20, 1.5)]
+    assert 0.0 < visible_fraction((0, 0), boxes)[1] < 1.0
+    assert visible_fraction((0, 0), boxes, angle_tol_rad=0.05).tolist() == [1.0, 0.0]
+
+
+def test_box_beside_the_sensor_does_not_contain_it():
+    """1.5 m to the left of the sensor, 1.8 m wide: a 0.6 m gap, not a box around the sensor."""
+    r = compute_occlusion((0, 0), np.array([car(0, 1.5), car(20, 0)]))
+    assert r.contains_sensor.tolist() == [False, False]
+
+
+def test_near_box_is_in_front_of_a_far_one():
+    """The sensor 0.5 m behind the rear of car A: A hides part of car B beyond it, never the
+    other way round."""
+    boxes = np.array([car(0.5 + 2.25, 0.0), car(12.0, 2.0)])
+    r = compute_occlusion((0, 0), boxes)
+    assert r.visible_fraction[0] == 1.0
+    assert r.visible_fraction[1] < 1.0
+
+
+@pytest.mark.parametrize("shift", [(0.0, 0.0), (100.0, -50.0), (-7.0, 13.0)])
+def test_two_line_check_translated_and_off_axis(shift):
+    """The check depends on relative positions only; the diagonal cases have the occluder off
+    the sensor's x axis."""
+    dx, dy = shift
+
+    def at(box):
+        return [box[0] + dx, box[1] + dy, *box[2:]]
+
+    s = (dx, dy)
+    assert two_line_occluded(s, at(car(10, 0)), at(car(20, 0)))
+    assert not two_line_occluded(s, at(car(10, 0)), at(car(20, 1.5)))
+    d = math.pi / 4
+    assert two_line_occluded(s, at(car(10, 10, d)), at(car(20, 20, d)))
+    assert not two_line_occluded(s, at(car(10, 10, d)), at(car(20, 24, d)))
+    assert not two_line_occluded(s, at(car(2.0, 0)), at(car(20, 0)))  # sensor in the occluder
+
+
+def test_two_line_check_boundaries_are_inclusive_and_exact():
+    """Occluder rear corners r1, r2 = (7.75, -0.9), (7.75, 0.9). A target whose rear corners
+    are 2 r1 and 2 r2 lies on both rays and is hidden (inclusive); a 0.2 m box 0.2 m in front
+    of the occluder's rear face, inside the cone, is not beyond it."""
+    occ = car(10, 0)
+    assert two_line_occluded((0, 0), occ, car(15.5 + 2.25, 0.0, 0.0, 4.5, 3.6))
+    assert not two_line_occluded((0, 0), occ, car(7.75 - 0.2, 0.0, 0.0, 0.2, 0.2))
