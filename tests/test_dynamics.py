@@ -359,3 +359,42 @@ def test_blend_weight_is_c1_at_both_ends_of_the_band() -> None:
         mid = derivatives(state_at(0.75 * p.kinematic_below_mps), u, p)
         kin = derivatives(state_at(0.5 * p.kinematic_below_mps - 1e-3), u, p)
         assert abs(mid[4] - kin[4]) > 1.0
+
+
+# ------------------------------------------- gaps found by mutation testing (docs/testing.md)
+def test_cross_field_limits_are_inclusive_where_documented() -> None:
+    """The front bumper may sit on the front axle (>= lf_m) but not at the car's length
+    (< length_m); substep_s may equal its RK4 limit 1.5 * min(tau_y, tau_r)."""
+    assert BicycleParams(dist_cog_to_front_bumper_m=1.2).dist_cog_to_front_bumper_m == 1.2
+    with pytest.raises(ValueError, match=r"^dist_cog_to_front_bumper_m=4\.5 must be < length_m"):
+        BicycleParams(dist_cog_to_front_bumper_m=4.5)
+    limit = 1.5 * min(BicycleParams().lateral_time_constants_s)
+    assert BicycleParams(substep_s=limit).substep_s == limit
+    with pytest.raises(ValueError, match=r"^substep_s="):
+        BicycleParams(substep_s=math.nextafter(limit, 1.0))
+
+
+def test_step_error_names_dt_s() -> None:
+    with pytest.raises(ValueError, match=r"^dt_s must be finite and >= 0"):
+        step(BicycleState(0.0, 0.0, 0.0, 1.0), BicycleInput(), -0.1, LINEAR)
+
+
+def test_very_hard_braking_below_v_lo_stops_at_the_exact_distance() -> None:
+    """0.4 m/s at -100 m/s^2 (below v_lo = 1 m/s, purely kinematic): the sub-step is cut at
+    the stopping time 4 ms, so the car stops at v^2 / (2 |a|) = 0.8 mm, not overshooting in
+    one 5 ms sub-step (which would end at 0.75 mm)."""
+    s = step(BicycleState(0.0, 0.0, 0.0, 0.4), BicycleInput(0.0, -100.0), 0.1, LINEAR)
+    assert s.x_m == pytest.approx(0.0008, abs=1e-15)
+    assert (s.vx_mps, s.vy_mps, s.yaw_rate_rps) == (0.0, 0.0, 0.0)
+
+
+def test_at_rest_without_drive_stays_at_rest_and_gentle_drive_moves_off() -> None:
+    """vx = 0 and accel <= 0: the state stays at rest (lateral motion zeroed); any accel > 0
+    drives off: 0.5 m/s^2 for 0.2 s gives 0.1 m/s and 1 cm."""
+    rest = step(BicycleState(1.0, 2.0, 0.3, 0.0, 0.5, 0.2), BicycleInput(0.0, 0.0), 0.1, LINEAR)
+    assert (rest.x_m, rest.y_m) == (1.0, 2.0)
+    assert rest.yaw_rad == pytest.approx(0.3, abs=1e-15)  # wrapped into (-pi, pi]
+    assert (rest.vx_mps, rest.vy_mps, rest.yaw_rate_rps) == (0.0, 0.0, 0.0)
+    off = step(BicycleState(0.0, 0.0, 0.0, 0.0), BicycleInput(0.0, 0.5), 0.2, LINEAR)
+    assert off.vx_mps == pytest.approx(0.1, abs=1e-12)
+    assert off.x_m == pytest.approx(0.01, abs=1e-12)
