@@ -426,3 +426,36 @@ def test_update_validation():
     # a rejected update leaves the history untouched
     f = step(p, 1.0, {"tgt": car(20, 0)})
     assert f.label_of("tgt") == VIS
+
+
+# ------------------------------------------- gaps found by mutation testing (docs/testing.md)
+def test_messages_start_with_the_argument_name():
+    with pytest.raises(ValueError, match=r"^sensor_params must be a SensorParams$"):
+        Perception(sensor_params={"range_m": 5})
+    with pytest.raises(ValueError, match=r"^params must be a PerceptionParams$"):
+        Perception(params=SensorParams())
+    p = Perception()
+    with pytest.raises(ValueError, match=r"^time_s must be finite"):
+        step(p, math.nan, {"tgt": car(20, 0)})
+    with pytest.raises(ValueError, match=r"^ids must be unique$"):
+        p.update(0.0, SENSOR, 0.0, ["a", "a"], np.array([car(20, 0), car(30, 0)]))
+    f = step(p, 0.0, {"tgt": car(20, 0)})
+    with pytest.raises(KeyError) as err:
+        f.label_of("nobody")
+    assert err.value.args == ("nobody",)
+
+
+def test_empty_update_accepts_any_empty_boxes():
+    p = Perception()
+    for empty in ([], np.zeros(0), np.zeros((0, 5))):
+        f = p.update(0.0, SENSOR, 0.0, [], empty)
+        assert f.ids == () and f.labels.shape == (0,)
+
+
+def test_occlusion_angle_tolerance_reaches_the_occlusion_test():
+    """The car at (20, 1.5) shows a sliver of about 0.02 rad past the occluder: visible with
+    the default tolerance (1e-6 rad), occluded with 0.05 rad."""
+    scene = {"occ": OCCLUDER, "tgt": car(20, 1.5)}
+    assert step(Perception(), 0.0, scene).labels.tolist() == [VIS, VIS]
+    wide = Perception(params=PerceptionParams(occlusion_angle_tol_rad=0.05))
+    assert step(wide, 0.0, scene).labels.tolist() == [VIS, OCC]
