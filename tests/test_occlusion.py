@@ -667,3 +667,21 @@ def test_two_line_check_boundaries_are_inclusive_and_exact():
     occ = car(10, 0)
     assert two_line_occluded((0, 0), occ, car(15.5 + 2.25, 0.0, 0.0, 4.5, 3.6))
     assert not two_line_occluded((0, 0), occ, car(7.75 - 0.2, 0.0, 0.0, 0.2, 0.2))
+
+
+def test_in_sensor_range_off_the_origin_at_its_exact_limits():
+    """Sensor at (100, 50), range 10 m: a box whose nearest point is exactly 10 m ahead or
+    10 m to the side is in range (inclusive); 1 cm farther it is not."""
+    all_round = SensorParams(range_m=10.0)
+    boxes = np.array([car(100 + 12.25, 50), car(100 + 12.26, 50), car(100, 60.9), car(100, 60.91)])
+    assert in_sensor_range((100, 50), 0.0, boxes, all_round).tolist() == [True, False, True, False]
+
+
+def test_cone_edge_crossing_a_box_near_the_sensor():
+    """FOV 1 rad ahead: the box [0.4, 0.8] x [0.35, 0.55] has its nearest corner (0.4, 0.35)
+    outside the cone (41 deg > 28.6 deg), but the cone's upper edge y = tan(0.5) x crosses it
+    about 0.8 m from the sensor: in range."""
+    box = np.array([[0.6, 0.45, 0.4, 0.2, 0.0]])
+    wide, narrow = SensorParams(50.0, fov_rad=1.0), SensorParams(50.0, fov_rad=0.5)
+    assert in_sensor_range((0, 0), 0.0, box, wide).tolist() == [True]
+    assert in_sensor_range((0, 0), 0.0, box, narrow).tolist() == [False]
