@@ -578,6 +578,7 @@ def test_contains_point_off_the_origin_rotated_and_on_the_boundary():
     assert contains_point((10.0, 6.0), box, tol_m=0.0).tolist() == [True, False]  # left side
     assert contains_point((12.0 + 2e-9, 5.0), box).tolist() == [False, False]
     assert contains_point((12.0 + 0.5e-9, 5.0), box).tolist() == [True, False]
+    assert contains_point((10.0, 6.0 + 0.5e-9), box).tolist() == [True, False]
     assert contains_point((10.0, 6.5), box).tolist() == [False, False]
     assert contains_point((13.0, 5.0), box).tolist() == [False, False]
     # heading +y: length along y, width along x
@@ -675,6 +676,8 @@ def test_in_sensor_range_off_the_origin_at_its_exact_limits():
     all_round = SensorParams(range_m=10.0)
     boxes = np.array([car(100 + 12.25, 50), car(100 + 12.26, 50), car(100, 60.9), car(100, 60.91)])
     assert in_sensor_range((100, 50), 0.0, boxes, all_round).tolist() == [True, False, True, False]
+    ahead = SensorParams(range_m=10.0, fov_rad=1.0)  # the cone's edges miss the boxes
+    assert in_sensor_range((100, 50), 0.0, boxes[:2], ahead).tolist() == [True, False]
 
 
 def test_cone_edge_crossing_a_box_near_the_sensor():
