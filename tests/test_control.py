@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from oapp_sumo.core.control import (
     ControllerParams,
     TrackingController,
+    TrackingDiagnostics,
     lateral_error_model,
     lqr_gain,
 )
@@ -416,3 +417,72 @@ def test_accel_feedforward_is_added_before_limits() -> None:
         -PARAMS.brake_max_mps2
     )
     assert ctl.diagnostics.accel_saturated
+
+
+# ------------------------------------------- gaps found by mutation testing (docs/testing.md)
+def test_params_limits_are_strict() -> None:
+    with pytest.raises(ValueError, match=r"^steer_max_rad must be < pi/2"):
+        ControllerParams(steer_max_rad=0.5 * math.pi)
+    with pytest.raises(ValueError, match=r"^schedule_max_speed_mps=2\.0 must be >"):
+        ControllerParams(schedule_min_speed_mps=2.0, schedule_max_speed_mps=2.0)
+
+
+def test_command_messages_start_with_the_argument_name() -> None:
+    c = TrackingController(PARAMS, VEHICLE)
+    s = BicycleState(0.0, 0.0, 0.0, 10.0)
+    xy = np.array([[0.0, 0.0], [10.0, 0.0], [20.0, 0.0]])
+    yaw = np.zeros(3)
+    cases = [
+        ((s, xy, yaw, 10.0, 0.0), {}, r"^dt_s must be finite and > 0"),
+        ((s, xy, yaw, -1.0, 0.1), {}, r"^speed_ref_mps must be finite and >= 0"),
+        ((s, xy, yaw, 10.0, 0.1), {"accel_ff_mps2": math.nan}, r"^accel_ff_mps2 must be finite"),
+        ((s, np.zeros((3, 3)), yaw, 10.0, 0.1), {}, r"^path_xy must have shape \(M, 2\)"),
+        ((s, xy, np.zeros(2), 10.0, 0.1), {}, r"^path_yaw_rad must have shape \(3,\), got \(2,\)$"),
+        ((s, xy, np.array([0.0, math.nan, 0.0]), 10.0, 0.1), {}, r"^path_xy and path_yaw_rad must"),
+    ]
+    for args, kwargs, msg in cases:
+        with pytest.raises(ValueError, match=msg):
+            c.command(*args, **kwargs)
+
+
+def _errors(path_xy, path_yaw, x, y, yaw) -> TrackingDiagnostics:
+    c = TrackingController(PARAMS, VEHICLE)
+    c.command(BicycleState(x, y, yaw, 10.0), np.array(path_xy), np.array(path_yaw), 10.0, 0.05)
+    return c.diagnostics
+
+
+def test_path_heading_is_interpolated_along_the_segment_and_held_beyond_the_end() -> None:
+    """Headings 0, 0.1, 0.2 at the waypoints: halfway along the first segment the path
+    heading is 0.05; beyond the end of a one-segment path it stays at the last heading."""
+    d = _errors([[0, 0], [10, 0], [20, 2]], [0.0, 0.1, 0.2], 5.0, 1.0, 0.05)
+    assert (d.nearest_index, d.cross_track_error_m) == (0, pytest.approx(1.0))
+    assert d.heading_error_rad == pytest.approx(0.0, abs=1e-12)
+    d = _errors([[0, 0], [10, 0]], [0.0, 0.2], 15.0, -1.0, 0.2)
+    assert d.cross_track_error_m == pytest.approx(-1.0)
+    assert d.heading_error_rad == pytest.approx(0.0, abs=1e-12)
+
+
+def test_projection_outside_a_corner_picks_the_nearer_segment() -> None:
+    """A left corner at (10, 0); the CoG at (14, 1) is 4 m right of the second segment and
+    (with that segment clipped at its start) farther from the first: e1 = -4 m on segment 1.
+    Before the start it is on the first segment's extension: e1 = +1 m at (-3, 1)."""
+    corner = ([[0, 0], [10, 0], [10, 10]], [0.0, math.pi / 2, math.pi / 2])
+    d = _errors(*corner, 14.0, 1.0, math.pi / 2)
+    assert (d.nearest_index, d.cross_track_error_m) == (1, pytest.approx(-4.0))
+    d = _errors(*corner, -3.0, 1.0, 0.0)
+    assert (d.nearest_index, d.cross_track_error_m) == (0, pytest.approx(1.0))
+    three = ([[0, 0], [10, 0], [20, 0], [30, 0]], [0.0, 0.0, 0.0, 0.0])
+    d = _errors(*three, 35.0, 2.0, 0.0)
+    assert (d.nearest_index, d.cross_track_error_m) == (2, pytest.approx(2.0))
+    d = _errors(*three, -5.0, -2.0, 0.0)
+    assert (d.nearest_index, d.cross_track_error_m) == (0, pytest.approx(-2.0))
+
+
+def test_curvature_feedforward_reads_the_segment_a_preview_distance_ahead() -> None:
+    """Segments of 10 m; the heading turns by 0.1 rad over the third one (curvature
+    0.01 1/m) and not before. At 10 m/s with a 0.2 s preview (2 m) the CoG 1 m before the
+    end of segment 1 reads segment 2: 0.01 1/m; 3 m before it still reads segment 1: 0."""
+    path = ([[0, 0], [10, 0], [20, 0], [30, 0]], [0.0, 0.0, 0.0, 0.1])
+    assert _errors(*path, 19.0, 0.0, 0.0).path_curvature_1pm == pytest.approx(0.01)
+    assert _errors(*path, 17.0, 0.0, 0.0).path_curvature_1pm == 0.0
+    assert _errors(*path, 5.0, 0.0, 0.0).path_curvature_1pm == 0.0
