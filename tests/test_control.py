@@ -481,8 +481,11 @@ def test_projection_outside_a_corner_picks_the_nearer_segment() -> None:
 def test_curvature_feedforward_reads_the_segment_a_preview_distance_ahead() -> None:
     """Segments of 10 m; the heading turns by 0.1 rad over the third one (curvature
     0.01 1/m) and not before. At 10 m/s with a 0.2 s preview (2 m) the CoG 1 m before the
-    end of segment 1 reads segment 2: 0.01 1/m; 3 m before it still reads segment 1: 0."""
+    end of segment 1 (or 1.5 m) reads segment 2: 0.01 1/m; 3 m before it still reads
+    segment 1: 0; on segment 2 itself it is 0.1 rad / 10 m."""
     path = ([[0, 0], [10, 0], [20, 0], [30, 0]], [0.0, 0.0, 0.0, 0.1])
     assert _errors(*path, 19.0, 0.0, 0.0).path_curvature_1pm == pytest.approx(0.01)
+    assert _errors(*path, 18.5, 0.0, 0.0).path_curvature_1pm == pytest.approx(0.01)  # 0.5 m in
+    assert _errors(*path, 25.0, 0.0, 0.0).path_curvature_1pm == pytest.approx(0.01)  # on it
     assert _errors(*path, 17.0, 0.0, 0.0).path_curvature_1pm == 0.0
     assert _errors(*path, 5.0, 0.0, 0.0).path_curvature_1pm == 0.0
