@@ -8,7 +8,8 @@ import pytest
 from hypothesis import settings
 
 # Property tests draw the same examples on every run: a CI run is reproducible.
-settings.register_profile("deterministic", derandomize=True)
+# no per-example deadline: under load (CI, mutation runs) a slow example is not a failure
+settings.register_profile("deterministic", derandomize=True, deadline=None)
 settings.load_profile("deterministic")
 
 ROOT = Path(__file__).resolve().parents[1]
