@@ -418,7 +418,17 @@ def _sigterm_interrupts() -> Iterator[None]:
 
 # -- the child --------------------------------------------------------------------------------
 def _exit_with_parent(parent: int) -> None:
-    """End this process soon after its parent died (SIGKILL leaves it no other way to know)."""
+    """End this process when its parent dies (SIGKILL leaves it no other way to know): at
+    once on Linux (the kernel sends SIGKILL, ``PR_SET_PDEATHSIG``), else within
+    ``_PARENT_POLL_S`` (a watching thread, also kept on Linux as a fallback)."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1: PR_SET_PDEATHSIG
+        if os.getppid() != parent:  # the parent died before the call
+            os._exit(3)
 
     def watch() -> None:
         while True:
