@@ -102,6 +102,8 @@ def plot_events_per_planner(
         ax.set_ylabel(ylabel, fontsize=8)
     if points:
         axes[0].legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path)
 
 
 def plot_histograms(
