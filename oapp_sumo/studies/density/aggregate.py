@@ -219,7 +219,8 @@ def aggregate_csv(cells: Sequence[Cell]) -> str:
     return buf.getvalue()
 
 
-def _cell_text(e: Estimate, digits: int = 3) -> str:
+def estimate_text(e: Estimate, digits: int = 3) -> str:
+    """``mean [low, high]`` to ``digits`` significant digits; "–" for no value."""
     if e.n == 0 or not math.isfinite(e.mean):
         return "–"
     text = f"{e.mean:.{digits}g}"
@@ -251,7 +252,7 @@ def summary_markdown(
     lines.append("|" + "|".join("---" for _ in head) + "|")
     for c in cells:
         cols = [f"{c.density:g}", c.planner, f"{c.ok}/{c.runs}"]
-        cols += [_cell_text(c.estimates[m]) for m in SUMMARY_TABLE]
+        cols += [estimate_text(c.estimates[m]) for m in SUMMARY_TABLE]
         lines.append("| " + " | ".join(cols) + " |")
     lines += ["", "All metrics, per cell and with n, are in `aggregate.csv`.", ""]
     if failed:

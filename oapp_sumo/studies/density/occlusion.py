@@ -35,7 +35,13 @@ from typing import Any
 
 import numpy as np
 
-from oapp_sumo.studies.density.aggregate import CONFIDENCE, Estimate, mean_ci, wilson
+from oapp_sumo.studies.density.aggregate import (
+    CONFIDENCE,
+    Estimate,
+    estimate_text,
+    mean_ci,
+    wilson,
+)
 
 #: [m] an emergence is near the ego when the centres are at most this far apart
 NEAR_EMERGENCE_M = 40.0
@@ -254,15 +260,6 @@ def occlusion_csv(table: Mapping[str, Mapping[str, Mapping[str, Estimate]]]) -> 
     return buf.getvalue()
 
 
-def _text(e: Estimate) -> str:
-    if e.n == 0 or not math.isfinite(e.mean):
-        return "–"
-    t = f"{e.mean:.3g}"
-    if math.isfinite(e.low):
-        t += f" [{e.low:.3g}, {e.high:.3g}]"
-    return t
-
-
 def occlusion_markdown(
     table: Mapping[str, Mapping[str, Mapping[str, Estimate]]],
     identical: Mapping[str, tuple[int, int]] | None = None,
@@ -290,7 +287,7 @@ def occlusion_markdown(
             est = groups[g]
             n = est["collisions"].n
             lines.append(
-                "| " + " | ".join([p, str(n), *(_text(est[c]) for c, _, _ in cols)]) + " |"
+                "| " + " | ".join([p, str(n), *(estimate_text(est[c]) for c, _, _ in cols)]) + " |"
             )
         lines.append("")
     if paired:
@@ -304,7 +301,7 @@ def occlusion_markdown(
         ]
         for label, est in paired.items():
             n = max(e.n for e in est.values())
-            cells = [_text(est[c]) for c in PAIRED_COLUMNS]
+            cells = [estimate_text(est[c]) for c in PAIRED_COLUMNS]
             lines.append("| " + " | ".join([label, str(n), *cells]) + " |")
         lines.append("")
     if identical:
@@ -350,10 +347,10 @@ def emergences_markdown(
     ]
     for p, est in unsafe_events.items():
         cells = [
-            _text(est["peak_decel_mps2"]),
-            _text(est["max_peak_decel_mps2"]),
-            _text(est["max_lat_dev_m"]),
-            _text(est["peak_lat_accel_mps2"]),
+            estimate_text(est["peak_decel_mps2"]),
+            estimate_text(est["max_peak_decel_mps2"]),
+            estimate_text(est["max_lat_dev_m"]),
+            estimate_text(est["peak_lat_accel_mps2"]),
         ]
         lines.append("| " + " | ".join([p, str(est["max_peak_decel_mps2"].n), *cells]) + " |")
     lines.append("")
