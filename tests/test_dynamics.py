@@ -398,3 +398,134 @@ def test_at_rest_without_drive_stays_at_rest_and_gentle_drive_moves_off() -> Non
     off = step(BicycleState(0.0, 0.0, 0.0, 0.0), BicycleInput(0.0, 0.5), 0.2, LINEAR)
     assert off.vx_mps == pytest.approx(0.1, abs=1e-12)
     assert off.x_m == pytest.approx(0.01, abs=1e-12)
+
+
+# Hand values of the right-hand side, eqs. (1)-(9), for the default car: m = 1500 kg,
+# I_z = 2500 kg m^2, l_f = 1.2 m, l_r = 1.6 m (L = 2.8 m), C_f = 80 kN/rad, C_r = 90 kN/rad,
+# kinematic_below_mps = 2 (v_lo = 1 m/s). Each case has psi, v_y, r, delta != 0 and the
+# terms of different sizes, so a changed sign, operand or constant moves some component.
+M, IZ, LF, LR, CF, CR = 1500.0, 2500.0, 1.2, 1.6, 80_000.0, 90_000.0
+TAU_Y = M * 1.0 / (CF + CR)  # eq. (9) at v_lo = 1 m/s: 8.82e-3 s
+TAU_R = IZ * 1.0 / (CF * LF**2 + CR * LR**2)  # 2500 / 345600 = 7.23e-3 s
+
+
+def _dynamic_rhs(vx, vy, r, delta, accel, fyf, fyr):
+    """Eqs. (4)-(6) for given axle forces."""
+    return (
+        accel + r * vy - fyf * math.sin(delta) / M,
+        -r * vx + (fyf * math.cos(delta) + fyr) / M,
+        (LF * fyf * math.cos(delta) - LR * fyr) / IZ,
+    )
+
+
+def test_derivatives_hand_values_dynamic_linear_tyres() -> None:
+    """v_x = 10 m/s >= 2 m/s: purely dynamic. alpha_f = 0.05 - atan((0.3 + 1.2 * 0.1) / 10),
+    alpha_r = -atan((0.3 - 1.6 * 0.1) / 10), F = C alpha; position rates rotate the body
+    velocity by psi = 0.5 rad."""
+    vx, vy, r, psi, delta, accel = 10.0, 0.3, 0.1, 0.5, 0.05, 1.0
+    alpha_f = 0.05 - math.atan(0.042)
+    alpha_r = -math.atan(0.014)
+    dvx, dvy, dr = _dynamic_rhs(vx, vy, r, delta, accel, CF * alpha_f, CR * alpha_r)
+    got = derivatives(BicycleState(3.0, 4.0, psi, vx, vy, r), BicycleInput(delta, accel), LINEAR)
+    want = (
+        10.0 * math.cos(0.5) - 0.3 * math.sin(0.5),
+        10.0 * math.sin(0.5) + 0.3 * math.cos(0.5),
+        0.1,
+        dvx,
+        dvy,
+        dr,
+    )
+    assert got == pytest.approx(want, rel=1e-12, abs=1e-12)
+    # the magnitudes, for a reader: F_yf = 80e3 * 0.00802 = 641.6 N, F_yr = -1260 N
+    assert CF * alpha_f == pytest.approx(641.6, abs=0.5)
+    assert CR * alpha_r == pytest.approx(-1259.9, abs=0.5)
+
+
+def test_derivatives_hand_values_dynamic_saturated_tyres() -> None:
+    """Saturated tyres, eq. (3'), at a large slip: F = mu F_z tanh(C alpha / (mu F_z)) with
+    F_zf = m g l_r / L = 8406 N, F_zr = m g l_f / L = 6304 N, here with mu = 0.6."""
+    p = BicycleParams(tyre_model="saturated", friction_mu=0.6)
+    vx, vy, r, psi, delta, accel = 8.0, -0.4, 0.3, -1.0, 0.15, -2.0
+    fmax_f = 0.6 * 1500.0 * GRAVITY_MPS2 * 1.6 / 2.8
+    fmax_r = 0.6 * 1500.0 * GRAVITY_MPS2 * 1.2 / 2.8
+    alpha_f = 0.15 - math.atan((-0.4 + 1.2 * 0.3) / 8.0)
+    alpha_r = -math.atan((-0.4 - 1.6 * 0.3) / 8.0)
+    fyf = fmax_f * math.tanh(CF * alpha_f / fmax_f)
+    fyr = fmax_r * math.tanh(CR * alpha_r / fmax_r)
+    assert 0.8 * fmax_f < fyf < fmax_f  # well into the saturation, far from C alpha
+    dvx, dvy, dr = _dynamic_rhs(vx, vy, r, delta, accel, fyf, fyr)
+    got = derivatives(BicycleState(0.0, 0.0, psi, vx, vy, r), BicycleInput(delta, accel), p)
+    want = (
+        8.0 * math.cos(-1.0) + 0.4 * math.sin(-1.0),
+        8.0 * math.sin(-1.0) - 0.4 * math.cos(-1.0),
+        0.3,
+        dvx,
+        dvy,
+        dr,
+    )
+    assert got == pytest.approx(want, rel=1e-12, abs=1e-12)
+
+
+def test_derivatives_hand_values_kinematic_below_v_lo() -> None:
+    """v_x = 0.8 m/s < v_lo = 1 m/s: purely kinematic, eqs. (8)-(9): dv_x/dt = a,
+    r_kin = v_x tan(delta) / L, v_y,kin = l_r r_kin, relaxing with tau_y, tau_r."""
+    vx, vy, r, psi, delta, accel = 0.8, 0.05, -0.02, 2.0, 0.25, 0.7
+    r_kin = 0.8 * math.tan(0.25) / 2.8
+    got = derivatives(BicycleState(0.0, 0.0, psi, vx, vy, r), BicycleInput(delta, accel), SATURATED)
+    want = (
+        0.8 * math.cos(2.0) - 0.05 * math.sin(2.0),
+        0.8 * math.sin(2.0) + 0.05 * math.cos(2.0),
+        -0.02,
+        0.7,
+        (1.6 * r_kin - 0.05) / TAU_Y,
+        (r_kin + 0.02) / TAU_R,
+    )
+    assert got == pytest.approx(want, rel=1e-12, abs=1e-12)
+
+
+def test_derivatives_hand_values_in_the_blend_band() -> None:
+    """v_x = 1.25 m/s: u = (1.25 - 1) / (2 - 1) = 0.25, w = u^2 (3 - 2u) = 0.15625; the rates
+    are w f_dynamic + (1 - w) f_kinematic (linear tyres, slip denominators v_x itself)."""
+    vx, vy, r, delta, accel = 1.25, 0.1, 0.05, 0.1, 0.4
+    w = 0.15625
+    alpha_f = 0.1 - math.atan((0.1 + 1.2 * 0.05) / 1.25)
+    alpha_r = -math.atan((0.1 - 1.6 * 0.05) / 1.25)
+    dyn = _dynamic_rhs(vx, vy, r, delta, accel, CF * alpha_f, CR * alpha_r)
+    r_kin = 1.25 * math.tan(0.1) / 2.8
+    kin = (0.4, (1.6 * r_kin - 0.1) / TAU_Y, (r_kin - 0.05) / TAU_R)
+    got = derivatives(BicycleState(0.0, 0.0, 0.0, vx, vy, r), BicycleInput(delta, accel), LINEAR)
+    want = (1.25, 0.1, 0.05, *(w * d + (1.0 - w) * k for d, k in zip(dyn, kin, strict=True)))
+    assert got == pytest.approx(want, rel=1e-12, abs=1e-12)
+
+
+def test_blend_band_width_scales_the_weight() -> None:
+    """kinematic_below_mps = 4: v_lo = 2, the band is 2 m/s wide, so v_x = 2.5 m/s gives
+    u = 0.5 / 2 = 0.25 and w = 0.15625 (a band of 1 m/s, the default, hides u * band vs
+    u / band); tau_y = 1500 * 2 / 170e3 s, tau_r = 2500 * 2 / 345600 s."""
+    p = BicycleParams(tyre_model="linear", kinematic_below_mps=4.0)
+    vx, vy, r, delta, accel = 2.5, 0.1, 0.05, 0.1, 0.4
+    w = 0.15625
+    alpha_f = 0.1 - math.atan((0.1 + 1.2 * 0.05) / 2.5)
+    alpha_r = -math.atan((0.1 - 1.6 * 0.05) / 2.5)
+    dyn = _dynamic_rhs(vx, vy, r, delta, accel, CF * alpha_f, CR * alpha_r)
+    r_kin = 2.5 * math.tan(0.1) / 2.8
+    kin = (0.4, (1.6 * r_kin - 0.1) / (2.0 * TAU_Y), (r_kin - 0.05) / (2.0 * TAU_R))
+    got = derivatives(BicycleState(0.0, 0.0, 0.0, vx, vy, r), BicycleInput(delta, accel), p)
+    want = (2.5, 0.1, 0.05, *(w * d + (1.0 - w) * k for d, k in zip(dyn, kin, strict=True)))
+    assert got == pytest.approx(want, rel=1e-12, abs=1e-12)
+
+
+def test_steering_of_exactly_a_right_angle_is_refused() -> None:
+    with pytest.raises(ValueError, match=r"^steer_rad must satisfy \|steer_rad\| < pi/2"):
+        BicycleInput(steer_rad=0.5 * math.pi)
+    with pytest.raises(ValueError, match=r"^steer_rad must satisfy"):
+        BicycleInput(steer_rad=-0.5 * math.pi)
+
+
+def test_yaw_just_above_pi_wraps_to_plus_pi() -> None:
+    """The wrap gives (-pi, pi]: for the float just above pi, pi - (pi - psi) % 2 pi rounds
+    to -pi, which the second line moves to +pi."""
+    s = step(BicycleState(0.0, 0.0, math.nextafter(math.pi, 4.0), 0.0), BicycleInput(), 0.0, LINEAR)
+    assert s.yaw_rad == math.pi
+    s = step(BicycleState(0.0, 0.0, -math.pi, 0.0), BicycleInput(), 0.0, LINEAR)
+    assert s.yaw_rad == math.pi
