@@ -489,3 +489,88 @@ def test_curvature_feedforward_reads_the_segment_a_preview_distance_ahead() -> N
     assert _errors(*path, 25.0, 0.0, 0.0).path_curvature_1pm == pytest.approx(0.01)  # on it
     assert _errors(*path, 17.0, 0.0, 0.0).path_curvature_1pm == 0.0
     assert _errors(*path, 5.0, 0.0, 0.0).path_curvature_1pm == 0.0
+
+
+def _grid_gain(v: float) -> np.ndarray:
+    """The LQR gain designed at speed v [m/s] itself, with the default weights."""
+    q = np.diag([0.1, 0.0, 30.0, 0.0])
+    a, b1, _ = lateral_error_model(VEHICLE, v)
+    return lqr_gain(a, b1, q, np.array([[100.0]]))[0]
+
+
+def test_gain_schedule_first_and_last_intervals() -> None:
+    """Grid 2.0, 2.5, …, 60.0 m/s: 2.25 m/s is halfway between the gains designed at 2.0 and
+    2.5 m/s, 59.75 m/s halfway between 59.5 and 60 (the end rows are not used beyond their
+    grid point)."""
+    ctl = TrackingController(PARAMS, VEHICLE)
+    for v_lo, v_hi in ((2.0, 2.5), (59.5, 60.0)):
+        want = 0.5 * (_grid_gain(v_lo) + _grid_gain(v_hi))
+        np.testing.assert_allclose(ctl.gain_at(0.5 * (v_lo + v_hi)), want, rtol=1e-9)
+    assert not np.allclose(_grid_gain(2.0), _grid_gain(2.5), rtol=1e-3)
+    assert not np.allclose(_grid_gain(59.5), _grid_gain(60.0), rtol=1e-4)
+
+
+def test_steer_request_hand_value_on_a_curved_segment() -> None:
+    """One 10 m segment whose heading turns from 0 to 0.1 rad (kappa = 0.01 1/m); the CoG at
+    (5, 1) with yaw 0.1: e1 = 1 m, path heading 0.05, e2 = 0.05 rad. With v_x = 10, v_y =
+    0.3, r = 0.05: s_dot = (v_x cos e2 - v_y sin e2) / (1 - kappa e1),
+    e1_dot = v_y cos e2 + v_x sin e2, e2_dot = r - kappa s_dot, and the request is
+    -(K1 e1 + K2 e1_dot + K3 e2 + K4 e2_dot) + delta_ff."""
+    c = TrackingController(PARAMS, VEHICLE)
+    state = BicycleState(5.0, 1.0, 0.1, 10.0, 0.3, 0.05)
+    c.command(state, np.array([[0.0, 0.0], [10.0, 0.0]]), np.array([0.0, 0.1]), 10.0, 0.05)
+    d = c.diagnostics
+    assert (d.cross_track_error_m, d.heading_error_rad) == (pytest.approx(1.0), pytest.approx(0.05))
+    kappa, e1, e2 = 0.01, 1.0, 0.05
+    s_dot = (10.0 * math.cos(e2) - 0.3 * math.sin(e2)) / (1.0 - kappa * e1)
+    e1_dot = 0.3 * math.cos(e2) + 10.0 * math.sin(e2)
+    e2_dot = 0.05 - kappa * s_dot
+    k1, k2, k3, k4 = c.gain_at(10.0)
+    lf, lr, m, cf, cr, wb = 1.2, 1.6, 1500.0, 80_000.0, 90_000.0, 2.8
+    k_us = (m / wb) * (lr / cf - lf / cr)
+    ff = kappa * (wb + k_us * 100.0) + k3 * kappa * (-lr + m * lf / (cr * wb) * 100.0)
+    want = -(k1 * e1 + k2 * e1_dot + k3 * e2 + k4 * e2_dot) + ff
+    assert d.path_curvature_1pm == pytest.approx(kappa)
+    assert d.steer_request_rad == pytest.approx(want, rel=1e-12)
+
+
+def test_saturation_flag_means_the_angle_limit_cut_the_command() -> None:
+    """steer_max 0.25 rad, rate 0.5 rad/s, dt 0.5 s: from 0 the rate limit alone stops a
+    large request at exactly 0.25 rad, so the angle limit did not cut it."""
+    p = dataclasses.replace(PARAMS, steer_max_rad=0.25, steer_rate_max_rps=0.5)
+    c = TrackingController(p, VEHICLE)
+    path = (np.array([[0.0, 0.0], [10.0, 0.0]]), np.zeros(2))
+    c.command(BicycleState(0.0, -20.0, 0.0, 10.0), *path, 10.0, 0.5)
+    d = c.diagnostics
+    assert d.steer_request_rad > 0.25
+    assert (d.steer_rad, d.steer_rate_limited, d.steer_saturated) == (0.25, True, False)
+
+
+def _speed_loop(vx: float, ref: float, ff: float) -> tuple[TrackingDiagnostics, float]:
+    """Two calls at dt 0.05 s; returns the first call's diagnostics and the second's request."""
+    c = TrackingController(PARAMS, VEHICLE)
+    path = (np.array([[0.0, 0.0], [10.0, 0.0]]), np.zeros(2))
+    s = BicycleState(0.0, 0.0, 0.0, vx)
+    c.command(s, *path, ref, 0.05, accel_ff_mps2=ff)
+    first = c.diagnostics
+    c.command(s, *path, ref, 0.05, accel_ff_mps2=ff)
+    return first, c.diagnostics.accel_request_mps2
+
+
+def test_speed_integrator_band_and_anti_windup_hand_values() -> None:
+    """kp = 2, ki = 0.5, band 1 m/s, limits [-8, 3.5] m/s^2. The integrator runs only while
+    |error| < band and the output is not saturated in the direction the error pushes."""
+    # error 0.5, unsaturated: request 1.0, then 1.0 + 0.5 * (0.5 * 0.05)
+    first, second = _speed_loop(10.0, 10.5, 0.0)
+    assert (first.speed_error_mps, first.accel_request_mps2, first.accel_mps2) == (0.5, 1.0, 1.0)
+    assert second == pytest.approx(1.0125, abs=1e-12)
+    # error exactly at the band (1.0): frozen, the second request is 2.0 again
+    assert _speed_loop(10.0, 11.0, 0.0)[1] == pytest.approx(2.0, abs=1e-12)
+    # saturated high (1 + 10 > 3.5) with a positive error: frozen
+    first, second = _speed_loop(10.0, 10.5, 10.0)
+    assert (first.accel_request_mps2, first.accel_mps2, first.accel_saturated) == (11.0, 3.5, True)
+    assert second == pytest.approx(11.0, abs=1e-12)
+    # saturated high by the feedforward while the error is negative: it integrates
+    first, second = _speed_loop(10.0, 9.5, 10.0)
+    assert first.accel_request_mps2 == pytest.approx(9.0, abs=1e-12)
+    assert second == pytest.approx(9.0 - 0.0125, abs=1e-12)
