@@ -574,3 +574,50 @@ def test_speed_integrator_band_and_anti_windup_hand_values() -> None:
     first, second = _speed_loop(10.0, 9.5, 10.0)
     assert first.accel_request_mps2 == pytest.approx(9.0, abs=1e-12)
     assert second == pytest.approx(9.0 - 0.0125, abs=1e-12)
+
+
+def test_lateral_error_model_hand_values() -> None:
+    """Default car at 20 m/s: c1 = (C_f + C_r)/m = 113.33, c2 = (C_f l_f - C_r l_r)/m = -32,
+    c3 = (C_f l_f - C_r l_r)/I_z = -19.2, c4 = (C_f l_f^2 + C_r l_r^2)/I_z = 138.24;
+    B1 = [0, C_f/m, 0, C_f l_f/I_z], B2 = [0, -c2/v - v, 0, -c4/v]."""
+    a, b1, b2 = lateral_error_model(VEHICLE, 20.0)
+    c1 = 170_000.0 / 1500.0
+    want_a = [
+        [0.0, 1.0, 0.0, 0.0],
+        [0.0, -c1 / 20.0, c1, 32.0 / 20.0],
+        [0.0, 0.0, 0.0, 1.0],
+        [0.0, 19.2 / 20.0, -19.2, -138.24 / 20.0],
+    ]
+    np.testing.assert_allclose(a, want_a, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(b1, [[0.0], [80_000.0 / 1500.0], [0.0], [38.4]], rtol=1e-12)
+    np.testing.assert_allclose(b2, [[0.0], [1.6 - 20.0], [0.0], [-138.24 / 20.0]], rtol=1e-12)
+    assert a.shape == (4, 4) and b1.shape == b2.shape == (4, 1)
+    with pytest.raises(ValueError, match=r"^vx_mps must be"):
+        lateral_error_model(VEHICLE, 0.0)
+
+
+def test_gain_schedule_ends_at_the_max_speed_when_the_step_does_not_divide() -> None:
+    """Schedule 2.0 to 3.2 m/s in 0.5 m/s steps: the grid is 2.0, 2.5, 3.0 and then 3.2 (the
+    maximum is appended), so 3.1 m/s is halfway between the gains designed at 3.0 and 3.2."""
+    p = dataclasses.replace(PARAMS, schedule_min_speed_mps=2.0, schedule_max_speed_mps=3.2)
+    ctl = TrackingController(p, VEHICLE)
+    want = 0.5 * (_grid_gain(3.0) + _grid_gain(3.2))
+    np.testing.assert_allclose(ctl.gain_at(3.1), want, rtol=1e-9)
+    np.testing.assert_allclose(ctl.gain_at(3.2), _grid_gain(3.2), rtol=1e-9)
+
+
+def test_diagnostics_are_zero_after_reset_and_reset_names_steer_rad() -> None:
+    ctl = TrackingController(PARAMS, VEHICLE)
+    d = ctl.diagnostics
+    assert (d.cross_track_error_m, d.heading_error_rad, d.path_curvature_1pm) == (0.0, 0.0, 0.0)
+    assert (d.nearest_index, d.steer_request_rad, d.steer_rad) == (0, 0.0, 0.0)
+    assert (d.speed_error_mps, d.accel_request_mps2, d.accel_mps2) == (0.0, 0.0, 0.0)
+    assert (d.steer_saturated, d.steer_rate_limited, d.accel_saturated) == (False, False, False)
+    ctl.reset(0.1)
+    assert (ctl.steer_rad, ctl.diagnostics.steer_rad, ctl.diagnostics.nearest_index) == (
+        0.1,
+        0.1,
+        0,
+    )
+    with pytest.raises(ValueError, match=r"^steer_rad must"):
+        ctl.reset(1.0)
