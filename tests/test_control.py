@@ -621,3 +621,10 @@ def test_diagnostics_are_zero_after_reset_and_reset_names_steer_rad() -> None:
     )
     with pytest.raises(ValueError, match=r"^steer_rad must"):
         ctl.reset(1.0)
+
+
+def test_lqr_gain_without_a_stabilising_solution_says_so() -> None:
+    """An integrator that the input cannot reach (B = 0) but Q weights: the Hamiltonian
+    [[0, 0], [-1, 0]] has both eigenvalues at 0, none in the open left half-plane."""
+    with pytest.raises(ValueError, match=r"^no stabilising LQR solution \(Hamiltonian"):
+        lqr_gain(np.zeros((1, 1)), np.zeros((1, 1)), np.ones((1, 1)), np.ones((1, 1)))
