@@ -688,3 +688,14 @@ def test_cone_edge_crossing_a_box_near_the_sensor():
     wide, narrow = SensorParams(50.0, fov_rad=1.0), SensorParams(50.0, fov_rad=0.5)
     assert in_sensor_range((0, 0), 0.0, box, wide).tolist() == [True]
     assert in_sensor_range((0, 0), 0.0, box, narrow).tolist() == [False]
+
+
+def test_finite_boxes_whose_sum_overflows_are_accepted() -> None:
+    """The finiteness check sums the array first and only looks element-wise when the sum is
+    not finite: two finite coordinates of 1e308 overflow the sum to inf, yet are valid."""
+    with np.errstate(over="ignore"):  # the sum's overflow is the point
+        c = box_corners(np.array([[1e308, 1e308, 4.0, 2.0, 0.0]]))
+        assert c.shape == (1, 4, 2)
+        assert np.all(c == 1e308)  # +-2 m and +-1 m vanish at this magnitude
+        with pytest.raises(ValueError, match=r"^boxes must be finite"):
+            box_corners(np.array([[1e308, math.inf, 4.0, 2.0, 0.0]]))
