@@ -699,3 +699,11 @@ def test_finite_boxes_whose_sum_overflows_are_accepted() -> None:
         assert np.all(c == 1e308)  # +-2 m and +-1 m vanish at this magnitude
         with pytest.raises(ValueError, match=r"^boxes must be finite"):
             box_corners(np.array([[1e308, math.inf, 4.0, 2.0, 0.0]]))
+
+
+def test_bad_sensor_position_is_named_in_the_message() -> None:
+    boxes = np.array([car(10.0, 0.0, 0.0)])
+    with pytest.raises(ValueError, match=r"^sensor_xy must be a pair of numbers \(x_m, y_m\)"):
+        compute_occlusion((1.0, 2.0, 3.0), boxes)
+    with pytest.raises(ValueError, match=r"^sensor_xy must be finite"):
+        compute_occlusion((math.nan, 0.0), boxes)
