@@ -707,3 +707,12 @@ def test_bad_sensor_position_is_named_in_the_message() -> None:
         compute_occlusion((1.0, 2.0, 3.0), boxes)
     with pytest.raises(ValueError, match=r"^sensor_xy must be finite"):
         compute_occlusion((math.nan, 0.0), boxes)
+
+
+def test_contains_point_names_its_point_in_the_message():
+    """A bad point is reported as ``point_xy`` (it was reported as ``sensor_xy``)."""
+    box = np.array([[0.0, 0.0, 2.0, 1.0, 0.0]])
+    with pytest.raises(ValueError, match=r"^point_xy must be a pair of numbers"):
+        contains_point((1.0,), box)
+    with pytest.raises(ValueError, match=r"^point_xy must be finite$"):
+        contains_point((math.nan, 0.0), box)

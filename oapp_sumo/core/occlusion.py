@@ -112,9 +112,9 @@ def _as_box(box: np.ndarray, name: str) -> np.ndarray:
     return _as_boxes(b[None, :], name)[0]
 
 
-def _as_point(sensor_xy: np.ndarray, name: str = "sensor_xy") -> tuple[float, float]:
+def _as_point(xy: np.ndarray, name: str = "sensor_xy") -> tuple[float, float]:
     try:
-        x, y = sensor_xy
+        x, y = xy
         x = float(x)
         y = float(y)
     except (TypeError, ValueError):
@@ -144,7 +144,7 @@ def contains_point(
     point_xy: np.ndarray, boxes: np.ndarray, tol_m: float = CONTAIN_TOL_M
 ) -> np.ndarray:
     """``(N,)`` bool: the point lies inside or on box i (boundary widened by ``tol_m`` [m])."""
-    px, py = _as_point(point_xy)
+    px, py = _as_point(point_xy, "point_xy")
     b = _as_boxes(boxes)
     dx = px - b[:, 0]
     dy = py - b[:, 1]
