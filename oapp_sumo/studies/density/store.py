@@ -213,12 +213,7 @@ def _clean_float(value: Any) -> Any:
 def write_table(root: Path, rows: Sequence[Mapping[str, Any]]) -> None:
     """Write ``results.csv`` and, with pyarrow, ``results.parquet`` atomically."""
     columns = ordered_columns(rows)
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(columns)
-    for r in rows:
-        writer.writerow([csv_cell(r.get(c)) for c in columns])
-    atomic_write_bytes(root / "results.csv", buf.getvalue().encode())
+    _write_csv(root / "results.csv", columns, rows)
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
@@ -247,12 +242,17 @@ def write_table(root: Path, rows: Sequence[Mapping[str, Any]]) -> None:
 
 def write_events(root: Path, events: Sequence[Mapping[str, Any]]) -> None:
     """Write ``events.csv`` (columns :data:`EVENT_COLUMNS`) atomically."""
+    _write_csv(root / "events.csv", EVENT_COLUMNS, events)
+
+
+def _write_csv(path: Path, columns: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> None:
+    """Write ``rows`` as CSV with these ``columns`` (cells by :func:`csv_cell`), atomically."""
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(EVENT_COLUMNS)
-    for e in events:
-        writer.writerow([csv_cell(e.get(c)) for c in EVENT_COLUMNS])
-    atomic_write_bytes(root / "events.csv", buf.getvalue().encode())
+    writer.writerow(columns)
+    for r in rows:
+        writer.writerow([csv_cell(r.get(c)) for c in columns])
+    atomic_write_bytes(path, buf.getvalue().encode())
 
 
 def read_table(path: Path) -> list[dict[str, Any]]:
