@@ -2,7 +2,16 @@
 
 The golden files in ``tests/golden/`` were written by ``tests/golden/regenerate.py``; a change
 of behaviour that is intended regenerates them in its own commit. Numbers must agree to 1e-9
-relative (1e-12 absolute near zero), everything else exactly; wall-clock times are ignored.
+relative or 1e-6 absolute (in the file's units: m, m/s, deg, N), everything else exactly;
+wall-clock times are ignored.
+
+Why 1e-6 absolute: the last bits of floating point differ between CPUs (numpy picks SIMD
+kernels for the CPU it runs on), and the closed loop amplifies them. On a second machine
+(2026-12-24) the paper cases differed by at most one unit of the trace's 9th decimal, but the
+40 s traffic run ``public-i24`` by up to 3.7e-8 deg/s in ``yaw_rate_dps`` (rel. 7e-7) and its
+``rel_lat_mps`` of 2 mm/s by 2.6e-12 (rel. 1.4e-9). Any change of behaviour moves these
+numbers by orders of magnitude more; a change that must be bit-exact (an optimisation) is
+checked bit for bit against a trace from the same machine, as ``docs/performance.md`` says.
 """
 
 from __future__ import annotations
@@ -21,7 +30,7 @@ sys.path.insert(0, str(Path(__file__).parent / "golden"))
 from regenerate import CASES, HERE, run_case, strip_wall
 
 REL_TOL = 1e-9
-ABS_TOL = 1e-12
+ABS_TOL = 1e-6
 
 
 def _same(a: object, b: object) -> bool:
@@ -97,8 +106,11 @@ def test_outputs_match_golden(case: str, tmp_path: Path) -> None:
 
 
 def test_comparison_catches_a_change() -> None:
-    """The comparison itself has teeth: a 1e-8 relative change or a new key is caught."""
-    assert _diff_csv("a,b\n1.0,x\n", "a,b\n1.00000001,x\n") is not None
-    assert _diff_csv("a,b\n1.0,x\n", "a,b\n1.0000000000001,x\n") is None
+    """The comparison itself has teeth: a 1e-5 change, a 1e-8 relative change of a large
+    number, or a new key is caught; cross-CPU noise (1e-7 absolute) is not."""
+    assert _diff_csv("a,b\n1.0,x\n", "a,b\n1.00001,x\n") is not None
+    assert _diff_csv("a,b\n1000.0,x\n", "a,b\n1000.00001,x\n") is not None
+    assert _diff_csv("a,b\n1.0,x\n", "a,b\n1.0000001,x\n") is None
+    assert _diff_csv("a,b\n0.615314794,x\n", "a,b\n0.615314793,x\n") is None
     assert _diff_json({"a": 1.0}, {"a": 1.0, "b": 2}) is not None
     assert _diff_json({"a": [1.0]}, {"a": [1.1]}) is not None
