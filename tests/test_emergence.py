@@ -9,7 +9,7 @@ import pytest
 
 from oapp_sumo.core import dynamics, rss
 from oapp_sumo.core.perception import Label
-from oapp_sumo.sim.emergence import EmergenceAnalysis, time_to_react_s
+from oapp_sumo.sim.emergence import CLOSING_FLOOR_MPS, EmergenceAnalysis, time_to_react_s
 
 DT = 0.5
 
@@ -68,3 +68,13 @@ def test_time_to_react():
     assert time_to_react_s(30.0, 2.0, 3.0, 0.0) is None  # side gap open, not closing
     assert time_to_react_s(30.0, 0.0, -1.0, 0.0) is None
     assert time_to_react_s(0.0, 0.0, 0.0, 0.0) == 0.0
+
+
+def test_time_to_react_is_none_below_the_closing_floor():
+    """A gap closing at less than CLOSING_FLOOR_MPS = 0.1 m/s gives None, not 20 404 s."""
+    assert CLOSING_FLOOR_MPS == 0.1
+    assert time_to_react_s(20.404, 0.0, 0.001, 0.0) is None  # would be 20 404 s
+    assert time_to_react_s(30.0, 0.0, 0.099, 0.0) is None
+    assert time_to_react_s(30.0, 0.0, 0.1, 0.0) == pytest.approx(300.0)  # at the floor
+    assert time_to_react_s(0.0, 1.7, 0.0, 0.05) is None  # side gap open, too slow
+    assert time_to_react_s(0.0, 1.7, 0.0, 0.5) == pytest.approx(3.4)

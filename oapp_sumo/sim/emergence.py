@@ -18,8 +18,10 @@ of the step (``s`` along, ``d`` left; the ego at its CoG, as in the RSS check):
     its ground-truth RSS state w.r.t. the ego.
 ``time_to_react_s``
     the time left until both gaps would be closed at the current relative speeds: the larger
-    of each open gap over its closing speed (a closed gap needs 0 s); None if an open gap is
-    not closing.
+    of each open gap over its closing speed (a closed gap needs 0 s); None if an open gap
+    closes more slowly than :data:`CLOSING_FLOOR_MPS` (0.1 m/s): below that the quotient
+    says nothing about urgency (20 m at 1 mm/s would read 20 000 s), and the JSON/CSV field
+    stays null rather than huge or infinite.
 ``response_s``, ``peak_lat_accel_mps2``, ``peak_decel_mps2``, ``max_lat_dev_m``
     the ego's answer over the next :data:`RESPONSE_WINDOW_S` (``response_s`` is the part of
     it the run covered): the peak |lateral acceleration| ``dv_y/dt + v_x r`` and the peak
@@ -40,20 +42,21 @@ from oapp_sumo.sim.step import StepRecord, closing_speeds
 
 #: [s] how long after an emergence the ego's response is measured
 RESPONSE_WINDOW_S = 5.0
-#: [m/s] a gap closes more slowly than this: not closing (for ``time_to_react_s``)
-CLOSING_EPS_MPS = 1e-6
+#: [m/s] an open gap closing more slowly than this is "not closing" for ``time_to_react_s``
+#: (the same 0.1 m/s as the closing test of perception's rule 5, ``step.CLOSING_LON_MPS``)
+CLOSING_FLOOR_MPS = 0.1
 
 
 def time_to_react_s(
     gap_x_m: float, gap_y_m: float, lon_closing_mps: float, lat_closing_mps: float
 ) -> float | None:
-    """The larger of each open gap over its closing speed [s]; None if an open gap does not
-    close (a closed gap counts 0 s)."""
+    """The larger of each open gap [m] over its closing speed [m/s], in s; None if an open
+    gap closes more slowly than :data:`CLOSING_FLOOR_MPS` (a closed gap counts 0 s)."""
     times = []
     for gap, v in ((gap_x_m, lon_closing_mps), (gap_y_m, lat_closing_mps)):
         if gap <= 0.0:
             times.append(0.0)
-        elif v > CLOSING_EPS_MPS:
+        elif v >= CLOSING_FLOOR_MPS:
             times.append(gap / v)
         else:
             return None
