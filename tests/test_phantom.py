@@ -262,3 +262,138 @@ def test_default_set_uses_rss_response():
     expected = rss.max_safe_speed(gap, 20.0, ant.config.rss) + 2.0
     assert b.diagnostics.extra["phantom_speed_bound_mps"] == pytest.approx(expected)
     assert b.speed_ref_mps == pytest.approx(max(expected, 30.0 - 3.0 * 0.5))
+
+
+# --- rules 8-9: phantoms behind and beside the ego -------------------------------------
+# A truck 12 m x 2.5 m beside the ego, centred at (-2, 3.5): box x -8..4, y 2.25..4.75;
+# sensor at the origin, the ego's front bumper at 0 and its rear at -4.5.
+
+
+def _beside(v_mps: float = 22.0):
+    return (np.array([c]) for c in (-2.0, 3.5, v_mps, 12.0, 2.5))
+
+
+def test_phantom_behind_a_truck_beside_the_ego_by_hand():
+    x, y, v, length, w = _beside()
+    ph = place_phantoms(0.0, 0.0, 0.0, 0, LANES, x, y, v, length, w, PARAMS, 33.0, -4.5)
+    # lane 2, side lines 6.1 and 7.9: t_min = 2.25 / y_L, so the shadow is
+    # [-8 * 6.1/2.25, 4 * 6.1/2.25] = [-21.69, 10.84] on 6.1 (the tighter one on both ends)
+    # behind: front at min(10.84, 0) = 0, but the truck (in lane 1, crossed) is in its way:
+    # moved back to -8 - 1 = -9, rear -13.5 >= -21.69: kept
+    # ahead: rear at max(-21.69, 0) = 0, moved past the truck to 4 + 1 = 5; 9.5 <= 10.84
+    # lane 1, side lines 2.6 and 4.4: [-8 * 2.6/2.25, 4 * 2.6/2.25] = [-9.24, 4.62]: behind,
+    # moved back to -9, rear -13.5 < -9.24: dropped; ahead, 5 + 4.5 > 4.62: dropped
+    assert ph.lane.tolist() == [2, 2]
+    assert ph.behind.tolist() == [True, False]
+    assert ph.rear_x_m == pytest.approx([-13.5, 5.0])
+    assert np.all(ph.speed_mps == 22.0)  # rule 5: the occluder's speed
+    # the reach: its front is 9 - 4.5 = 4.5 m behind the ego's rear bumper
+    near = PhantomParams(clearance_m=1.0, behind_m=4.4)
+    ph = place_phantoms(0.0, 0.0, 0.0, 0, LANES, x, y, v, length, w, near, 33.0, -4.5)
+    assert ph.behind.tolist() == [False]
+    # none without behind_m or without the ego's rear bumper
+    off = PhantomParams(clearance_m=1.0, behind_m=0.0)
+    ph = place_phantoms(0.0, 0.0, 0.0, 0, LANES, x, y, v, length, w, off, 33.0, -4.5)
+    assert ph.behind.tolist() == [False]
+    ph = place_phantoms(0.0, 0.0, 0.0, 0, LANES, x, y, v, length, w, PARAMS, 33.0)
+    assert ph.behind.tolist() == [False]
+
+
+def test_phantom_behind_a_truck_behind_the_ego():
+    # the same truck 20 m further back (x -28..-16): lane 2's shadow on 6.1 is
+    # [-28 * 6.1/2.25, -16 * 6.1/4.75] = [-75.9, -20.5], on 7.9 [-98.3, -26.6]: [-75.9, -26.6]
+    # front at -26.6: the car -31.1..-26.6 would cross lane 1 through the truck (-29..-15
+    # with clearance): moved back to -28 - 1 = -29, rear -33.5 >= -75.9. Lane 1: the
+    # shadow [-28 * 2.6/2.25, -16] = [-32.4, -16] holds no car behind -29 (rear -33.5)
+    x, y, v, length, w = _beside()
+    x = x - 20.0
+    ph = place_phantoms(0.0, 0.0, 0.0, 0, LANES, x, y, v, length, w, PARAMS, 33.0, -4.5)
+    assert ph.behind.tolist() == [True]
+    assert float(ph.rear_x_m[0]) == pytest.approx(-33.5)
+    # ahead of the ego nothing: the whole shadow is behind it
+    assert ph.lane.tolist() == [2]
+
+
+def test_rear_speed_floor_by_hand():
+    from oapp_sumo.core.phantom import Phantoms, rear_speed_floor
+
+    # ego rear bumper at -2.25, centre y 0, width 1.8; phantoms 4.5 x 1.8, v_lat 3.5 m/s.
+    # lane 2 (y 7): side gap 7 - 1.8 = 5.2 m; lane 1 (y 3.5): 1.7 m
+    ph = Phantoms(
+        np.array([-11.5, -40.0, -20.0, 5.0]),
+        np.array([7.0, 7.0, 3.5, 7.0]),
+        np.array([22.0, 30.0, 25.0, 30.0]),
+        np.array([2, 2, 1, 2]),
+        np.array([0, 1, 2, 0]),
+        np.array([True, True, True, False]),
+    )
+    # g_b = -2.25 - (rear + 4.5): 4.75, 33.25, 13.25 m; floors 22 - 4.75 * 3.5/5.2 = 18.80,
+    # 30 - 33.25 * 3.5/5.2 = 7.62, 25 - 13.25 * 3.5/1.7 = -2.28; the one ahead does not count
+    floor = rear_speed_floor(ph, -2.25, 0.0, 1.8, PARAMS)
+    assert floor == pytest.approx(22.0 - 4.75 * 3.5 / 5.2)
+    # beside the ego (rear -5.75, front -1.25: 1 m ahead of its rear bumper): faster than it
+    beside = Phantoms(np.array([-5.75, -40.0, -20.0, 5.0]), *ph[1:])
+    assert rear_speed_floor(beside, -2.25, 0.0, 1.8, PARAMS) == pytest.approx(
+        22.0 + 1.0 * 3.5 / 5.2
+    )
+    # a slower lane change lowers the floor: v_lat 1.75 m/s halves g_b v_lat / s_y
+    slow = PhantomParams(clearance_m=1.0, lateral_speed_mps=1.75)
+    assert rear_speed_floor(ph, -2.25, 0.0, 1.8, slow) == pytest.approx(22.0 - 4.75 * 1.75 / 5.2)
+    assert rear_speed_floor(Phantoms.empty(), -2.25, 0.0, 1.8, PARAMS) is None
+
+
+def _beside_input(v_truck_mps: float) -> PlannerInput:
+    ego = EgoState(x_m=0.0, y_m=0.0, yaw_rad=0.0, speed_mps=20.0)
+    ob = PerceivedObstacles(
+        ids=("truck",),
+        x_m=np.array([0.0]),
+        y_m=np.array([3.5]),
+        vx_mps=np.array([v_truck_mps]),
+        vy_mps=np.array([0.0]),
+        length_m=np.array([12.0]),
+        width_m=np.array([2.5]),
+        labels=np.array([0], np.int8),
+    )
+    return PlannerInput(0.0, ego, ob, RoadGeometry(), desired_speed_mps=30.0)
+
+
+def test_phantoms_ahead_may_not_slow_the_ego_into_the_path_of_a_phantom_beside():
+    import dataclasses
+
+    oapp = resolve_planner("pf-oapp").make_planner()
+    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    assert (ant.phantom_params.behind_m, ant.phantom_params.lateral_speed_mps) == (50.0, 3.5)
+    ahead_only = AnticipatingPlanner(
+        ant.config, dataclasses.replace(ant.phantom_params, behind_m=0.0)
+    )
+    # ego CoG at 0 (bumpers +-2.25) at 20 m/s, sensor at 2.2, a truck x -6..6 in lane 1.
+    # Lane 2's shadow (line 6.1): [2.2 - 8.2 * 6.1/2.25, 2.2 + 3.8 * 6.1/2.25] =
+    # [-20.03, 12.50]. Ahead: moved past the truck to 7, gap 7 - 2.25 = 4.75 m; the bound
+    # v_safe(4.75, v_truck) + 2 is far below 20 m/s, so the floor is 20 - 3 x 0.5 = 18.5.
+    # Behind: moved back to -7, rear -11.5 >= -20.03: g_b = -2.25 + 7 = 4.75 m, side gap
+    # 5.2 m, so the rear floor is v_truck - 4.75 * 3.5 / 5.2 = v_truck - 3.197.
+    # PF-OAPP's own reference here is 20 + 3.5 x 0.5 = 21.75 m/s.
+    inp = _beside_input(22.0)
+    a, b, c = oapp.plan(inp), ant.plan(inp), ahead_only.plan(inp)
+    bound = rss.max_safe_speed(4.75, 22.0, ant.config.rss) + 2.0
+    assert c.diagnostics.extra["phantom_speed_bound_mps"] == pytest.approx(bound)
+    assert bound < 18.5 < a.speed_ref_mps == pytest.approx(21.75)
+    assert c.speed_ref_mps == pytest.approx(18.5)  # ahead only: slows down beside the truck
+    assert c.diagnostics.extra["phantoms_behind"] == 0
+    # rule 9: not below 22 - 3.197 = 18.80, where a cut-in from behind the truck lands behind
+    floor = 22.0 - 4.75 * 3.5 / 5.2
+    assert b.diagnostics.extra["phantoms_behind"] == 1
+    assert b.diagnostics.extra["phantom_rear_floor_mps"] == pytest.approx(floor)
+    assert b.speed_ref_mps == pytest.approx(floor)
+    assert b.diagnostics.fy == a.diagnostics.fy  # still no force
+    # a truck at 27 m/s: the floor 23.80 is above PF-OAPP's 21.75, which stays the reference
+    # (never faster than PF-OAPP)
+    fast = _beside_input(27.0)
+    a1, b1 = oapp.plan(fast), ant.plan(fast)
+    assert b1.diagnostics.extra["phantom_rear_floor_mps"] == pytest.approx(27.0 - 3.197, abs=1e-3)
+    assert b1.speed_ref_mps == a1.speed_ref_mps
+    # a truck at 15 m/s: the floor 11.80 is below 18.5 and changes nothing
+    slow = _beside_input(15.0)
+    b2, c2 = ant.plan(slow), ahead_only.plan(slow)
+    assert b2.diagnostics.extra["phantom_rear_floor_mps"] == pytest.approx(15.0 - 3.197, abs=1e-3)
+    assert b2.speed_ref_mps == pytest.approx(c2.speed_ref_mps) == pytest.approx(18.5)

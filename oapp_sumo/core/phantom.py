@@ -24,7 +24,7 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
    box ``[x, x + L] x [y_L - W/2, y_L + W/2]`` is hidden by one occluder iff
    ``[x, x + L]`` lies in the intersection of the hidden intervals of its two side lines.
    Only shadows of single occluders are used (a car hidden only by two together is missed).
-3. **Lanes.** Phantoms are placed in every lane other than the ego's within
+3. **Lanes.** Phantoms ahead are placed in every lane other than the ego's within
    ``lanes_each_side`` lanes of it, one per occluder and lane, with its rear bumper at the
    nearest point of the hidden interval that is ahead of the ego's front bumper (a phantom
    behind the ego is the responsible rear car in RSS, and one beside it cannot be avoided by
@@ -56,6 +56,34 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
 7. **They vanish when the area is seen**: phantoms are recomputed from the perceived
    vehicles at every call and keep no memory (an area seen empty and hidden again is
    treated as if it had never been seen: conservative).
+8. **Behind and beside the ego** (``behind_m > 0``). In the same lanes as rule 3, one
+   phantom per occluder whose shadow (rule 2) holds a whole car with its front bumper at or
+   behind the ego's front bumper: the most forward such car, front bumper at
+   ``min(hi, ego front)``, moved *back* past a perceived vehicle in its place or way (rule
+   4 mirrored: to ``clearance_m`` behind that vehicle's rear), dropped if it no longer fits
+   the shadow or if its front is more than ``behind_m`` behind the ego's rear bumper. Its
+   speed is rule 5's. Marked ``behind``.
+9. **What the ego does about them.** A car that cuts in from behind or beside is, under RSS,
+   the one at fault (the rear car must keep its distance; the car moving sideways into the
+   other is to blame, :mod:`oapp_sumo.core.blame`), and the ego cannot answer it by braking
+   (that only brings it alongside sooner, and a follower in the ego's lane is there too) or,
+   here, by steering (no lateral force). What the ego can do is not be where it lands: a
+   phantom behind, with its front bumper ``g_b`` behind the ego's rear bumper (negative:
+   beside), that starts its change now at ``lateral_speed_mps`` ``v_lat`` needs
+   ``t_lat = s_y / v_lat`` to close the side gap ``s_y`` (lane centre to the ego's centre,
+   less both half widths), and it arrives behind the ego, where RSS asks *it* to keep the
+   distance, iff ``(v_p - v) t_lat <= g_b``, i.e. ::
+
+       v >= v_p - g_b / t_lat = v_p - g_b v_lat / s_y
+
+   (:func:`rear_speed_floor`, the largest over the phantoms behind). Unlike rule 6's "in the
+   ego's lane at once" this takes the lateral motion's time, since with an instantaneous
+   change a phantom behind could only ever end up behind (never the ego's problem) or
+   beside (never avoidable). The floor the phantoms ahead allow (rule 6 and the planner's
+   deceleration limit) is raised to it, and never above what the ego would do without
+   phantoms: rear phantoms can only undo a slow-down by phantoms ahead, never make the ego
+   faster than PF-OAPP, so where PF-OAPP itself is slower than the floor (a leader in the
+   ego's lane) no proper response is left to the ego.
 """
 
 from __future__ import annotations
@@ -77,6 +105,7 @@ __all__ = [
     "hidden_interval",
     "phantom_speed_bound",
     "place_phantoms",
+    "rear_speed_floor",
 ]
 
 
@@ -101,6 +130,11 @@ class PhantomParams:
             emergence is answered by the RSS floor and the field).
         sensor_ahead_m: the sensor's mounting point ahead of the ego's centre of gravity [m]
             (the scenario's ``sensor.mount_x_m``; the planner is not told it).
+        behind_m: reach of the phantoms behind and beside the ego (rules 8-9): the largest
+            distance of such a phantom's front bumper behind the ego's rear bumper [m];
+            0 places none (the phantoms ahead only, as before rules 8-9).
+        lateral_speed_mps: lateral speed of a phantom's lane change towards the ego in rule
+            9 [m/s] (faster: a higher floor).
     """
 
     length_m: float = 4.5
@@ -112,11 +146,14 @@ class PhantomParams:
     criterion: Literal["brake_min", "rss", "rss_response"] = "rss_response"
     decel_mps2: float = 3.0
     sensor_ahead_m: float = 2.2
+    behind_m: float = 50.0
+    lateral_speed_mps: float = 3.5
 
     def __post_init__(self) -> None:
-        for name in ("length_m", "width_m", "range_m", "decel_mps2"):
+        for name in ("length_m", "width_m", "range_m", "decel_mps2", "lateral_speed_mps"):
             positive(f"PhantomParams.{name}", getattr(self, name))
         nonnegative("PhantomParams.clearance_m", self.clearance_m)
+        nonnegative("PhantomParams.behind_m", self.behind_m)
         finite("PhantomParams.sensor_ahead_m", self.sensor_ahead_m)
         if not (isinstance(self.lanes_each_side, int) and self.lanes_each_side >= 1):
             raise ValueError(
@@ -143,12 +180,13 @@ class Phantoms(NamedTuple):
     speed_mps: np.ndarray  # [m/s] along the road
     lane: np.ndarray  # lane index (0 rightmost)
     occluder: np.ndarray  # index of the occluding perceived vehicle
+    behind: np.ndarray  # bool: behind or beside the ego (rule 8), else ahead (rule 3)
 
     @staticmethod
     def empty() -> Phantoms:
         z = np.zeros(0)
         i = np.zeros(0, int)
-        return Phantoms(z, z, z, i, i)
+        return Phantoms(z, z, z, i, i, np.zeros(0, bool))
 
     def __len__(self) -> int:  # type: ignore[override]
         return len(self.rear_x_m)
@@ -206,11 +244,14 @@ def place_phantoms(
     ob_width_m: np.ndarray,
     params: PhantomParams,
     speed_limit_mps: float,
+    ego_rear_x_m: float | None = None,
 ) -> Phantoms:
-    """Phantoms behind the perceived vehicles (centres, road frame), rules 1-5.
+    """Phantoms in the shadows of the perceived vehicles (centres, road frame), rules 1-5
+    and 8.
 
     ``lane_centers_y_m`` are the lane centres right to left [m], ``ego_lane`` the ego's lane
-    index, ``ego_front_x_m`` its front bumper along the road [m].
+    index, ``ego_front_x_m`` and ``ego_rear_x_m`` its bumpers along the road [m]; without
+    ``ego_rear_x_m`` no phantoms behind the ego are placed (rule 8).
     """
     lanes = np.asarray(lane_centers_y_m, float)
     ox, oy = np.asarray(ob_x_m, float), np.asarray(ob_y_m, float)
@@ -219,7 +260,9 @@ def place_phantoms(
     bx0, bx1 = ox - 0.5 * ol, ox + 0.5 * ol
     by0, by1 = oy - 0.5 * ow, oy + 0.5 * ow
     length, half_w, c = params.length_m, 0.5 * params.width_m, params.clearance_m
-    out: list[tuple[float, float, float, int, int]] = []
+    behind = ego_rear_x_m is not None and params.behind_m > 0.0  # rule 8
+    rear_limit = (ego_rear_x_m - params.behind_m) if ego_rear_x_m is not None else math.inf
+    out: list[tuple[float, float, float, int, int, bool]] = []
     for lane in range(len(lanes)):
         if lane == ego_lane or abs(lane - ego_lane) > params.lanes_each_side:  # rule 3
             continue
@@ -239,6 +282,19 @@ def place_phantoms(
                 continue
             lo = max(sides[0][0], sides[1][0])  # rule 2
             hi = min(sides[0][1], sides[1][1])
+            v = ovx[k] if params.speed_source == "occluder" else speed_limit_mps  # rule 5
+            v = max(float(v), 0.0)
+            if behind:  # rule 8: the most forward car of the shadow not ahead of the ego
+                xf = min(hi, ego_front_x_m)
+                for _ in range(len(ox) + 1):  # rule 4 mirrored: move back past them
+                    hit = in_way & (bx0 - c < xf) & (bx1 + c > xf - length)
+                    if not hit.any():
+                        break
+                    xf = float(np.min(bx0[hit])) - c
+                else:
+                    xf = -math.inf
+                if xf - length >= lo and xf >= rear_limit:
+                    out.append((xf - length, yl, v, lane, k, True))
             x = max(lo, ego_front_x_m)  # rule 3: ahead of the ego
             for _ in range(len(ox) + 1):  # rule 4: move past what is in its place or way
                 hit = in_way & (bx0 - c < x + length) & (bx1 + c > x)
@@ -249,8 +305,7 @@ def place_phantoms(
                 continue
             if x + length > hi or x - sensor_x_m > params.range_m:  # rules 2, 3
                 continue
-            v = ovx[k] if params.speed_source == "occluder" else speed_limit_mps  # rule 5
-            out.append((x, yl, max(float(v), 0.0), lane, k))
+            out.append((x, yl, v, lane, k, False))
     if not out:
         return Phantoms.empty()
     # one per lane and occluder; several occluders may give the same lane several phantoms
@@ -261,7 +316,36 @@ def place_phantoms(
         np.array(arr[2], float),
         np.array(arr[3], int),
         np.array(arr[4], int),
+        np.array(arr[5], bool),
     )
+
+
+def rear_speed_floor(
+    phantoms: Phantoms,
+    ego_rear_x_m: float,
+    ego_y_m: float,
+    ego_width_m: float,
+    params: PhantomParams,
+) -> float | None:
+    """Rule 9: the speed [m/s] below which the phantoms ahead may not slow the ego, the
+    largest ``v_p - g_b v_lat / s_y`` over the phantoms behind or beside it (``g_b`` [m]
+    the ego's rear bumper minus the phantom's front, ``s_y`` [m] the side gap, ``v_lat``
+    = ``params.lateral_speed_mps``); None without such a phantom. A phantom already
+    overlapping the ego sideways (``s_y <= 0``) gives ``v_p`` behind the ego and ``inf``
+    beside it."""
+    k = phantoms.behind
+    if not k.any():
+        return None
+    g_b = ego_rear_x_m - (phantoms.rear_x_m[k] + params.length_m)
+    s_y = np.abs(phantoms.y_m[k] - ego_y_m) - 0.5 * (params.width_m + ego_width_m)
+    v_p = phantoms.speed_mps[k]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        floor = np.where(
+            s_y > 0.0,
+            v_p - g_b * params.lateral_speed_mps / np.where(s_y > 0.0, s_y, 1.0),
+            np.where(g_b >= 0.0, v_p, math.inf),
+        )
+    return float(np.max(floor))
 
 
 def brake_min_speed_bound(gap_m, v_phantom_mps, params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS):

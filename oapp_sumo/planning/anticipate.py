@@ -12,9 +12,15 @@ step of braking at ``brake_min`` (``rss_response``)::
 
     v_ref = min(v_ref_PF-OAPP, max(v_phantom, v - a_ph T))
 
-with ``v_phantom`` the smallest bound over the phantoms (rule 6 of the core module), ``v`` the
-ego's speed, ``T`` the planner step (``speed.sample_time_s``) and ``a_ph``
-(``phantoms.decel_mps2``) the largest deceleration a phantom alone asks for. Phantoms vanish
+with ``v_phantom`` the smallest bound over the phantoms ahead (rule 6 of the core module),
+``v`` the ego's speed, ``T`` the planner step (``speed.sample_time_s``) and ``a_ph``
+(``phantoms.decel_mps2``) the largest deceleration a phantom alone asks for. Phantoms in the
+shadows behind and beside the ego (rules 8-9) raise that floor to
+``v_behind = max_k (v_p,k - g_b,k v_lat / s_y,k)``, the speed at which a phantom behind that
+cuts in now lands behind the ego (``max(v_phantom, v - a_ph T, v_behind)``): the phantoms
+ahead may not slow the ego into the path of a car that may hide beside it (which braking
+cannot avoid); as the ``min`` keeps ``v_ref_PF-OAPP``, they never make the ego faster than
+PF-OAPP. Phantoms vanish
 as soon as the area is seen (they are recomputed at every step from the perceived vehicles).
 Everything else (field, weights, RSS floor, path) is PF-OAPP's, with the same parameters.
 """
@@ -45,11 +51,13 @@ class AnticipatingPlanner(PFPlanner):
         self.phantom_params = phantoms or PhantomParams()
         self._phantoms = Phantoms.empty()
         self._bound_mps: float | None = None
+        self._rear_floor_mps: float | None = None
 
     def reset(self) -> None:
         super().reset()
         self._phantoms = Phantoms.empty()
         self._bound_mps = None
+        self._rear_floor_mps = None
 
     def phantoms(self, inp: PlannerInput) -> Phantoms:
         """The phantoms of this input (road frame), rules 1-5 of :mod:`oapp_sumo.core.phantom`."""
@@ -69,6 +77,7 @@ class AnticipatingPlanner(PFPlanner):
             ob.width_m,
             pp,
             inp.road.speed_limit_mps,
+            ego_rear_x_m=ego.x_m - 0.5 * ego.length_m,
         )
 
     def _speed_ref(
@@ -78,15 +87,21 @@ class AnticipatingPlanner(PFPlanner):
         ph = self.phantoms(inp)
         self._phantoms = ph
         self._bound_mps = None
-        if not len(ph):
-            return v_ref, a_des
         ego, cfg, pp = inp.ego, self.config, self.phantom_params
-        gaps = ph.rear_x_m - (ego.x_m + 0.5 * ego.length_m)
+        self._rear_floor_mps = phantom.rear_speed_floor(
+            ph, ego.x_m - 0.5 * ego.length_m, ego.y_m, ego.width_m, pp
+        )
+        ahead = ~ph.behind
+        if not ahead.any():
+            return v_ref, a_des
+        gaps = ph.rear_x_m[ahead] - (ego.x_m + 0.5 * ego.length_m)
         t_s = cfg.speed.sample_time_s
-        bounds = phantom.phantom_speed_bound(gaps, ph.speed_mps, pp.criterion, cfg.rss, t_s)
+        bounds = phantom.phantom_speed_bound(gaps, ph.speed_mps[ahead], pp.criterion, cfg.rss, t_s)
         bound = float(np.min(bounds))
         self._bound_mps = bound
         floor = max(bound, ego.speed_mps - pp.decel_mps2 * t_s)
+        if self._rear_floor_mps is not None:  # rule 9: not slower than what may hide beside
+            floor = max(floor, self._rear_floor_mps)
         if floor < v_ref:
             v_ref = floor
             a_des = min(a_des, (floor - ego.speed_mps) / t_s)
@@ -98,6 +113,8 @@ class AnticipatingPlanner(PFPlanner):
             **out.diagnostics.extra,
             "phantoms": len(self._phantoms),
             "phantom_speed_bound_mps": self._bound_mps,
+            "phantoms_behind": int(np.count_nonzero(self._phantoms.behind)),
+            "phantom_rear_floor_mps": self._rear_floor_mps,
         }
         return dataclasses.replace(
             out, diagnostics=dataclasses.replace(out.diagnostics, extra=extra)

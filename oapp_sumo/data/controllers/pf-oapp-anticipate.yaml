@@ -5,6 +5,8 @@
 # moment. Phantoms exert no force (the path is PF-OAPP's); they only bound the speed
 # reference so that such an emergence would find the ego RSS-safe, or needing at most
 # rss.brake_min_mps2 for one planner step to become so (the RSS floor's response).
+# Phantoms in the shadows behind and beside the ego keep those ahead from slowing it so much
+# that such a car, cutting in, would land beside it (which braking cannot avoid).
 # Formulas and reasons: docs/equations.md, "pf-oapp-anticipate"; oapp_sumo/core/phantom.py.
 extends: pf-oapp.yaml
 planner:
@@ -19,3 +21,6 @@ phantoms:
   criterion: rss_response      # [-] rss_response | rss | brake_min: what an emergence may ask of the ego
   decel_mps2: 3.0              # [m/s^2] largest deceleration the phantoms alone ask for
   sensor_ahead_m: 2.2          # [m] the sensor ahead of the CoG (the scenario's sensor.mount_x_m)
+  behind_m: 50.0               # [m] reach of the phantoms behind/beside the ego (0: none)
+  lateral_speed_mps: 3.5       # [m/s] their lane change towards the ego: the phantoms ahead may
+                               #     not slow the ego below v_p - gap * v_lat / side gap
