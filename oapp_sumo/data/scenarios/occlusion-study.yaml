@@ -2,11 +2,13 @@
 # awareness buys where it matters. A column of trucks in the middle lane of the straight
 # three-lane expressway hides the far lane from the ego in the right lane, and hidden cars
 # cut in from there into the ego's lane. Planners: PF-SP, PF-OAPP, our pf-oapp-anticipate
-# (phantom vehicles in the blind area bound the speed), PF-CS, and pf-oapp-anticipate's two
-# other criteria (rss: strictly RSS-safe; brake-min: only avoidable at brake_min).
-# 2 densities x 6 planners x 6 seeds = 72 runs; the planners of a (density, seed) meet the
-# same traffic. summary.md reports, per planner, the runs with an RSS-unsafe emergence apart
-# from those without one.
+# (phantom vehicles in the blind area bound the speed) and its strict criterion (rss:
+# RSS-safe at an emergence). PF-CS and the loose brake-min criterion were dropped: at 12 runs
+# each their rows equalled PF-SP's and PF-OAPP's (docs/occlusion.md); add them back under
+# planners: to compare (pf-cs, ../controllers/pf-oapp-anticipate-brake-min.yaml).
+# 2 densities x 4 planners x 18 seeds = 144 runs (about 5 CPU-s each); the planners of a
+# (density, seed) meet the same traffic. summary.md reports, per planner, the runs with an
+# RSS-unsafe emergence apart from those without one.
 #   oapp-sumo study scenarios/occlusion-study.yaml --workers 2          # the whole study
 #   oapp-sumo study scenarios/occlusion-study.yaml --quick --workers 2  # 6 runs (CI size)
 name: occlusion-study
@@ -19,10 +21,8 @@ planners:
   - pf-sp
   - pf-oapp
   - pf-oapp-anticipate
-  - pf-cs
   - ../controllers/pf-oapp-anticipate-rss.yaml        # strict: RSS-safe at emergence
-  - ../controllers/pf-oapp-anticipate-brake-min.yaml  # loose: avoidable at brake_min
-seeds: 6                                    # [-] runs per density x planner
+seeds: 18                                   # [-] runs per density x planner
 warmup_s: 8.0                               # [s] traffic only; then the ego enters
 duration_s: 25.0                            # [s] measured, ego under control
 step_length_s: 0.05                         # [s]
