@@ -397,3 +397,69 @@ def test_phantoms_ahead_may_not_slow_the_ego_into_the_path_of_a_phantom_beside()
     b2, c2 = ant.plan(slow), ahead_only.plan(slow)
     assert b2.diagnostics.extra["phantom_rear_floor_mps"] == pytest.approx(15.0 - 3.197, abs=1e-3)
     assert b2.speed_ref_mps == pytest.approx(c2.speed_ref_mps) == pytest.approx(18.5)
+
+
+def test_cut_in_floor_by_hand():
+    from oapp_sumo.core.phantom import behind_mask, cut_in_floor
+
+    # the study's side collision (k25 seed 0, without rule 9): a car seen in lane 2 (y 7),
+    # 1.8 m wide, front 9.35 m behind the ego's rear bumper (-2.25), at 28.6 m/s: side gap
+    # 7 - 1.8 = 5.2 m, so it lands behind the ego only if the ego drives at least
+    # 28.6 - 9.35 * 3.5 / 5.2 = 22.31 m/s (the ego was braking from 20.3 m/s)
+    floor = cut_in_floor([-11.6], [7.0], [1.8], [28.6], -2.25, 0.0, 1.8, 3.5)
+    assert floor == pytest.approx(28.6 - 9.35 * 3.5 / 5.2)
+    # overlapping sideways: its own speed behind the ego, inf beside it
+    assert cut_in_floor([-3.0], [1.0], [1.8], [25.0], -2.25, 0.0, 1.8, 3.5) == 25.0
+    assert cut_in_floor([0.0], [1.0], [1.8], [25.0], -2.25, 0.0, 1.8, 3.5) == math.inf
+    assert cut_in_floor([], [], [], [], -2.25, 0.0, 1.8, 3.5) is None
+    # which perceived cars count: other lanes within lanes_each_side, front at or behind the
+    # ego's front (2.25) and at most behind_m (50) behind its rear (-2.25)
+    fronts = np.array([-10.0, -10.0, 3.0, -52.0, -52.5, 2.25, -10.0])
+    lanes = np.array([2, 0, 1, 1, 1, 1, 3])
+    got = behind_mask(fronts, lanes, 2.25, -2.25, 0, PARAMS)
+    assert got.tolist() == [True, False, False, True, False, True, False]
+    off = PhantomParams(behind_m=0.0)
+    assert not behind_mask(fronts, lanes, 2.25, -2.25, 0, off).any()
+
+
+def test_a_perceived_car_behind_also_raises_the_floor():
+    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    oapp = resolve_planner("pf-oapp").make_planner()
+    # the slow truck of the test above (floor of the phantoms ahead 18.5 m/s, rear phantom
+    # 11.80) and a car seen in lane 2 at x = -12 (front -9.75, g_b = 7.5 m) at 26 m/s:
+    # 26 - 7.5 * 3.5 / 5.2 = 20.95 m/s, below PF-OAPP's reference (the car's own shadow on
+    # lane 2 is just its box, so it adds no phantom)
+    base = _beside_input(15.0)
+    ob = base.obstacles
+    car = PerceivedObstacles(
+        ids=(*ob.ids, "car"),
+        x_m=np.append(ob.x_m, -12.0),
+        y_m=np.append(ob.y_m, 7.0),
+        vx_mps=np.append(ob.vx_mps, 26.0),
+        vy_mps=np.append(ob.vy_mps, 0.0),
+        length_m=np.append(ob.length_m, 4.5),
+        width_m=np.append(ob.width_m, 1.8),
+        labels=np.append(ob.labels, np.int8(0)),
+    )
+    inp = PlannerInput(0.0, base.ego, car, RoadGeometry(), desired_speed_mps=30.0)
+    a, b = oapp.plan(inp), ant.plan(inp)
+    floor = 26.0 - 7.5 * 3.5 / 5.2
+    assert b.diagnostics.extra["phantoms_behind"] == 1
+    assert b.diagnostics.extra["phantom_rear_floor_mps"] == pytest.approx(floor)
+    assert 18.5 < floor < a.speed_ref_mps
+    assert b.speed_ref_mps == pytest.approx(floor)
+    assert b.diagnostics.fy == a.diagnostics.fy
+
+
+def test_ahead_only_set_is_the_planner_without_rules_9_10():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    path = root / "oapp_sumo/data/controllers/pf-oapp-anticipate-ahead-only.yaml"
+    ahead = resolve_planner(str(path)).make_planner()
+    assert isinstance(ahead, AnticipatingPlanner)
+    assert ahead.phantom_params.behind_m == 0.0
+    # the truck beside at 22 m/s of the test above: the phantoms ahead alone, 18.5 m/s
+    out = ahead.plan(_beside_input(22.0))
+    assert out.speed_ref_mps == pytest.approx(18.5)
+    assert out.diagnostics.extra["phantom_rear_floor_mps"] is None

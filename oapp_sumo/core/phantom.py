@@ -26,9 +26,8 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
    Only shadows of single occluders are used (a car hidden only by two together is missed).
 3. **Lanes.** Phantoms ahead are placed in every lane other than the ego's within
    ``lanes_each_side`` lanes of it, one per occluder and lane, with its rear bumper at the
-   nearest point of the hidden interval that is ahead of the ego's front bumper (a phantom
-   behind the ego is the responsible rear car in RSS, and one beside it cannot be avoided by
-   speed alone), and within ``range_m`` of the sensor.
+   nearest point of the hidden interval that is ahead of the ego's front bumper, and within
+   ``range_m`` of the sensor (behind and beside the ego: rules 8-9).
 4. **Nothing known is in its place or its way.** A phantom may not overlap a perceived
    vehicle, and its lane change towards the ego must not pass through one: where a perceived
    vehicle occupies the phantom's lane or a lane between it and the ego's within
@@ -76,7 +75,9 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
 
        v >= v_p - g_b / t_lat = v_p - g_b v_lat / s_y
 
-   (:func:`rear_speed_floor`, the largest over the phantoms behind). Unlike rule 6's "in the
+   (:func:`cut_in_floor`, the largest over the phantoms behind and, by the same reasoning,
+   over the perceived vehicles behind or beside the ego in those lanes and within
+   ``behind_m``, at their measured speed: :func:`behind_mask`). Unlike rule 6's "in the
    ego's lane at once" this takes the lateral motion's time, since with an instantaneous
    change a phantom behind could only ever end up behind (never the ego's problem) or
    beside (never avoidable). The floor the phantoms ahead allow (rule 6 and the planner's
@@ -101,7 +102,9 @@ __all__ = [
     "CRITERIA",
     "PhantomParams",
     "Phantoms",
+    "behind_mask",
     "brake_min_speed_bound",
+    "cut_in_floor",
     "hidden_interval",
     "phantom_speed_bound",
     "place_phantoms",
@@ -320,6 +323,39 @@ def place_phantoms(
     )
 
 
+def cut_in_floor(
+    front_x_m: np.ndarray,
+    y_m: np.ndarray,
+    width_m: np.ndarray,
+    speed_mps: np.ndarray,
+    ego_rear_x_m: float,
+    ego_y_m: float,
+    ego_width_m: float,
+    lateral_speed_mps: float,
+) -> float | None:
+    """Rule 9: the speed [m/s] below which the phantoms ahead may not slow the ego, the
+    largest ``v - g_b v_lat / s_y`` over cars behind or beside it (arrays (K,): front bumper
+    along the road, centre across it, width [m], speed along it [m/s]; ``g_b`` [m] the
+    ego's rear bumper minus the car's front, ``s_y`` [m] the side gap, ``v_lat`` [m/s]);
+    None for K = 0. A car already overlapping the ego sideways (``s_y <= 0``) gives ``v``
+    behind the ego and ``inf`` beside it."""
+    fx = np.asarray(front_x_m, float)
+    if not len(fx):
+        return None
+    g_b = ego_rear_x_m - fx
+    s_y = np.abs(np.asarray(y_m, float) - ego_y_m) - 0.5 * (
+        np.asarray(width_m, float) + ego_width_m
+    )
+    v = np.asarray(speed_mps, float)
+    open_side = s_y > 0.0
+    floor = np.where(
+        open_side,
+        v - g_b * lateral_speed_mps / np.where(open_side, s_y, 1.0),
+        np.where(g_b >= 0.0, v, math.inf),
+    )
+    return float(np.max(floor))
+
+
 def rear_speed_floor(
     phantoms: Phantoms,
     ego_rear_x_m: float,
@@ -327,25 +363,40 @@ def rear_speed_floor(
     ego_width_m: float,
     params: PhantomParams,
 ) -> float | None:
-    """Rule 9: the speed [m/s] below which the phantoms ahead may not slow the ego, the
-    largest ``v_p - g_b v_lat / s_y`` over the phantoms behind or beside it (``g_b`` [m]
-    the ego's rear bumper minus the phantom's front, ``s_y`` [m] the side gap, ``v_lat``
-    = ``params.lateral_speed_mps``); None without such a phantom. A phantom already
-    overlapping the ego sideways (``s_y <= 0``) gives ``v_p`` behind the ego and ``inf``
-    beside it."""
+    """Rule 9 over the phantoms behind or beside the ego (:func:`cut_in_floor`, phantoms of
+    ``params.length_m`` x ``params.width_m``, ``v_lat = params.lateral_speed_mps``) [m/s];
+    None without such a phantom."""
     k = phantoms.behind
-    if not k.any():
-        return None
-    g_b = ego_rear_x_m - (phantoms.rear_x_m[k] + params.length_m)
-    s_y = np.abs(phantoms.y_m[k] - ego_y_m) - 0.5 * (params.width_m + ego_width_m)
-    v_p = phantoms.speed_mps[k]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        floor = np.where(
-            s_y > 0.0,
-            v_p - g_b * params.lateral_speed_mps / np.where(s_y > 0.0, s_y, 1.0),
-            np.where(g_b >= 0.0, v_p, math.inf),
-        )
-    return float(np.max(floor))
+    return cut_in_floor(
+        phantoms.rear_x_m[k] + params.length_m,
+        phantoms.y_m[k],
+        np.full(int(np.count_nonzero(k)), params.width_m),
+        phantoms.speed_mps[k],
+        ego_rear_x_m,
+        ego_y_m,
+        ego_width_m,
+        params.lateral_speed_mps,
+    )
+
+
+def behind_mask(
+    front_x_m: np.ndarray,
+    lane: np.ndarray,
+    ego_front_x_m: float,
+    ego_rear_x_m: float,
+    ego_lane: int,
+    params: PhantomParams,
+) -> np.ndarray:
+    """Rule 9: (N,) bool, the perceived vehicles (front bumpers [m], lane indices) behind or
+    beside the ego in the lanes of rule 3 (not the ego's, within ``lanes_each_side``): front
+    bumper at or behind the ego's front and at most ``behind_m`` behind its rear bumper;
+    none for ``behind_m = 0``."""
+    fx = np.asarray(front_x_m, float)
+    ln = np.asarray(lane, int)
+    if params.behind_m <= 0.0:
+        return np.zeros(len(fx), bool)
+    side = (ln != ego_lane) & (np.abs(ln - ego_lane) <= params.lanes_each_side)
+    return side & (fx <= ego_front_x_m) & (fx >= ego_rear_x_m - params.behind_m)
 
 
 def brake_min_speed_bound(gap_m, v_phantom_mps, params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS):

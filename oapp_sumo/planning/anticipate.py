@@ -15,12 +15,12 @@ step of braking at ``brake_min`` (``rss_response``)::
 with ``v_phantom`` the smallest bound over the phantoms ahead (rule 6 of the core module),
 ``v`` the ego's speed, ``T`` the planner step (``speed.sample_time_s``) and ``a_ph``
 (``phantoms.decel_mps2``) the largest deceleration a phantom alone asks for. Phantoms in the
-shadows behind and beside the ego (rules 8-9) raise that floor to
-``v_behind = max_k (v_p,k - g_b,k v_lat / s_y,k)``, the speed at which a phantom behind that
+shadows behind and beside the ego (rules 8-9), and the perceived cars there, raise that
+floor to ``v_behind = max_k (v_k - g_b,k v_lat / s_y,k)``, the speed at which such a car that
 cuts in now lands behind the ego (``max(v_phantom, v - a_ph T, v_behind)``): the phantoms
-ahead may not slow the ego into the path of a car that may hide beside it (which braking
-cannot avoid); as the ``min`` keeps ``v_ref_PF-OAPP``, they never make the ego faster than
-PF-OAPP. Phantoms vanish
+ahead may not slow the ego into the path of a car that may cut in from beside it (which
+braking cannot avoid); as the ``min`` keeps ``v_ref_PF-OAPP``, they never make the ego faster
+than PF-OAPP. Phantoms vanish
 as soon as the area is seen (they are recomputed at every step from the perceived vehicles).
 Everything else (field, weights, RSS floor, path) is PF-OAPP's, with the same parameters.
 """
@@ -28,6 +28,7 @@ Everything else (field, weights, RSS floor, path) is PF-OAPP's, with the same pa
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -87,10 +88,28 @@ class AnticipatingPlanner(PFPlanner):
         ph = self.phantoms(inp)
         self._phantoms = ph
         self._bound_mps = None
-        ego, cfg, pp = inp.ego, self.config, self.phantom_params
-        self._rear_floor_mps = phantom.rear_speed_floor(
-            ph, ego.x_m - 0.5 * ego.length_m, ego.y_m, ego.width_m, pp
-        )
+        ego, cfg, pp, ob = inp.ego, self.config, self.phantom_params, inp.obstacles
+        rear_x, front_x = ego.x_m - 0.5 * ego.length_m, ego.x_m + 0.5 * ego.length_m
+        # rule 9: the phantoms behind, and the perceived cars behind or beside the ego
+        self._rear_floor_mps = phantom.rear_speed_floor(ph, rear_x, ego.y_m, ego.width_m, pp)
+        if len(ob):
+            ob_front = ob.x_m + 0.5 * ob.length_m
+            lanes = np.array([inp.road.lane_index(float(y)) for y in ob.y_m], int)
+            near = phantom.behind_mask(
+                ob_front, lanes, front_x, rear_x, inp.road.lane_index(ego.y_m), pp
+            )
+            seen = phantom.cut_in_floor(
+                ob_front[near],
+                ob.y_m[near],
+                ob.width_m[near],
+                np.maximum(ob.vx_mps[near], 0.0),
+                rear_x,
+                ego.y_m,
+                ego.width_m,
+                pp.lateral_speed_mps,
+            )
+            if seen is not None:
+                self._rear_floor_mps = max(seen, self._rear_floor_mps or -math.inf)
         ahead = ~ph.behind
         if not ahead.any():
             return v_ref, a_des
