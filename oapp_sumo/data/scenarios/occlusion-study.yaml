@@ -2,10 +2,13 @@
 # awareness buys where it matters. A column of trucks in the middle lane of the straight
 # three-lane expressway hides the far lane from the ego in the right lane, and hidden cars
 # cut in from there into the ego's lane. Planners: PF-SP, PF-OAPP, our pf-oapp-anticipate
-# (phantom vehicles in the blind area bound the speed) and its strict criterion (rss:
-# RSS-safe at an emergence). PF-CS and the loose brake-min criterion were dropped: at 12 runs
-# each their rows equalled PF-SP's and PF-OAPP's (docs/occlusion.md); add them back under
-# planners: to compare (pf-cs, ../controllers/pf-oapp-anticipate-brake-min.yaml).
+# (phantom vehicles in the blind area bound the speed; cars that may cut in from behind or
+# beside keep that bound from slowing the ego into their path) and its ahead-only variant
+# (the phantoms ahead alone, as before that rule). PF-CS and the rss / brake-min criteria
+# were dropped to keep the study at 144 runs: at 12 runs each PF-CS's and brake-min's rows
+# equalled PF-SP's and PF-OAPP's, and rss behaved like the default (docs/occlusion.md); add
+# them back under planners: to compare (pf-cs, ../controllers/pf-oapp-anticipate-rss.yaml,
+# ../controllers/pf-oapp-anticipate-brake-min.yaml).
 # 2 densities x 4 planners x 18 seeds = 144 runs (about 5 CPU-s each); the planners of a
 # (density, seed) meet the same traffic. summary.md reports, per planner, the runs with an
 # RSS-unsafe emergence apart from those without one.
@@ -21,7 +24,7 @@ planners:
   - pf-sp
   - pf-oapp
   - pf-oapp-anticipate
-  - ../controllers/pf-oapp-anticipate-rss.yaml        # strict: RSS-safe at emergence
+  - ../controllers/pf-oapp-anticipate-ahead-only.yaml # without rules 9-10: phantoms ahead only
 seeds: 18                                   # [-] runs per density x planner
 warmup_s: 8.0                               # [s] traffic only; then the ego enters
 duration_s: 25.0                            # [s] measured, ego under control
