@@ -336,7 +336,7 @@ def test_rear_speed_floor_by_hand():
     assert rear_speed_floor(beside, -2.25, 0.0, 1.8, PARAMS) == pytest.approx(
         22.0 + 1.0 * 3.5 / 5.2
     )
-    # a slower lane change lowers the floor: v_lat 1.75 m/s halves g_b v_lat / s_y
+    # a slower lane change raises the floor: v_lat 1.75 m/s halves g_b v_lat / s_y
     slow = PhantomParams(clearance_m=1.0, lateral_speed_mps=1.75)
     assert rear_speed_floor(ph, -2.25, 0.0, 1.8, slow) == pytest.approx(22.0 - 4.75 * 1.75 / 5.2)
     assert rear_speed_floor(Phantoms.empty(), -2.25, 0.0, 1.8, PARAMS) is None

@@ -137,7 +137,7 @@ class PhantomParams:
             distance of such a phantom's front bumper behind the ego's rear bumper [m];
             0 places none (the phantoms ahead only, as before rules 8-9).
         lateral_speed_mps: lateral speed of a phantom's lane change towards the ego in rule
-            9 [m/s] (faster: a higher floor).
+            9 [m/s] (slower: a higher floor, since the car has longer to close the gap).
     """
 
     length_m: float = 4.5
