@@ -17,6 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import oapp_sumo.core.occlusion as occ_mod
 from oapp_sumo.core.occlusion import (
     OcclusionResult,
     SensorParams,
@@ -716,3 +717,139 @@ def test_contains_point_names_its_point_in_the_message():
         contains_point((1.0,), box)
     with pytest.raises(ValueError, match=r"^point_xy must be finite$"):
         contains_point((math.nan, 0.0), box)
+
+
+# ------------------------------------------------ the sweep over angular intervals
+def _all_pairs_overlap(mid: np.ndarray, half: np.ndarray) -> list[tuple[int, int]]:
+    """The angular pre-filter written out over every pair, in row-major order."""
+    out = []
+    for i in range(len(mid)):
+        for j in range(i + 1, len(mid)):
+            ad = abs(mid[j] - mid[i])
+            if min(ad, 2 * math.pi - ad) < half[i] + half[j]:
+                out.append((i, j))
+    return out
+
+
+def road_scene(rng: np.random.Generator, n: int):
+    """``n`` disjoint cars and trucks in five lanes ahead of and behind a sensor near the
+    middle lane (so the intervals straddle the wrap at ±pi), without rejection sampling."""
+    slots = np.arange(-40, 40) * 14.0
+    picked = rng.choice(5 * len(slots), size=n, replace=False)
+    lane, slot = np.divmod(picked, len(slots))
+    x = slots[slot] + rng.uniform(-1.5, 1.5, n)
+    y = (lane - 2) * 3.6 + rng.normal(0.0, 0.2, n)
+    truck = rng.uniform(size=n) < 0.2
+    boxes = np.column_stack(
+        [
+            x,
+            y,
+            np.where(truck, rng.uniform(9.0, 10.0, n), rng.uniform(3.5, 5.5, n)),
+            np.where(truck, 2.5, rng.uniform(1.6, 2.0, n)),
+            rng.normal(0.0, 0.03, n),
+        ]
+    )
+    keep = np.hypot(x, y) > 6.0  # clear of the sensor
+    return np.array([0.3, 0.2]), boxes[keep]
+
+
+def test_sweep_candidates_hold_every_overlapping_pair_in_row_major_order():
+    """On the circle, near the wrap at ±pi, with touching, tiny and ignored (< 0) intervals."""
+    rng = np.random.default_rng(31)
+    for case in range(300):
+        n = int(rng.integers(0, 60))
+        mid = rng.uniform(-math.pi, math.pi, n)
+        if case % 3 == 0:  # crowd the wrap
+            mid = np.where(rng.uniform(size=n) < 0.5, math.pi - mid % 0.3, -math.pi + mid % 0.3)
+            mid[mid <= -math.pi] += 2 * math.pi
+        half = rng.uniform(0.0, 0.3 if case % 2 else 1.5, n)
+        half[rng.uniform(size=n) < 0.1] = -4.0
+        half[rng.uniform(size=n) < 0.1] = 1e-12
+        if n >= 2 and case % 5 == 0 and half[0] >= 0:  # two intervals that meet end to end
+            ad = abs(mid[1] - mid[0])
+            touch = min(ad, 2 * math.pi - ad) - half[0]
+            if 0 <= touch < 1.5:
+                half[1] = touch
+        i, j = occ_mod._sweep_candidates(mid, half)
+        key = i * max(n, 1) + j
+        assert np.all(i < j) and np.all(np.diff(key) > 0)
+        want = set(_all_pairs_overlap(mid, half))
+        assert want <= set(zip(i.tolist(), j.tolist(), strict=True)), case
+        for i2, j2 in set(zip(i.tolist(), j.tolist(), strict=True)) - want:
+            # a spare candidate: two intervals that miss each other by the sweep's slack
+            ad = abs(mid[j2] - mid[i2])
+            assert min(half[i2], half[j2]) >= 0, (case, i2, j2)
+            assert min(ad, 2 * math.pi - ad) < half[i2] + half[j2] + 3e-9, (case, i2, j2)
+
+
+def test_overlap_pairs_are_the_all_pairs_filter_on_both_paths(monkeypatch):
+    rng = np.random.default_rng(32)
+    for n in (0, 1, 2, 5, 40, 150):
+        mid = rng.uniform(-math.pi, math.pi, n)
+        half = rng.uniform(0.0, 0.2, n)
+        half[::7] = -4.0
+        want = _all_pairs_overlap(mid, half)
+        for sweep_from in (0, 10**9):
+            monkeypatch.setattr(occ_mod, "_SWEEP_MIN_BOXES", sweep_from)
+            i, j, d, h_i, h_j = occ_mod._overlap_pairs(mid, half)
+            assert list(zip(i.tolist(), j.tolist(), strict=True)) == want
+            np.testing.assert_array_equal(d, mid[j] - mid[i])
+            np.testing.assert_array_equal(h_i, half[i])
+            np.testing.assert_array_equal(h_j, half[j])
+
+
+def test_sweep_gives_the_all_pairs_result_bit_for_bit(monkeypatch):
+    """compute_occlusion is the same with the sweep or the all-pairs filter, on the
+    reference test's kinds of scenes and on large ones around the sensor."""
+    rng = np.random.default_rng(33)
+    scenes = [
+        random_scene(rng, int(rng.integers(2, 51)), ("area", "highway", "cluster")[k % 3])
+        for k in range(60)
+    ]
+    scenes += [road_scene(rng, n) for n in (120, 250, 400)]
+    for sensor, boxes in scenes:
+        results = []
+        for sweep_from in (0, 10**9):
+            monkeypatch.setattr(occ_mod, "_SWEEP_MIN_BOXES", sweep_from)
+            results.append(compute_occlusion(sensor, boxes))
+        a, b = results
+        np.testing.assert_array_equal(a.occluded, b.occluded)
+        np.testing.assert_array_equal(a.visible_fraction, b.visible_fraction)
+        np.testing.assert_array_equal(a.contains_sensor, b.contains_sensor)
+
+
+def test_many_boxes_agree_with_brute_force_ray_casting():
+    """Above the sweep's threshold (the default path for > _SWEEP_MIN_BOXES boxes)."""
+    rng = np.random.default_rng(34)
+    for n in (110, 160):
+        sensor, boxes = road_scene(rng, n)
+        assert len(boxes) > occ_mod._SWEEP_MIN_BOXES
+        got = compute_occlusion(sensor, boxes)
+        vis_ref, share_ref, n_inside = ref_scene(sensor, boxes)
+        assert got.occluded.sum() > 0.2 * len(boxes)
+        for t in np.flatnonzero(got.occluded == vis_ref):
+            assert tangent_margin(sensor, boxes, t) < TANGENT_TOL_RAD, (n, t)
+        err = np.abs(got.visible_fraction - share_ref)
+        assert np.all(err <= (n_inside + 2) / N_UNIFORM_RAYS + 1e-9)
+
+
+def test_sweep_finds_equal_and_barely_overlapping_intervals():
+    """Equal intervals (equal starts), and pairs that overlap or miss by a few ulps."""
+    rng = np.random.default_rng(35)
+    mids, halves = [], []
+    for _ in range(200):
+        m0 = rng.uniform(-math.pi, math.pi)
+        h0, h1 = rng.uniform(1e-4, 0.5, 2)
+        mids += [m0, m0]  # the same interval twice
+        halves += [h0, h0]
+        m1 = m0 + h0 + h1
+        for _ in range(int(rng.integers(-3, 4))):  # a few ulps either way
+            m1 = np.nextafter(m1, math.inf if m1 < m0 + h0 + h1 else -math.inf)
+        mids += [m0, (m1 + math.pi) % (2 * math.pi) - math.pi]
+        halves += [h0, h1]
+    for k in range(0, len(mids), 4):  # one scene per two pairs: few pairs beyond them
+        mid, half = np.array(mids[k : k + 4]), np.array(halves[k : k + 4])
+        i, j = occ_mod._sweep_candidates(mid, half)
+        assert set(_all_pairs_overlap(mid, half)) <= set(
+            zip(i.tolist(), j.tolist(), strict=True)
+        ), k

@@ -86,6 +86,12 @@ _TINY = 1e-200
 _FAR_M = 1e150
 # Angular slack [rad] on the FOV boundary for the nearest box point.
 _FOV_TOL_RAD = 1e-12
+# Widening [rad] of the sweep's search windows in _overlap_pairs: far above the rounding of
+# mid ± half, so every pair that passes the exact overlap test is a candidate.
+_PAIR_SLACK_RAD = 1e-9
+# From this many boxes on, the angular overlap test runs on the sweep's candidate pairs
+# instead of all N (N - 1) / 2 pairs (measured crossover on road scenes; same result).
+_SWEEP_MIN_BOXES = 96
 
 
 # ----------------------------------------------------------------------------- validation
@@ -155,13 +161,70 @@ def contains_point(
     )
 
 
-@functools.lru_cache(maxsize=256)
+@functools.lru_cache(maxsize=_SWEEP_MIN_BOXES)
 def _upper_pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
     """Index pairs ``(i, j)`` with ``i < j`` for ``n`` boxes (cached, read-only)."""
     iu, ju = np.triu_indices(n, 1)
     iu.setflags(write=False)
     ju.setflags(write=False)
     return iu, ju
+
+
+def _sweep_candidates(mid: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs ``(i, j)``, ``i < j``, in row-major order: every pair whose angular
+    intervals overlap, and a few more, found by a sweep in O(N log N + pairs).
+
+    The intervals are ``mid ± half`` [rad] on the circle (``mid`` in (-pi, pi], ``half`` <
+    pi/2; ``half`` < 0 marks a box that overlaps nothing). Two intervals on the circle
+    overlap iff the start of one lies in the other. With the starts taken in [-pi, pi), each
+    interval is ``[lo, lo + 2 half]`` on the line, and the start of another in it is that
+    start or the start one turn up; so each window (its end widened by :data:`_PAIR_SLACK_RAD`) is
+    searched in the sorted starts plus the turned-up copies some window can reach.
+    """
+    n = mid.shape[0]
+    idx = np.flatnonzero(half >= 0.0)
+    h = half.take(idx)
+    lo = mid.take(idx) - h
+    lo = np.where(lo < -math.pi, lo + TWO_PI, lo)
+    top = lo + 2.0 * h + _PAIR_SLACK_RAD
+    turned = lo + TWO_PI <= (top.max() if top.size else -math.inf)
+    starts = np.concatenate([lo, lo[turned] + TWO_PI])
+    owner = np.concatenate([idx, idx[turned]])
+    order = np.argsort(starts)
+    starts = starts.take(order)
+    owner = owner.take(order)
+    first = np.searchsorted(starts, lo)
+    count = np.searchsorted(starts, top, "right") - first
+    # Candidate (a, b): a = idx[m] with each of the count[m] starts b in its window.
+    a = np.repeat(idx, count)
+    b = owner.take(np.arange(a.size) + np.repeat(first - (np.cumsum(count) - count), count))
+    key = np.sort(np.minimum(a, b) * n + np.maximum(a, b))
+    i = key // n
+    j = key - i * n
+    keep = i != j  # a box finds itself in its own window
+    keep[1:] &= key[1:] != key[:-1]  # and a pair may be found from both of its boxes
+    return i[keep], j[keep]
+
+
+def _overlap_pairs(
+    mid: np.ndarray, half: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pairs ``(i, j)``, ``i < j``, whose angular intervals overlap, in row-major order.
+
+    Exactly the pairs of ``min(|d|, 2 pi - |d|) < half_i + half_j`` with
+    ``d = mid_j - mid_i`` (intervals as in :func:`_sweep_candidates`), tested on all pairs
+    below :data:`_SWEEP_MIN_BOXES` boxes and on the sweep's candidates from there on.
+
+    Returns ``i``, ``j``, ``d`` [rad] (not wrapped), ``half_i``, ``half_j``.
+    """
+    n = mid.shape[0]
+    i, j = _upper_pairs(n) if n < _SWEEP_MIN_BOXES else _sweep_candidates(mid, half)
+    d = mid.take(j) - mid.take(i)
+    h_i = half.take(i)
+    h_j = half.take(j)
+    ad = np.abs(d)
+    k = np.flatnonzero(np.minimum(ad, TWO_PI - ad) < h_i + h_j)
+    return i.take(k), j.take(k), d.take(k), h_i.take(k), h_j.take(k)
 
 
 @dataclass(frozen=True)
@@ -250,22 +313,18 @@ def compute_occlusion(
     ay_x, ay_y = -ky * sh, ky * ch
     fx = gx > 0.0
     fy = gy > 0.0
-    c0 = np.where(fx, ax_x, ay_x)
-    c1 = np.where(fx, ax_y, ay_y)
-    c2 = np.where(fy, ay_x, ax_x)
-    c3 = np.where(fy, ay_y, ax_y)
+    coef = np.array(  # (4, N): rows c0..c3, gathered once per pair side
+        [
+            np.where(fx, ax_x, ay_x),
+            np.where(fx, ax_y, ay_y),
+            np.where(fy, ay_x, ax_x),
+            np.where(fy, ay_y, ax_y),
+        ]
+    )
 
     # --- angular pre-filter over unordered pairs i < j; d = mid_j - mid_i in (-pi, pi]
-    iu, ju = _upper_pairs(n)
-    d = mid[ju] - mid[iu]  # in (-2 pi, 2 pi); |wrapped d| = min(|d|, 2 pi - |d|)
-    ad = np.abs(d)
-    k = np.flatnonzero(np.minimum(ad, TWO_PI - ad) < half[iu] + half[ju])
-    i = iu[k]
-    j = ju[k]
-    d = d[k]
+    i, j, d, h_i, h_j = _overlap_pairs(mid, half)
     d = np.where(d > math.pi, d - TWO_PI, np.where(d <= -math.pi, d + TWO_PI, d))
-    h_i = half[i]
-    h_j = half[j]
     # Common interval [s, e] in i's mid-angle frame, and a ray strictly inside it: the sum
     # of the two silhouette directions that bound it.
     s = d - h_j
@@ -276,12 +335,14 @@ def compute_occlusion(
     e = np.where(upper_is_j, e, h_i)
     b_lo = np.where(lower_is_j, j, i)
     b_hi = np.where(upper_is_j, j, i)
-    ux = lo_x[b_lo] + hi_x[b_hi]
-    uy = lo_y[b_lo] + hi_y[b_hi]
+    ux = lo_x.take(b_lo) + hi_x.take(b_hi)
+    uy = lo_y.take(b_lo) + hi_y.take(b_hi)
 
     # --- depth test: the box with the larger entry coefficient min_k (a_k . u) is nearer.
-    m_i = np.minimum(c0[i] * ux + c1[i] * uy, c2[i] * ux + c3[i] * uy)
-    m_j = np.minimum(c0[j] * ux + c1[j] * uy, c2[j] * ux + c3[j] * uy)
+    c = coef.take(i, axis=1)
+    m_i = np.minimum(c[0] * ux + c[1] * uy, c[2] * ux + c[3] * uy)
+    c = coef.take(j, axis=1)
+    m_j = np.minimum(c[0] * ux + c[1] * uy, c[2] * ux + c[3] * uy)
     i_front = m_i > m_j
     # The common interval hides part of the farther box (the target); shift it to the
     # target's frame (j's frame is i's frame shifted by d).
@@ -293,14 +354,14 @@ def compute_occlusion(
     # array then never leaks between targets because later keys are always larger.
     key_s = s - shift
     order = np.argsort(key_s)
-    key_s = key_s[order]
-    key_e = (e - shift)[order]
-    tgt = target[order]
+    key_s = key_s.take(order)
+    key_e = (e - shift).take(order)
+    tgt = target.take(order)
     reach = np.empty_like(key_e)
     if reach.size:
         reach[0] = -np.inf
         np.maximum.accumulate(key_e[:-1], out=reach[1:])
-    floor = 4.0 * tgt - half[tgt]
+    floor = 4.0 * tgt - half.take(tgt)
     contrib = np.maximum(key_e - np.maximum(np.maximum(key_s, reach), floor), 0.0)
     covered = np.bincount(tgt, weights=contrib, minlength=n)
 
