@@ -16,20 +16,27 @@ DENSITY_VEH_PER_KM_LANE = 25.0
 SPEED_LIMIT_MPS = 33.33
 
 
-def write_freeway(folder: Path, vehicles: int) -> Path:
-    """A user's SUMO configuration: a straight four-lane freeway long enough to hold
-    ``vehicles`` cars at 25 veh/km/lane, all of them on the road from the first step
-    (the ego, ``ego``, a third of the way along; all at 20 m/s, so that every one fits in
-    its gap), 0.1 s steps; returns the .sumocfg."""
+def write_freeway(
+    folder: Path,
+    vehicles: int,
+    lanes: int = LANES,
+    density_veh_per_km_lane: float = DENSITY_VEH_PER_KM_LANE,
+    depart_speed_mps: float = 20.0,
+) -> Path:
+    """A user's SUMO configuration: a straight freeway of ``lanes`` lanes (four by default)
+    long enough to hold ``vehicles`` cars at ``density_veh_per_km_lane`` (25 by default), all
+    of them on the road from the first step (the ego, ``ego``, a third of the way along; all
+    at ``depart_speed_mps``, 20 by default, slow enough that every one fits in its gap),
+    0.1 s steps; returns the .sumocfg."""
     import sumolib
 
     folder.mkdir(parents=True, exist_ok=True)
-    length = max(2000.0, vehicles / (LANES * DENSITY_VEH_PER_KM_LANE) * 1000.0)
+    length = max(2000.0, vehicles / (lanes * density_veh_per_km_lane) * 1000.0)
     (folder / "f.nod.xml").write_text(
         f'<nodes><node id="a" x="0" y="0"/><node id="b" x="{length:.1f}" y="0"/></nodes>\n'
     )
     (folder / "f.edg.xml").write_text(
-        f'<edges><edge id="road" from="a" to="b" numLanes="{LANES}" '
+        f'<edges><edge id="road" from="a" to="b" numLanes="{lanes}" '
         f'speed="{SPEED_LIMIT_MPS}"/></edges>\n'
     )
     subprocess.run(
@@ -47,16 +54,16 @@ def write_freeway(folder: Path, vehicles: int) -> Path:
         check=True,
         capture_output=True,
     )
-    per_lane = -(-(vehicles - 1) // LANES)
+    per_lane = -(-(vehicles - 1) // lanes)
     spacing = (length - 20.0) / max(per_lane, 1)
     ego_pos = length / 3.0
     rows = []
     k = 0
     for i in range(per_lane):
-        for lane in range(LANES):
+        for lane in range(lanes):
             if k >= vehicles - 1:
                 break
-            pos = 10.0 + i * spacing + lane * spacing / LANES
+            pos = 10.0 + i * spacing + lane * spacing / lanes
             k += 1
             if lane == 1 and abs(pos - ego_pos) < 40.0:
                 continue  # room for the ego to depart
@@ -71,7 +78,7 @@ def write_freeway(folder: Path, vehicles: int) -> Path:
     for pos, lane, vid in rows:
         lines.append(
             f'  <vehicle id="{vid}" type="car" route="r" depart="0" departLane="{lane}" '
-            f'departPos="{pos:.2f}" departSpeed="20"/>'
+            f'departPos="{pos:.2f}" departSpeed="{depart_speed_mps:g}"/>'
         )
     lines.append("</routes>")
     (folder / "f.rou.xml").write_text("\n".join(lines) + "\n")
@@ -108,7 +115,8 @@ def pure_sumo_steps(job: tuple[str, int, int]) -> dict[str, Any]:
 
 def cosim_steps(job: tuple[str, int, int, str]) -> dict[str, Any]:
     """``oapp-sumo run CFG --ego ego`` (PF-OAPP) on the configuration: wall and CPU time of
-    whole controlled steps ``skip .. skip + steps`` [s], vehicles and the ego's CPU."""
+    whole controlled steps ``skip .. skip + steps`` [s], vehicles, the ego's CPU, vehicles in
+    the context subscription and in the sensor's range, and the CPU time of each phase."""
     from oapp_sumo.config.parameter_sets import resolve_planner
     from oapp_sumo.config.scenario import scenario_from_sumocfg
     from oapp_sumo.sim.callbacks import RunCallback
@@ -117,10 +125,13 @@ def cosim_steps(job: tuple[str, int, int, str]) -> dict[str, Any]:
 
     cfg, steps, skip, out = job
     counts: list[int] = []
+    sensed: list[int] = []
 
     class Around(RunCallback):
         def on_step(self, record: Any) -> None:
             counts.append(len(record.around))
+            labels = record.perception.labels
+            sensed.append(int(labels.size - np.count_nonzero(labels == 3)))  # not OUT_OF_RANGE
 
     sc = scenario_from_sumocfg(Path(cfg), "ego", "pf-oapp")
     timer = StepTimer()
@@ -142,8 +153,11 @@ def cosim_steps(job: tuple[str, int, int, str]) -> dict[str, Any]:
         "wall": wall.tolist(),
         "cpu": cpu.tolist(),
         "in_range": float(np.median(counts[skip:])) if counts[skip:] else 0.0,
+        "in_sensor_range": float(np.median(sensed[skip:])) if sensed[skip:] else 0.0,
         "vehicles": vehicles,
         "ego_cpu_ms": float(np.median(ego_cpu) * 1e3) if ego_cpu.size else 0.0,
+        "ego_cpu": ego_cpu.tolist(),
+        "phases_cpu": {p: list(timer.cpu_times[p][skip:]) for p in PHASES},
     }
 
 

@@ -147,6 +147,57 @@ def cosim_vs_sumo(quick: bool) -> tuple[dict[str, Any], str]:
     return out, head + "\n".join(rows)
 
 
+# ------------------------------------------------- the ego in dense traffic (~150 in range)
+#: the dense freeway: lanes, lane density [veh/km/lane], vehicles (about 150 in 200 m) and
+#: their departure speed [m/s] (at 20 m/s SUMO would not insert them 21 m apart)
+DENSE_LANES, DENSE_DENSITY, DENSE_VEHICLES, DENSE_SPEED_MPS = 8, 48.0, 770, 10.0
+
+
+def step_breakdown_dense(quick: bool) -> tuple[dict[str, Any], str]:
+    """The ego pipeline with about 150 vehicles in the sensor's 200 m range: a user's
+    configuration (benchmarks.children.write_freeway: 8 lanes at 48 veh/km/lane, 2 km, all
+    departing at 10 m/s, 0.1 s steps) under ``oapp-sumo run --ego ego`` (PF-OAPP); median
+    and p95 CPU time per phase of the controlled steps (--quick: fewer steps)."""
+    from benchmarks.children import cosim_steps, write_freeway
+    from oapp_sumo.exec.pool import run_one
+
+    steps, skip = (20, 5) if quick else (200, 20)
+    with tempfile.TemporaryDirectory(prefix="oapp-bench-dense-") as tmp:
+        cfg = write_freeway(
+            Path(tmp) / "dense", DENSE_VEHICLES, DENSE_LANES, DENSE_DENSITY, DENSE_SPEED_MPS
+        )
+        res = run_one(cosim_steps, (str(cfg), steps, skip, str(Path(tmp) / "run")), env=CHILD_ENV)
+    rows = []
+    phases = {}
+    for name, cpu in res["phases_cpu"].items():
+        c = _stats_ms(cpu)
+        phases[name] = {"cpu": c}
+        rows.append(f"| {name} | {c['median_ms']:.3f} | {c['p95_ms']:.3f} |")
+    ego = _stats_ms(res["ego_cpu"])
+    rows.append(
+        f"| **ego pipeline (all but SUMO's step)** | {ego['median_ms']:.3f} | {ego['p95_ms']:.3f} |"
+    )
+    data = {
+        "lanes": DENSE_LANES,
+        "density_veh_per_km_lane": DENSE_DENSITY,
+        "vehicles": res["vehicles"],
+        "steps": steps,
+        "skipped_start_steps": skip,
+        "vehicles_in_subscription_median": res["in_range"],
+        "vehicles_in_sensor_range_median": res["in_sensor_range"],
+        "phases": phases,
+        "ego_cpu": ego,
+    }
+    head = (
+        f"{DENSE_LANES} lanes at {DENSE_DENSITY:g} veh/km/lane, {res['vehicles']} vehicles, "
+        f"PF-OAPP: {steps} controlled steps of 0.1 s after {skip}; vehicles in the 200 m "
+        f"sensor range median {res['in_sensor_range']:g} ({res['in_range']:g} in the "
+        "context subscription)\n\n"
+        "| phase | CPU median [ms] | CPU p95 [ms] |\n|---|---:|---:|\n"
+    )
+    return data, head + "\n".join(rows)
+
+
 # --------------------------------------------------------------- occlusion, perception
 def _boxes_on_road(n: int, rng: np.random.Generator) -> np.ndarray:
     """``n`` cars in four 3.5 m lanes within 250 m of the sensor at (0, 0), not touching."""
@@ -319,6 +370,7 @@ def study_throughput(quick: bool) -> tuple[dict[str, Any], str]:
 
 BENCHMARKS = {
     "step_breakdown": step_breakdown,
+    "step_breakdown_dense": step_breakdown_dense,
     "cosim_vs_sumo": cosim_vs_sumo,
     "occlusion": occlusion_scaling,
     "processes": whole_processes,

@@ -42,6 +42,7 @@ def test_quick_suite_writes_every_benchmark(tmp_path: Path) -> None:
     assert {"cores", "cpu", "python", "sumo"} <= suite["machine"].keys()
     assert set(suite["benchmarks"]) == {
         "step_breakdown",
+        "step_breakdown_dense",
         "cosim_vs_sumo",
         "occlusion",
         "processes",
@@ -57,6 +58,11 @@ def test_quick_suite_writes_every_benchmark(tmp_path: Path) -> None:
             assert phase[clock]["median_ms"] >= 0.0 and phase[clock]["p95_ms"] >= 0.0
     assert {"ego", "ego_own"} <= step["totals"].keys()
     assert step["steps"] > 0 and step["vehicles_in_range_median"] > 0
+
+    dense = json.loads((out / "step_breakdown_dense.json").read_text())
+    assert set(dense["phases"]) == set(PHASES)
+    assert dense["ego_cpu"]["median_ms"] > 0.0
+    assert dense["vehicles_in_sensor_range_median"] > 100  # the dense case it is there for
 
     cosim = json.loads((out / "cosim_vs_sumo.json").read_text())
     assert cosim["sizes"]
