@@ -460,3 +460,38 @@ def test_query_time_for_40_points(nets):
     per_call = min(timeit.repeat(lambda: road.cross_section(s), number=n, repeat=5)) / n
     print(f"cross_section(40 points): {per_call * 1e6:.1f} us")
     assert per_call < 200e-6
+
+
+@pytest.mark.parametrize("name", ["accel", "merge", "drop", "straight"])
+def test_scalar_queries_are_the_cross_section_bit_for_bit(nets, name):
+    """lane_at and the scalar speed limit read one row (RouteRoad._row) instead of a
+    one-point cross_section: the same values, bit for bit, at grid points, between them,
+    at the blend boundaries and beyond both ends."""
+    routes = {"accel": ["A", "B", "C"], "merge": ["A", "B", "C"], "drop": ["A", "B"]}
+    road = RouteRoad.from_net(nets[name], routes.get(name, ["E1", "E2"]))
+    rng = np.random.default_rng(5)
+    grid = road.grid_s_m
+    s_all = np.concatenate(
+        [
+            rng.uniform(-20.0, road.length_m + 20.0, 400),
+            grid[::7],
+            grid[:-1:5] + 0.5 * (grid[1] - grid[0]),  # f = 0.5 exactly: the nearest switches
+            [0.0, road.length_m, grid[-1], -1.0, road.length_m + 1.0],
+        ]
+    )
+    k = road.max_slots
+    for s in s_all.tolist():
+        cs = road.cross_section(np.array([s]))
+        vals, ints = road._row(s)
+        np.testing.assert_array_equal(vals[0:k], cs.center_d_m[0])
+        np.testing.assert_array_equal(vals[k : 2 * k], cs.width_m[0])
+        np.testing.assert_array_equal(ints[k : 2 * k] != 0, cs.drivable[0])
+        assert road.speed_limit_mps(s) == float(cs.speed_limit_mps[0])
+        for d in (rng.uniform(-8.0, 12.0), float(cs.center_d_m[0, 0])):
+            half = 0.5 * cs.width_m[0]
+            inside = cs.drivable[0] & (np.abs(d - cs.center_d_m[0]) <= half)
+            hits = np.flatnonzero(inside)
+            want = (
+                None if not hits.size else int(hits[np.argmin(np.abs(d - cs.center_d_m[0, hits]))])
+            )
+            assert road.lane_at(s, d) == want, (s, d)

@@ -244,6 +244,7 @@ class RouteRoad:
         self.lane_ids = lane_ids
         self._grid = grid_s_m
         self._ds = float(grid_s_m[1] - grid_s_m[0])
+        self._s_max = float(grid_s_m[-1])
         self._n = int(grid_s_m.shape[0])
         self._floats = floats
         self._end_s = end_s_m
@@ -296,6 +297,19 @@ class RouteRoad:
             speed_limit_mps=vals[:, 2 * k + 2],
         )
 
+    def _row(self, s_m: float) -> tuple[FloatArray, np.ndarray]:
+        """The float and int rows of :meth:`cross_section` at one s [m], computed as it
+        computes them (the same values, without its per-call array overhead)."""
+        s = min(max(float(s_m), 0.0), self._s_max)
+        u = s / self._ds
+        i0 = min(int(u), self._n - 2)
+        f = u - i0
+        near = i0 if f < 0.5 else i0 + 1
+        if self._blend[i0]:
+            a = self._floats[i0]
+            return a + f * (self._floats[i0 + 1] - a), self._ints[near]
+        return self._floats[near], self._ints[near]
+
     def locate(self, x_m, y_m):
         """World (x, y) [m] → road frame (s [m], d [m, left +]); scalars or arrays."""
         s, d, _ = self.reference.to_frenet(x_m, y_m)
@@ -303,21 +317,23 @@ class RouteRoad:
 
     def lane_at(self, s_m: float, d_m: float) -> int | None:
         """Slot of the drivable lane containing road-frame (s [m], d [m]), or None."""
-        cs = self.cross_section(np.array([float(s_m)]))
-        half = 0.5 * cs.width_m[0]
-        inside = cs.drivable[0] & (np.abs(float(d_m) - cs.center_d_m[0]) <= half)
+        vals, ints = self._row(s_m)
+        k = self._k
+        center = vals[0:k]
+        half = 0.5 * vals[k : 2 * k]
+        inside = (ints[k : 2 * k] != 0) & (np.abs(float(d_m) - center) <= half)
         hits = np.flatnonzero(inside)
         if hits.size == 0:
             return None
         if hits.size == 1:
             return int(hits[0])
         # Overlapping lanes (e.g. inside a merge): the one whose centre is closest.
-        return int(hits[np.argmin(np.abs(float(d_m) - cs.center_d_m[0, hits]))])
+        return int(hits[np.argmin(np.abs(float(d_m) - center[hits]))])
 
     def speed_limit_mps(self, s_m):
         """Speed limit [m/s] at s [m]: float for a scalar, array for an array."""
         if isinstance(s_m, (int, float)):
-            return float(self.cross_section(np.array([float(s_m)])).speed_limit_mps[0])
+            return float(self._row(s_m)[0][2 * self._k + 2])
         s = np.asarray(s_m, dtype=float)
         return self.cross_section(s.reshape(-1)).speed_limit_mps.reshape(s.shape)
 
