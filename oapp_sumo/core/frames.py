@@ -139,6 +139,11 @@ def centre_to_front_bumper(x_c_m, y_c_m, yaw_rad, length_m):
     return _shift_along_heading(x_c_m, y_c_m, yaw_rad, half)
 
 
+def _at(col: np.ndarray, idx: np.ndarray | slice) -> np.ndarray:
+    """``col[idx]`` of a 1-D array: ``take`` for index arrays (cheaper than indexing)."""
+    return col[idx] if isinstance(idx, slice) else col.take(idx)
+
+
 class Centerline:
     """A road reference line given as a polyline, with Frenet coordinates (s, d).
 
@@ -240,6 +245,12 @@ class Centerline:
         # (see _solve_segments): A_i = -cross(e_i, dN_i), B0_i = -cross(e_i, N_i).
         self._qa = -(seg[:, 0] * self._dnrm[:, 1] - seg[:, 1] * self._dnrm[:, 0])
         self._qb0 = -(seg[:, 0] * self._nrm0[:, 1] - seg[:, 1] * self._nrm0[:, 0])
+        # The same numbers as contiguous columns, for ndarray.take in the array projection
+        # (several times cheaper than indexing a column of the (n, 2) arrays).
+        self._ptx, self._pty = pts[:, 0].copy(), pts[:, 1].copy()
+        self._segx, self._segy = seg[:, 0].copy(), seg[:, 1].copy()
+        self._n0x, self._n0y = self._nrm0[:, 0].copy(), self._nrm0[:, 1].copy()
+        self._dnx, self._dny = self._dnrm[:, 0].copy(), self._dnrm[:, 1].copy()
         # e_i / |e_i|^2: projection onto a segment, for the scalar fast path.
         self._proj = seg / (seg_len * seg_len)[:, None]
         # End points, end normals and the tangents of the straight extensions.
@@ -452,11 +463,11 @@ class Centerline:
         """(t, valid, nx, ny, d) of the points (offsets ``wx``, ``wy`` from each segment's
         start) on the segments ``seg``: element-wise, so any subset of the point-segment
         pairs gives the values of the full array."""
-        n0x, n0y = self._nrm0[seg, 0], self._nrm0[seg, 1]
-        dnx, dny = self._dnrm[seg, 0], self._dnrm[seg, 1]
+        n0x, n0y = _at(self._n0x, seg), _at(self._n0y, seg)
+        dnx, dny = _at(self._dnx, seg), _at(self._dny, seg)
         # cross(w - t e, N0 + t dN) = 0  <=>  A t^2 + B t + C = 0
-        qa = self._qa[seg]
-        qb = (wx * dny - wy * dnx) + self._qb0[seg]
+        qa = _at(self._qa, seg)
+        qb = (wx * dny - wy * dnx) + _at(self._qb0, seg)
         qc = wx * n0y - wy * n0x
         disc = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
         # Stable root near -C/B (B ≈ -|e| < 0): t = 2C / (sqrt(disc) - B).
@@ -470,7 +481,7 @@ class Centerline:
         nlen = np.hypot(nx, ny)
         nx = nx / nlen
         ny = ny / nlen
-        d = (wx - t * self._seg[seg, 0]) * nx + (wy - t * self._seg[seg, 1]) * ny
+        d = (wx - t * _at(self._segx, seg)) * nx + (wy - t * _at(self._segy, seg)) * ny
         return t, valid, nx, ny, d
 
     def _frenet_pruned(self, px: np.ndarray, py: np.ndarray):
@@ -494,7 +505,7 @@ class Centerline:
         # so the first of equals is still the lowest segment index.
         seg = np.minimum(seed * self._block + self._blk_seg, n_seg - 1)
         t, valid, nx, ny, d = self._pair_terms(
-            px[:, None] - self._pts[seg, 0], py[:, None] - self._pts[seg, 1], seg
+            px[:, None] - self._ptx.take(seg), py[:, None] - self._pty.take(seg), seg
         )
         score = np.where(valid, np.abs(d), np.inf)
         j = np.argmin(score, axis=1)
@@ -532,7 +543,7 @@ class Centerline:
             keep = seg < n_seg
             seg, pair_pt = seg[keep], pair_pt[keep]
         t, valid, nx, ny, d = self._pair_terms(
-            px[pair_pt] - self._pts[seg, 0], py[pair_pt] - self._pts[seg, 1], seg
+            px.take(pair_pt) - self._ptx.take(seg), py.take(pair_pt) - self._pty.take(seg), seg
         )
         score = np.where(valid, np.abs(d), np.inf)
         out = (np.full(n, np.inf), np.zeros(n, np.intp), *(np.zeros(n) for _ in range(4)))
