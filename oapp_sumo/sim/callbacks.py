@@ -111,6 +111,58 @@ class Metrics(RunCallback):
         }
 
 
+class _States:
+    """One step's road-frame states and RSS flags of the vehicles around, kept as arrays.
+
+    :meth:`get` builds a vehicle's ``(ego, other, lon_unsafe, lat_unsafe)`` when it is asked
+    for (a collision, a blame time), from the same numbers as building every vehicle's
+    :class:`oapp_sumo.core.blame.CarState` each step would (which most steps never read).
+    """
+
+    def __init__(
+        self,
+        me: Any,
+        ids: Any,
+        cols: tuple[np.ndarray, ...],
+        road_v_mps: tuple[float, float],
+        flags: tuple[np.ndarray, np.ndarray],
+    ) -> None:
+        self.me = me
+        self._index = {vid: i for i, vid in enumerate(ids)}  # the last of equal ids wins
+        self._cols = cols  # s, d, relative vx, relative vy, length, width (copies)
+        self._road_v = road_v_mps
+        self.lon, self.lat = flags
+
+    def other(self, i: int) -> Any:
+        """Vehicle ``i``'s CarState."""
+        from oapp_sumo.core.blame import CarState
+
+        s, d, rvx, rvy, length, width = self._cols
+        return CarState(
+            float(s[i]),
+            float(d[i]),
+            float(rvx[i]) + self._road_v[0],
+            float(rvy[i]) + self._road_v[1],
+            float(length[i]),
+            float(width[i]),
+        )
+
+    def get(self, vid: str) -> tuple[Any, Any, bool, bool] | None:
+        """``(ego, other, lon_unsafe, lat_unsafe)`` of vehicle ``vid``, None if not around."""
+        i = self._index.get(vid)
+        if i is None:
+            return None
+        return self.me, self.other(i), bool(self.lon[i]), bool(self.lat[i])
+
+    def flags(self, vid: str) -> tuple[bool, bool] | None:
+        """``(lon_unsafe, lat_unsafe)`` of vehicle ``vid``, None if not around."""
+        i = self._index.get(vid)
+        return None if i is None else (bool(self.lon[i]), bool(self.lat[i]))
+
+
+_NO_STATES = _States(None, (), (), (0.0, 0.0), (np.zeros(0, bool), np.zeros(0, bool)))
+
+
 class CollisionMonitor:
     """The ego's collisions: our oriented-box check plus SUMO's lane-based one, each with its
     RSS blame (:func:`oapp_sumo.core.blame.collision_blame`).
@@ -128,7 +180,7 @@ class CollisionMonitor:
         self.events: list[dict[str, Any]] = []
         self._pairs: set[str] = set()  # vehicles overlapping the ego at the previous step
         #: per vehicle: (ego, other) road-frame states and (lon_unsafe, lat_unsafe) last step
-        self._last: dict[str, tuple[Any, Any, bool, bool]] = {}
+        self._last: _States = _NO_STATES
         self._onsets: dict[str, Any] = {}  # per vehicle in RSS violation: its blame time
 
     def update(self, record: StepRecord, sumo_collisions: list[Collision]) -> None:
@@ -175,14 +227,14 @@ class CollisionMonitor:
             counts[label] = counts.get(label, 0) + 1
         return dict(sorted(counts.items()))
 
-    def _track(self, record: StepRecord) -> dict[str, tuple[Any, Any, bool, bool]]:
+    def _track(self, record: StepRecord) -> _States:
         """This step's states and RSS flags per vehicle; start or end their blame times."""
         from oapp_sumo.core.blame import CarState, Onset
 
         around = record.around
         if not len(around):
             self._onsets.clear()
-            return {}
+            return _NO_STATES
         e, yaw_rel = record.ego, record.yaw_rel_rad
         c, s = math.cos(yaw_rel), math.sin(yaw_rel)
         road_vx = max(e.vx_mps * c - e.vy_mps * s, 0.0)  # as EgoState.road_vx_mps
@@ -198,28 +250,30 @@ class CollisionMonitor:
             float(box[3]),
         )
         gt, rel = record.around_rss, record.around_rel_v_mps
-        states: dict[str, tuple[Any, Any, bool, bool]] = {}
+        cols = (
+            np.array(record.around_s_m, dtype=float),
+            np.array(record.around_d_m, dtype=float),
+            np.array(rel[:, 0], dtype=float),
+            np.array(rel[:, 1], dtype=float),
+            np.array(around.length_m, dtype=float),
+            np.array(around.width_m, dtype=float),
+        )
+        lon = np.array(gt.lon_unsafe, dtype=bool)
+        lat = np.array(gt.lat_unsafe, dtype=bool)
+        states = _States(me, around.ids, cols, (road_vx, road_vy), (lon, lat))
         onsets: dict[str, Any] = {}
-        for i, vid in enumerate(around.ids):
-            other = CarState(
-                float(record.around_s_m[i]),
-                float(record.around_d_m[i]),
-                float(rel[i, 0]) + road_vx,
-                float(rel[i, 1]) + road_vy,
-                float(around.length_m[i]),
-                float(around.width_m[i]),
-            )
-            lon, lat = bool(gt.lon_unsafe[i]), bool(gt.lat_unsafe[i])
-            states[vid] = (me, other, lon, lat)
-            if lon and lat:  # in violation: keep its blame time, or this step starts one
-                onset = self._onsets.get(vid)
-                if onset is None:
-                    prev = self._last.get(vid)
-                    if prev is not None and prev[2] != prev[3]:
-                        cause = "longitudinal" if prev[3] else "lateral"  # what was safe before
-                        onset = Onset(me, other, cause)
-                    else:  # both turned unsafe at once, or it came in sight in danger
-                        onset = Onset(me, other, "both")
-                onsets[vid] = onset
+        ids = around.ids
+        for i in np.flatnonzero(lon & lat).tolist():
+            # in violation: keep its blame time, or this step starts one
+            vid = ids[i]
+            onset = self._onsets.get(vid)
+            if onset is None:
+                prev = self._last.flags(vid)
+                if prev is not None and prev[0] != prev[1]:
+                    cause = "longitudinal" if prev[1] else "lateral"  # what was safe before
+                    onset = Onset(me, states.other(i), cause)
+                else:  # both turned unsafe at once, or it came in sight in danger
+                    onset = Onset(me, states.other(i), "both")
+            onsets[vid] = onset
         self._onsets = onsets
         return states
