@@ -253,6 +253,8 @@ class Centerline:
         self._dnx, self._dny = self._dnrm[:, 0].copy(), self._dnrm[:, 1].copy()
         # e_i / |e_i|^2: projection onto a segment, for the scalar fast path.
         self._proj = seg / (seg_len * seg_len)[:, None]
+        self._projx, self._projy = self._proj[:, 0].copy(), self._proj[:, 1].copy()
+        self._px0, self._py0 = pts[:-1, 0].copy(), pts[:-1, 1].copy()  # segment starts
         # End points, end normals and the tangents of the straight extensions.
         self._ends = (
             (float(pts[0, 0]), float(pts[0, 1]), float(vtx_normal[0, 0]), float(vtx_normal[0, 1])),
@@ -296,22 +298,29 @@ class Centerline:
         self._memo: tuple[float, float, tuple[float, float, float]] | None = None
         # Plain-Python copies for fast scalar calls.
         self._s_list = s_vtx.tolist()
-        self._seg_rows = [
-            (
-                float(pts[i, 0]),
-                float(pts[i, 1]),
-                float(seg[i, 0]),
-                float(seg[i, 1]),
-                float(self._nrm0[i, 0]),
-                float(self._nrm0[i, 1]),
-                float(self._dnrm[i, 0]),
-                float(self._dnrm[i, 1]),
-                float(seg_len[i]),
-                float(self._qa[i]),
-                float(self._qb0[i]),
+        # (x0, y0, ex, ey, n0x, n0y, dnx, dny, length, A, B0) per segment; tolist gives the
+        # same Python floats as float() of each element, in one pass per column.
+        self._seg_rows = list(
+            zip(
+                *(
+                    c.tolist()
+                    for c in (
+                        self._ptx[:-1],
+                        self._pty[:-1],
+                        self._segx,
+                        self._segy,
+                        self._n0x,
+                        self._n0y,
+                        self._dnx,
+                        self._dny,
+                        seg_len,
+                        self._qa,
+                        self._qb0,
+                    )
+                ),
+                strict=True,
             )
-            for i in range(seg.shape[0])
-        ]
+        )
 
     @property
     def points_xy(self) -> np.ndarray:
@@ -363,11 +372,11 @@ class Centerline:
 
     def _seg_dist2(self, px: float, py: float, idx: np.ndarray | slice) -> np.ndarray:
         """Squared distance [m^2] of one point to the (closed) segments ``idx``."""
-        wx = px - self._pts[:-1, 0][idx]
-        wy = py - self._pts[:-1, 1][idx]
-        t = np.clip(wx * self._proj[idx, 0] + wy * self._proj[idx, 1], 0.0, 1.0)
-        rx = wx - t * self._seg[idx, 0]
-        ry = wy - t * self._seg[idx, 1]
+        wx = px - _at(self._px0, idx)
+        wy = py - _at(self._py0, idx)
+        t = np.clip(wx * _at(self._projx, idx) + wy * _at(self._projy, idx), 0.0, 1.0)
+        rx = wx - t * _at(self._segx, idx)
+        ry = wy - t * _at(self._segy, idx)
         return rx * rx + ry * ry
 
     def _block_segments(self, blocks: np.ndarray) -> np.ndarray:
