@@ -843,13 +843,15 @@ def test_sweep_finds_equal_and_barely_overlapping_intervals():
         mids += [m0, m0]  # the same interval twice
         halves += [h0, h0]
         m1 = m0 + h0 + h1
-        for _ in range(int(rng.integers(-3, 4))):  # a few ulps either way
-            m1 = np.nextafter(m1, math.inf if m1 < m0 + h0 + h1 else -math.inf)
+        ulps = int(rng.integers(-3, 4))  # a few ulps either way
+        for _ in range(abs(ulps)):
+            m1 = float(np.nextafter(m1, math.copysign(math.inf, ulps)))
         mids += [m0, (m1 + math.pi) % (2 * math.pi) - math.pi]
         halves += [h0, h1]
     for k in range(0, len(mids), 4):  # one scene per two pairs: few pairs beyond them
         mid, half = np.array(mids[k : k + 4]), np.array(halves[k : k + 4])
         i, j = occ_mod._sweep_candidates(mid, half)
+        assert np.all(np.diff(4 * i + j) > 0)  # each pair once (equal starts find each other)
         assert set(_all_pairs_overlap(mid, half)) <= set(
             zip(i.tolist(), j.tolist(), strict=True)
         ), k
