@@ -139,6 +139,11 @@ def centre_to_front_bumper(x_c_m, y_c_m, yaw_rad, length_m):
     return _shift_along_heading(x_c_m, y_c_m, yaw_rad, half)
 
 
+def _at(col: np.ndarray, idx: np.ndarray | slice) -> np.ndarray:
+    """``col[idx]`` of a 1-D array: ``take`` for index arrays (cheaper than indexing)."""
+    return col[idx] if isinstance(idx, slice) else col.take(idx)
+
+
 class Centerline:
     """A road reference line given as a polyline, with Frenet coordinates (s, d).
 
@@ -240,8 +245,16 @@ class Centerline:
         # (see _solve_segments): A_i = -cross(e_i, dN_i), B0_i = -cross(e_i, N_i).
         self._qa = -(seg[:, 0] * self._dnrm[:, 1] - seg[:, 1] * self._dnrm[:, 0])
         self._qb0 = -(seg[:, 0] * self._nrm0[:, 1] - seg[:, 1] * self._nrm0[:, 0])
+        # The same numbers as contiguous columns, for ndarray.take in the array projection
+        # (several times cheaper than indexing a column of the (n, 2) arrays).
+        self._ptx, self._pty = pts[:, 0].copy(), pts[:, 1].copy()
+        self._segx, self._segy = seg[:, 0].copy(), seg[:, 1].copy()
+        self._n0x, self._n0y = self._nrm0[:, 0].copy(), self._nrm0[:, 1].copy()
+        self._dnx, self._dny = self._dnrm[:, 0].copy(), self._dnrm[:, 1].copy()
         # e_i / |e_i|^2: projection onto a segment, for the scalar fast path.
         self._proj = seg / (seg_len * seg_len)[:, None]
+        self._projx, self._projy = self._proj[:, 0].copy(), self._proj[:, 1].copy()
+        self._px0, self._py0 = pts[:-1, 0].copy(), pts[:-1, 1].copy()  # segment starts
         # End points, end normals and the tangents of the straight extensions.
         self._ends = (
             (float(pts[0, 0]), float(pts[0, 1]), float(vtx_normal[0, 0]), float(vtx_normal[0, 1])),
@@ -285,22 +298,29 @@ class Centerline:
         self._memo: tuple[float, float, tuple[float, float, float]] | None = None
         # Plain-Python copies for fast scalar calls.
         self._s_list = s_vtx.tolist()
-        self._seg_rows = [
-            (
-                float(pts[i, 0]),
-                float(pts[i, 1]),
-                float(seg[i, 0]),
-                float(seg[i, 1]),
-                float(self._nrm0[i, 0]),
-                float(self._nrm0[i, 1]),
-                float(self._dnrm[i, 0]),
-                float(self._dnrm[i, 1]),
-                float(seg_len[i]),
-                float(self._qa[i]),
-                float(self._qb0[i]),
+        # (x0, y0, ex, ey, n0x, n0y, dnx, dny, length, A, B0) per segment; tolist gives the
+        # same Python floats as float() of each element, in one pass per column.
+        self._seg_rows = list(
+            zip(
+                *(
+                    c.tolist()
+                    for c in (
+                        self._ptx[:-1],
+                        self._pty[:-1],
+                        self._segx,
+                        self._segy,
+                        self._n0x,
+                        self._n0y,
+                        self._dnx,
+                        self._dny,
+                        seg_len,
+                        self._qa,
+                        self._qb0,
+                    )
+                ),
+                strict=True,
             )
-            for i in range(seg.shape[0])
-        ]
+        )
 
     @property
     def points_xy(self) -> np.ndarray:
@@ -352,11 +372,11 @@ class Centerline:
 
     def _seg_dist2(self, px: float, py: float, idx: np.ndarray | slice) -> np.ndarray:
         """Squared distance [m^2] of one point to the (closed) segments ``idx``."""
-        wx = px - self._pts[:-1, 0][idx]
-        wy = py - self._pts[:-1, 1][idx]
-        t = np.clip(wx * self._proj[idx, 0] + wy * self._proj[idx, 1], 0.0, 1.0)
-        rx = wx - t * self._seg[idx, 0]
-        ry = wy - t * self._seg[idx, 1]
+        wx = px - _at(self._px0, idx)
+        wy = py - _at(self._py0, idx)
+        t = np.clip(wx * _at(self._projx, idx) + wy * _at(self._projy, idx), 0.0, 1.0)
+        rx = wx - t * _at(self._segx, idx)
+        ry = wy - t * _at(self._segy, idx)
         return rx * rx + ry * ry
 
     def _block_segments(self, blocks: np.ndarray) -> np.ndarray:
@@ -452,11 +472,11 @@ class Centerline:
         """(t, valid, nx, ny, d) of the points (offsets ``wx``, ``wy`` from each segment's
         start) on the segments ``seg``: element-wise, so any subset of the point-segment
         pairs gives the values of the full array."""
-        n0x, n0y = self._nrm0[seg, 0], self._nrm0[seg, 1]
-        dnx, dny = self._dnrm[seg, 0], self._dnrm[seg, 1]
+        n0x, n0y = _at(self._n0x, seg), _at(self._n0y, seg)
+        dnx, dny = _at(self._dnx, seg), _at(self._dny, seg)
         # cross(w - t e, N0 + t dN) = 0  <=>  A t^2 + B t + C = 0
-        qa = self._qa[seg]
-        qb = (wx * dny - wy * dnx) + self._qb0[seg]
+        qa = _at(self._qa, seg)
+        qb = (wx * dny - wy * dnx) + _at(self._qb0, seg)
         qc = wx * n0y - wy * n0x
         disc = np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
         # Stable root near -C/B (B ≈ -|e| < 0): t = 2C / (sqrt(disc) - B).
@@ -470,7 +490,7 @@ class Centerline:
         nlen = np.hypot(nx, ny)
         nx = nx / nlen
         ny = ny / nlen
-        d = (wx - t * self._seg[seg, 0]) * nx + (wy - t * self._seg[seg, 1]) * ny
+        d = (wx - t * _at(self._segx, seg)) * nx + (wy - t * _at(self._segy, seg)) * ny
         return t, valid, nx, ny, d
 
     def _frenet_pruned(self, px: np.ndarray, py: np.ndarray):
@@ -494,7 +514,7 @@ class Centerline:
         # so the first of equals is still the lowest segment index.
         seg = np.minimum(seed * self._block + self._blk_seg, n_seg - 1)
         t, valid, nx, ny, d = self._pair_terms(
-            px[:, None] - self._pts[seg, 0], py[:, None] - self._pts[seg, 1], seg
+            px[:, None] - self._ptx.take(seg), py[:, None] - self._pty.take(seg), seg
         )
         score = np.where(valid, np.abs(d), np.inf)
         j = np.argmin(score, axis=1)
@@ -532,7 +552,7 @@ class Centerline:
             keep = seg < n_seg
             seg, pair_pt = seg[keep], pair_pt[keep]
         t, valid, nx, ny, d = self._pair_terms(
-            px[pair_pt] - self._pts[seg, 0], py[pair_pt] - self._pts[seg, 1], seg
+            px.take(pair_pt) - self._ptx.take(seg), py.take(pair_pt) - self._pty.take(seg), seg
         )
         score = np.where(valid, np.abs(d), np.inf)
         out = (np.full(n, np.inf), np.zeros(n, np.intp), *(np.zeros(n) for _ in range(4)))
