@@ -198,6 +198,8 @@ CASES = [
     case("reproduce-out-is-a-file", "reproduce | --out | {tmp}/f", "--out | f | a file", f="x"),
     case("reproduce-out-under-proc", "reproduce | --out | /proc/oapp-sumo-out",
          "--out | /proc/oapp-sumo-out | cannot create"),
+    case("reproduce-sensitivity-negative", "reproduce | --sweep | --sensitivity-variants | -1",
+         "--sensitivity-variants | -1 | x>=0"),
     case("study-out-is-a-file", "study | {study} | --quick | --out | {tmp}/f",
          "--out | f | cannot be a study folder", f="x"),
     case("study-out-under-proc", "study | {study} | --quick | --out | /proc/oapp-sumo-out",

@@ -16,11 +16,14 @@ import pytest
 from oapp_sumo.cli.main import main
 from oapp_sumo.config.run_folder import RunFolder
 from oapp_sumo.config.scenario import load_scenario
+from oapp_sumo.studies.paper.calibrate import FREE, paper_values
 from oapp_sumo.studies.paper.reproduce import (
     CLAIMS,
+    N_SENSITIVITY,
     PAPER_EMERGENCE_S,
     PAPER_SCENARIO,
     PAPER_TIMING_RANGE_M,
+    SENSITIVITY_FACTORS,
     _read_set,
     check_claims,
     paper_timing_range_m,
@@ -51,8 +54,8 @@ PNGS = (
 
 @pytest.fixture(scope="module")
 def repro(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """``oapp-sumo reproduce --sweep``: the nominal and paper-timing runs and the training and
-    held-out variants (114 runs, about 3 min on two cores)."""
+    """``oapp-sumo reproduce --sweep``: the nominal and paper-timing runs, the training and
+    held-out variants and the sensitivity study (108 + 360 runs, about 17 CPU-minutes)."""
     out = tmp_path_factory.mktemp("reproduce")
     main(["reproduce", "--out", str(out), "--quiet", "--workers", "2", "--sweep"])
     return out
@@ -420,6 +423,79 @@ def test_report_gives_the_shares_per_split_with_intervals(repro: Path) -> None:
             k = sum(int(r[f"claim.{c.key}"]) for r in rows if r["split"] == split) // 3
             lo, hi = wilson_interval(k, n)
             assert f"{k}/{n} ({100.0 * k / n:.0f} %, {100 * lo:.0f}–{100 * hi:.0f} %)" in line
+
+
+# --- the sensitivity study of the sweep -------------------------------------------------
+def _sensitivity_rows(out: Path) -> list[dict[str, str]]:
+    with (out / "sensitivity.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+def test_sensitivity_figure_is_written_and_referenced(repro: Path) -> None:
+    from PIL import Image
+
+    with Image.open(repro / "sensitivity.png") as im:
+        assert im.format == "PNG"
+        w, h = im.size
+        assert w >= 600 and h >= 400
+        assert np.asarray(im.convert("L"), dtype=float).std() > 5.0, "blank image"
+    text = (repro / "report.md").read_text()
+    section = text.split(f"## Sensitivity ({N_SENSITIVITY} held-out variants)", 1)[1]
+    assert "](sensitivity.png)" in section.split("\n## ", 1)[0]
+
+
+def test_sensitivity_csv_has_every_parameter_at_every_factor(repro: Path) -> None:
+    rows = _sensitivity_rows(repro)
+    assert [(r["parameter"], float(r["factor"])) for r in rows] == [
+        (p.path, f) for p in FREE for f in SENSITIVITY_FACTORS
+    ]
+    assert list(rows[0]) == ["parameter", "factor", "value", *(c.key for c in CLAIMS)]
+    centre = paper_values()
+    for r in rows:
+        value, f = float(r["value"]), float(r["factor"])
+        assert value == pytest.approx(centre[r["parameter"]] * f, rel=5e-3), r
+        for c in CLAIMS:  # a share of N_SENSITIVITY variants
+            k = float(r[c.key]) * N_SENSITIVITY
+            assert 0 <= k <= N_SENSITIVITY and k == pytest.approx(round(k)), (r, c.key)
+
+
+def test_sensitivity_runs_use_the_changed_parameter(repro: Path) -> None:
+    """Every off-centre point really ran, with its value in each planner's config.yaml."""
+    import yaml
+
+    names = [v.name for v in heldout_variants()[:N_SENSITIVITY]]
+    for r in _sensitivity_rows(repro):
+        if float(r["factor"]) == 1.0:
+            continue
+        section, key = r["parameter"].split(".", 1)
+        for v in names:
+            for p in PLANNERS:
+                run = repro / "sensitivity" / f"{r['parameter']}-x{float(r['factor']):g}" / v / p
+                assert (run / "summary.json").is_file(), run
+                cfg = yaml.safe_load((run / "config.yaml").read_text())
+                assert _find_key(cfg, section, key) == pytest.approx(float(r["value"])), run
+
+
+def _find_key(cfg, section: str, key: str):
+    if isinstance(cfg, dict):
+        if isinstance(cfg.get(section), dict) and key in cfg[section]:
+            return cfg[section][key]
+        for v in cfg.values():
+            got = _find_key(v, section, key)
+            if got is not None:
+                return got
+    return None
+
+
+def test_sensitivity_centre_equals_the_sweeps_own_shares(repro: Path) -> None:
+    names = {v.name for v in heldout_variants()[:N_SENSITIVITY]}
+    sweep = [r for r in _sweep_rows(repro) if r["variant"] in names and r["planner"] == "pf-oapp"]
+    assert len(sweep) == N_SENSITIVITY
+    want = {c.key: sum(int(r[f"claim.{c.key}"]) for r in sweep) / N_SENSITIVITY for c in CLAIMS}
+    centre = [r for r in _sensitivity_rows(repro) if float(r["factor"]) == 1.0]
+    assert len(centre) == len(FREE)
+    for r in centre:
+        assert {c.key: float(r[c.key]) for c in CLAIMS} == pytest.approx(want), r["parameter"]
 
 
 # --- the paper's emergence time ----------------------------------------------------------

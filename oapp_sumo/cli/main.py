@@ -296,10 +296,22 @@ def summary_line(summary: dict[str, Any], out: Path) -> str:
     help="Instead: fit the paper set's free parameters on the training variants and write "
     "calibration.md, sensitivity.csv and sensitivity.png (docs/reproduction.md).",
 )
+@click.option(
+    "--sensitivity-variants",
+    type=click.IntRange(min=0),
+    default=None,
+    help="With --sweep: held-out variants of the sensitivity study (sensitivity.png; "
+    "default 6, 0: none).",
+)
 @workers_option("Parallel runs, one process each (default: the number of cores).")
 @quiet_option
 def reproduce(
-    out_dir: Path | None, sweep: bool, calibrate: bool, workers: int | None, quiet: bool
+    out_dir: Path | None,
+    sweep: bool,
+    calibrate: bool,
+    sensitivity_variants: int | None,
+    workers: int | None,
+    quiet: bool,
 ) -> None:
     """Reproduce the paper: PF-CS, PF-SP and PF-OAPP, figures and report.md."""
     from oapp_sumo.sim.outputs import check_out_usable
@@ -316,7 +328,12 @@ def reproduce(
             chosen = ", ".join(f"{k} {v:g}" for k, v in cal.chosen.items())
             click.echo(f"chosen: {chosen} -> {out / 'calibration.md'}")
         return
-    done = run_reproduction(out, sweep=sweep, workers=workers, progress=not quiet)
+    from oapp_sumo.studies.paper.reproduce import N_SENSITIVITY
+
+    n_sens = N_SENSITIVITY if sensitivity_variants is None else sensitivity_variants
+    done = run_reproduction(
+        out, sweep=sweep, workers=workers, progress=not quiet, sensitivity_variants=n_sens
+    )
     if not quiet:
         click.echo(f"claims: {done.passed}/{len(done.verdicts)} PASS -> {done.report}")
 

@@ -259,7 +259,7 @@ def sensitivity(ev: Evaluator, centre: Mapping[str, float]) -> list[dict[str, An
     All three planners run (the claims compare them); returns one row per parameter and
     factor: ``parameter``, ``factor``, ``value`` and ``<claim key>`` -> share in [0, 1].
     """
-    from oapp_sumo.studies.paper.reproduce import CLAIMS, _read_set, check_claims
+    from oapp_sumo.studies.paper.reproduce import _read_set, claim_shares
 
     rows = []
     for p in FREE:
@@ -267,11 +267,8 @@ def sensitivity(ev: Evaluator, centre: Mapping[str, float]) -> list[dict[str, An
             cand = dict(centre)
             cand[p.path] = _round(centre[p.path] * f) if f != 1.0 else centre[p.path]
             folder = ev.run(cand, ("pf-cs", "pf-sp", "pf-oapp"))
-            verdicts = [check_claims(_read_set(folder / v.name)) for v in ev.variants]
-            row: dict[str, Any] = {"parameter": p.path, "factor": f, "value": cand[p.path]}
-            for c in CLAIMS:
-                row[c.key] = sum(1 for vd in verdicts if vd[c.key][0]) / len(verdicts)
-            rows.append(row)
+            shares = claim_shares([_read_set(folder / v.name) for v in ev.variants])
+            rows.append({"parameter": p.path, "factor": f, "value": cand[p.path], **shares})
     return rows
 
 

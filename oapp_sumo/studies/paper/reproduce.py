@@ -9,8 +9,11 @@ reports its emergence time and alphas next to the nominal run's. With ``sweep=Tr
 scenario is rerun over the training and held-out variants of
 :mod:`oapp_sumo.studies.paper.variants`; ``sweep/sweep.csv`` gets one row per variant and
 planner and the report gives, per split, the share of variants in which each claim holds with
-its 95 % Wilson interval. Every number of the report is read back from the runs' own
-``summary.json`` and ``trace.csv``, which stay in the folder.
+its 95 % Wilson interval; the sweep also runs the sensitivity study (:func:`sensitivity_tasks`):
+every claim's share on the first :data:`N_SENSITIVITY` held-out variants with each free
+parameter of the paper set at :data:`SENSITIVITY_FACTORS` times its value, written as
+``sensitivity.csv`` and ``sensitivity.png``. Every number of the report is read back from the
+runs' own ``summary.json`` and ``trace.csv``, which stay in the folder.
 """
 
 from __future__ import annotations
@@ -41,6 +44,11 @@ LANE_WIDTH_M = 3.5
 PAPER_EMERGENCE_S = 13.96
 #: [s] how close the paper-timing variant's emergence must come to the paper's
 PAPER_TIMING_TOL_S = 0.2
+
+#: multipliers of the sweep's sensitivity study (log-spaced by sqrt(2) around the paper set)
+SENSITIVITY_FACTORS = (0.5, 0.71, 1.0, 1.41, 2.0)
+#: held-out variants of the sweep's sensitivity study (the first ones of the held-out set)
+N_SENSITIVITY = 6
 
 
 def paper_timing_range_m(t_s: float = PAPER_EMERGENCE_S) -> float:
@@ -245,8 +253,13 @@ def reproduce(
     progress: bool = True,
     scenario_path: Path = PAPER_SCENARIO,
     variants: Sequence[Variant] | None = None,
+    sensitivity_variants: int = N_SENSITIVITY,
 ) -> Reproduction:
-    """Run the reproduction into ``out_dir``; returns where the report is and its verdicts."""
+    """Run the reproduction into ``out_dir``; returns where the report is and its verdicts.
+
+    With ``sweep``, the sensitivity study runs on the first ``sensitivity_variants`` held-out
+    variants of the sweep (0: none; without held-out variants, the first of ``variants``).
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     workers = workers or default_workers()
@@ -270,6 +283,7 @@ def reproduce(
         figure_error = f"{type(exc).__name__}: {exc}"
 
     sweep_rows: list[dict[str, Any]] | None = None
+    sens: Sensitivity | None = None
     if sweep:
         variants = (
             tuple(variants) if variants is not None else training_variants() + heldout_variants()
@@ -279,7 +293,17 @@ def reproduce(
         for v in variants:
             sc = apply_variant(base, v, sweep_dir / v.name / "inputs")
             vtasks += [_Task(sc, f"paper-{p}", sweep_dir / v.name / p, False) for p in PLANNERS]
+        sens_variants = _sensitivity_variants(variants, sensitivity_variants)
+        sens_points = sensitivity_points() if sens_variants else []
+        sens_dir = out_dir / "sensitivity"
+        vtasks += sensitivity_tasks(base, sens_points, sens_variants, sens_dir)
         errors.update(_run_all(vtasks, workers, progress, "sweep"))
+        if sens_variants:
+            sens = _write_sensitivity(
+                out_dir,
+                sensitivity_rows(sens_points, sens_variants, sens_dir, sweep_dir),
+                sens_variants,
+            )
         sweep_rows = []
         for v in variants:
             vr = _read_set(sweep_dir / v.name)
@@ -290,10 +314,123 @@ def reproduce(
 
     report = out_dir / "report.md"
     report.write_text(
-        render_report(base, runs, figures, out_dir, errors, sweep_rows, figure_error, timing_runs),
+        render_report(
+            base, runs, figures, out_dir, errors, sweep_rows, figure_error, timing_runs, sens
+        ),
         encoding="utf-8",
     )
     return Reproduction(report, runs, check_claims(runs))
+
+
+# --- sensitivity ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SensitivityPoint:
+    """One free parameter at ``factor`` times its paper-set value (the others unchanged)."""
+
+    parameter: str
+    factor: float
+    value: float
+
+    @property
+    def name(self) -> str:
+        """Folder name of the point, e.g. ``field.obstacle_amplitude-x0.71``."""
+        return f"{self.parameter}-x{self.factor:g}"
+
+
+def sensitivity_points(
+    factors: Sequence[float] = SENSITIVITY_FACTORS,
+) -> list[SensitivityPoint]:
+    """Every free parameter (:data:`~oapp_sumo.studies.paper.calibrate.FREE`) at every factor,
+    its value rounded to 3 significant digits (factor 1: the paper set's value itself)."""
+    from oapp_sumo.studies.paper.calibrate import FREE, _round, paper_values
+
+    centre = paper_values()
+    return [
+        SensitivityPoint(p.path, f, centre[p.path] if f == 1.0 else _round(centre[p.path] * f))
+        for p in FREE
+        for f in factors
+    ]
+
+
+def _sensitivity_variants(variants: Sequence[Variant], n: int) -> tuple[Variant, ...]:
+    """The first ``n`` held-out variants of ``variants`` (the first ``n`` if none is held out)."""
+    held = [v for v in variants if v.split == "held-out"]
+    return tuple((held or list(variants))[: max(n, 0)])
+
+
+def sensitivity_tasks(
+    base: Scenario,
+    points: Sequence[SensitivityPoint],
+    variants: Sequence[Variant],
+    sens_dir: Path,
+) -> list[_Task]:
+    """Runs of the sensitivity study: every point but factor 1 (the sweep's own runs are the
+    paper set), every variant, every planner, in ``sens_dir/<point>/<variant>/<planner>``."""
+    from oapp_sumo.studies.paper.calibrate import write_parameter_sets
+
+    tasks = []
+    for pt in points:
+        if pt.factor == 1.0:
+            continue
+        sets = write_parameter_sets(sens_dir / pt.name / "sets", {pt.parameter: pt.value})
+        for v in variants:
+            sc = apply_variant(base, v, sens_dir / pt.name / v.name / "inputs")
+            tasks += [
+                _Task(sc, str(sets[p]), sens_dir / pt.name / v.name / p, False) for p in PLANNERS
+            ]
+    return tasks
+
+
+def claim_shares(sets: Sequence[Mapping[str, RunFolder]]) -> dict[str, float]:
+    """claim key -> share [0, 1] of the run sets (one per variant) in which the claim holds."""
+    verdicts = [check_claims(runs) for runs in sets]
+    return {c.key: sum(1 for vd in verdicts if vd[c.key][0]) / len(verdicts) for c in CLAIMS}
+
+
+def sensitivity_rows(
+    points: Sequence[SensitivityPoint],
+    variants: Sequence[Variant],
+    sens_dir: Path,
+    sweep_dir: Path,
+) -> list[dict[str, Any]]:
+    """One row per point: ``parameter``, ``factor``, ``value`` and every claim's share over
+    ``variants``; factor 1 is read from the sweep's runs, the others from ``sens_dir``."""
+    rows = []
+    for pt in points:
+        folder = sweep_dir if pt.factor == 1.0 else sens_dir / pt.name
+        shares = claim_shares([_read_set(folder / v.name) for v in variants])
+        rows.append({"parameter": pt.parameter, "factor": pt.factor, "value": pt.value, **shares})
+    return rows
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """The sweep's sensitivity study: its rows, variants and figure (None: not drawn, why)."""
+
+    rows: Sequence[Mapping[str, Any]]
+    variants: tuple[str, ...]
+    figure: Path | None
+    figure_error: str | None = None
+
+
+def _write_sensitivity(
+    out_dir: Path, rows: Sequence[Mapping[str, Any]], variants: Sequence[Variant]
+) -> Sensitivity:
+    """``sensitivity.csv`` and ``sensitivity.png`` in ``out_dir``."""
+    with (out_dir / "sensitivity.csv").open("w", newline="", encoding="utf-8") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    names = tuple(v.name for v in variants)
+    try:
+        from oapp_sumo.viz.sensitivity import sensitivity_figure
+
+        png = sensitivity_figure(
+            rows, out_dir / "sensitivity.png", names, {c.key: c.text for c in CLAIMS}
+        )
+    except Exception as exc:  # the report still gets written
+        return Sensitivity(rows, names, None, f"{type(exc).__name__}: {exc}")
+    return Sensitivity(rows, names, png)
 
 
 def paper_timing(base: Scenario, sets_dir: Path) -> tuple[Scenario, dict[str, Path]]:
@@ -432,8 +569,10 @@ def render_report(
     sweep_rows: Sequence[dict[str, Any]] | None,
     figure_error: str | None = None,
     timing_runs: Mapping[str, RunFolder] | None = None,
+    sensitivity: Sensitivity | None = None,
 ) -> str:
-    """``report.md``: the paper's numbers next to ours, claims, paper timing, sweep, figures."""
+    """``report.md``: the paper's numbers next to ours, claims, paper timing, sweep,
+    sensitivity, figures."""
     lines = [
         "# Reproduction of PF-OAPP (Lin et al.) in SUMO",
         "",
@@ -482,6 +621,8 @@ def render_report(
         lines += _render_timing(runs, timing_runs)
     if sweep_rows is not None:
         lines += _render_sweep(sweep_rows)
+    if sensitivity is not None:
+        lines += _render_sensitivity(sensitivity, out_dir)
     lines += ["## Figures", ""]
     if figure_error:
         lines += [f"Figures could not be drawn: {figure_error}", ""]
@@ -611,4 +752,36 @@ def _render_sweep(rows: Sequence[dict[str, Any]]) -> list[str]:
             f"| {p} | {len(got)} | {sum(coll)} | {sum(1 for c in coll if c)} | {n - len(got)} |"
         )
     lines.append("")
+    return lines
+
+
+def _render_sensitivity(sens: Sensitivity, out_dir: Path) -> list[str]:
+    n = len(sens.variants)
+    keys = [c.key for c in CLAIMS]
+    factors = ", ".join(f"{f:g}" for f in dict.fromkeys(r["factor"] for r in sens.rows))
+    lines = [
+        f"## Sensitivity ({n} held-out variants)",
+        "",
+        f"Each free parameter of the paper set at {factors} times its value, the others "
+        f"unchanged, all three planners, on the held-out variants {', '.join(sens.variants)}. "
+        "Factor 1 is the sweep's own runs; the others are in "
+        "`sensitivity/<parameter>-x<factor>/<variant>/<planner>/`. Each cell: the number of "
+        f"the {n} variants in which the claim holds. Data: `sensitivity.csv` (shares 0–1).",
+        "",
+    ]
+    if sens.figure is not None:
+        rel = Path(sens.figure).resolve().relative_to(out_dir.resolve()).as_posix()
+        lines += [f"![Sensitivity of the claims to the free parameters]({rel})", ""]
+    else:
+        lines += [f"The figure could not be drawn: {sens.figure_error}", ""]
+    lines += [
+        "| parameter | factor | value | " + " | ".join(f"`{k}`" for k in keys) + " |",
+        "|---|---|---|" + "---|" * len(keys),
+    ]
+    for r in sens.rows:
+        cells = [f"{round(r[k] * n)}" for k in keys]
+        lines.append(
+            f"| `{r['parameter']}` | {r['factor']:g} | {r['value']:g} | " + " | ".join(cells) + " |"
+        )
+    lines += ["", "Claims: " + "; ".join(f"`{c.key}`: {c.text}" for c in CLAIMS) + ".", ""]
     return lines
