@@ -206,8 +206,8 @@ def test_emergence_from_the_blind_area(repro: Path) -> None:
 @pytest.mark.xfail(
     strict=True,
     raises=AssertionError,
-    reason="with the calibrated paper set PF-CS swerves right and leaves the road at 2.66 m "
-    "(the run ends there), so its deviation cannot reach a lane width",
+    reason="with the calibrated paper set PF-CS weaves to 2.66 m (into lane 1), spins and "
+    "leaves the road on the right, where the run ends (docs/reproduction.md)",
 )
 def test_pf_cs_swerves_by_a_lane(repro: Path) -> None:
     assert _summary(repro, "pf-cs")["max_lateral_deviation_m"] >= 3.5
@@ -402,8 +402,9 @@ def test_held_out_pf_oapp_stays_in_lane_without_collision(repro: Path) -> None:
     strict=True,
     raises=AssertionError,
     reason="target missed: with the calibrated paper set PF-CS swerves by a lane in 7 of the 24 "
-    "held-out variants; in most others it swerves right and leaves the road at about 2.6 m, "
-    "where the run ends (docs/reproduction.md)",
+    "held-out variants; 17 leave the road short of 3.5 m, 13 of them off the right edge with "
+    "the field pointing away from it (the paper set's path and the tracking controller, not "
+    "U_RE: docs/reproduction.md)",
 )
 def test_held_out_pf_cs_swerves_by_a_lane(repro: Path) -> None:
     share = _heldout_share(repro, "pf-cs", lambda s: s["max_lateral_deviation_m"] >= 3.5)
