@@ -1,0 +1,630 @@
+"""The pure road model (oapp_sumo.core.route_road) on hand-made lane data: no SUMO, no files.
+
+Roads here are straight along +x unless said otherwise, built from plain :class:`Lane` rows.
+Their lanes are laid out as SUMO lays them out: right of the edge line, lane 0 the rightmost,
+so lane k of an n-lane edge of width w is centred at y = -(n - k - 0.5) w below the edge line.
+Every expected number follows from that layout by hand (comments give the arithmetic).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from oapp_sumo.core import route_road as rr
+from oapp_sumo.core.route_road import Connection, Lane, RouteRoad
+
+W = 3.5
+
+
+def lane(edge: str, k: int, n: int, x0: float, x1: float, *, pos: int, **kw) -> Lane:
+    """Lane k of an n-lane straight edge from x0 to x1 (edge line y = 0), as SUMO places it."""
+    width = kw.pop("width_m", W)
+    y = kw.pop("y_m", -(n - k - 0.5) * W)
+    return Lane(
+        lane_id=f"{edge}_{k}",
+        edge_pos=pos,
+        internal=kw.pop("internal", False),
+        lane_index=k,
+        width_m=width,
+        speed_mps=kw.pop("speed_mps", 30.0),
+        drivable=kw.pop("drivable", True),
+        shape=np.array([[x0, y], [x1, y]]),
+    )
+
+
+def edge(name: str, n: int, x0: float, x1: float, pos: int, **kw) -> list[Lane]:
+    return [lane(name, k, n, x0, x1, pos=pos, **kw) for k in range(n)]
+
+
+def road_of(edges: list[list[Lane]], conns: list[list[Connection]], depart: int = 0, **kw):
+    lanes = {ln.lane_id: ln for e in edges for ln in e}
+    pieces = [[ln.lane_id for ln in e] for e in edges]
+    names = tuple(e[0].lane_id.split("_")[0] for e in edges)
+    return RouteRoad.from_lanes(lanes, pieces, conns, names, depart, **kw)
+
+
+def straight(n: int = 3, length: float = 200.0, **kw) -> RouteRoad:
+    return road_of([edge("E", n, 0.0, length, 0)], [], **kw)
+
+
+def drop_road() -> RouteRoad:
+    """A: 3 lanes on x in [0, 100]; B: 2 lanes on [100, 200], continuing A_1 and A_2. A_0
+    has no connection: it ends at x = 100. Departing in A_1 (y = -5.25) puts d = 0 there."""
+    a = edge("A", 3, 0.0, 100.0, 0)
+    b = edge("B", 2, 100.0, 200.0, 1)
+    conns = [[Connection("A_1", (), "B_0"), Connection("A_2", (), "B_1")]]
+    return road_of([a, b], conns, depart=1)
+
+
+# ------------------------------------------------------------------ polyline helpers
+def test_dedupe_drops_points_within_the_tolerance_of_their_predecessor() -> None:
+    pts = np.array([[0.0, 0.0], [0.0, 5e-7], [1.0, 0.0], [1.0, 0.0], [1.5, 0.0], [2.0, 0.0]])
+    np.testing.assert_array_equal(rr._dedupe(pts), [[0, 0], [1, 0], [1.5, 0], [2, 0]])
+    # exactly the tolerance from the point before it (in the input): dropped
+    np.testing.assert_array_equal(rr._dedupe(pts, tol_m=0.5), [[0, 0], [1, 0]])
+    one = np.array([[3.0, 4.0]])
+    assert rr._dedupe(one) is one
+
+
+def test_densify_splits_every_segment_evenly_and_keeps_the_vertices() -> None:
+    pts = np.array([[0.0, 0.0], [2.5, 0.0], [2.5, 1.0], [2.5, 1.0]])
+    got = rr._densify(pts, 1.0)
+    # 2.5 m -> ceil(2.5) = 3 pieces of 5/6 m; 1 m -> one piece; the repeated point dropped
+    np.testing.assert_allclose(
+        got, [[0, 0], [2.5 / 3, 0], [5 / 3, 0], [2.5, 0], [2.5, 1.0]], atol=1e-15
+    )
+    np.testing.assert_array_equal(rr._densify(np.array([[1.0, 1.0]]), 1.0), [[1.0, 1.0]])
+
+
+def test_resample_spaces_points_evenly_along_the_arc() -> None:
+    # 2 m around a corner at step 0.5: ceil(2 / 0.5) + 1 = 5 points, the corner among them
+    got = rr._resample(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), 0.5)
+    np.testing.assert_allclose(got, [[0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1]], atol=1e-15)
+    # 5 m at step 2: ceil(2.5) + 1 = 4 points 5/3 m apart
+    got = rr._resample(np.array([[0.0, 0.0], [3.0, 4.0]]), 2.0)
+    np.testing.assert_allclose(got, np.outer([0, 1 / 3, 2 / 3, 1], [3.0, 4.0]), atol=1e-15)
+    # shorter than one step: both ends
+    np.testing.assert_allclose(
+        rr._resample(np.array([[0.0, 0], [0.3, 0]]), 1.0), [[0, 0], [0.3, 0]]
+    )
+
+
+def test_point_normals_are_unit_left_normals_of_central_differences() -> None:
+    got = rr._point_normals(np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]]))
+    # tangents (1, 0), ((2, 1) - (0, 0)) / 2 = (1, 0.5), (1, 1); left normal (-ty, tx)
+    want = [[0, 1], [-0.5 / math.sqrt(1.25), 1 / math.sqrt(1.25)], [-1 / 2**0.5, 1 / 2**0.5]]
+    np.testing.assert_allclose(got, want, atol=1e-15)
+
+
+def test_offset_polyline_is_mitred() -> None:
+    # east 2 m, then north 2 m (a left turn), shifted 1 m to the left: the inner corner (1, 1)
+    got = rr._offset_polyline(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]]), 1.0)
+    np.testing.assert_allclose(got, [[0, 1], [1, 1], [1, 2]], atol=1e-15)
+    # to the right (negative distance) around the outside: the mitre corner (3, -1)
+    got = rr._offset_polyline(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 0.0], [2.0, 2.0]]), -1.0)
+    np.testing.assert_allclose(got, [[0, -1], [3, -1], [3, 2]], atol=1e-15)
+    # a straight two-point line
+    got = rr._offset_polyline(np.array([[0.0, 0.0], [0.0, 5.0]]), 2.0)
+    np.testing.assert_allclose(got, [[-2, 0], [-2, 5]], atol=1e-15)
+
+
+def test_gaussian_smooth_of_a_v_and_its_ends() -> None:
+    """y = |x| at x = -20..20 (step 1), sigma 1 m: the filter runs over ceil(4 sigma / step)
+    = 4 points each side with weights exp(-k^2 / 2) / sum, so the apex becomes
+    sum_k w_k |k|; 5 m away from the apex the line is straight again and left as it is."""
+    x = np.arange(-20.0, 21.0)
+    pts = np.column_stack((x, np.abs(x)))
+    got = rr._gaussian_smooth(pts, 1.0, 1.0)
+    k = np.arange(-4, 5)
+    w = np.exp(-0.5 * k**2.0)
+    w /= w.sum()
+    assert got[20, 1] == pytest.approx(float(np.sum(w * np.abs(k))), rel=1e-12)
+    assert got[20, 0] == pytest.approx(0.0, abs=1e-12)
+    assert got[21, 1] == pytest.approx(float(np.sum(w * np.abs(k + 1))), rel=1e-12)
+    np.testing.assert_allclose(got[25:], pts[25:], atol=1e-12)
+    np.testing.assert_allclose(got[:16], pts[:16], atol=1e-12)
+    # the odd reflection keeps a straight line straight up to its ends, the ends exactly
+    line = np.column_stack((np.arange(0.0, 10.0), 0.5 * np.arange(0.0, 10.0)))
+    smooth = rr._gaussian_smooth(line, 1.0, 3.0)
+    np.testing.assert_allclose(smooth, line, atol=1e-12)
+    assert smooth[0].tolist() == line[0].tolist() and smooth[-1].tolist() == line[-1].tolist()
+
+
+def test_gaussian_smooth_without_smoothing_returns_a_copy() -> None:
+    pts = np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]])
+    for sigma, p in ((0.0, pts), (-1.0, pts), (5.0, pts[:2])):
+        got = rr._gaussian_smooth(p, 1.0, sigma)
+        np.testing.assert_array_equal(got, p)
+        got[0, 0] = 99.0
+        assert p[0, 0] == 0.0
+    # a small positive sigma does smooth
+    assert rr._gaussian_smooth(pts, 1.0, 0.5)[1, 1] < 1.0
+
+
+def test_lane_length_and_cross() -> None:
+    ln = lane("E", 0, 1, 0.0, 3.0, pos=0)
+    ln = Lane(**{**ln.__dict__, "shape": np.array([[0.0, 0.0], [3.0, 4.0], [3.0, 4.0], [3.0, 5]])})
+    assert rr._lane_length(ln) == pytest.approx(6.0)
+    assert rr._lane_length(Lane(**{**ln.__dict__, "shape": np.array([[1.0, 1.0]])})) == 0.0
+    assert rr._cross(np.array([1.0, 2.0]), np.array([3.0, 5.0])) == -1.0
+
+
+# ------------------------------------------------------------------ raw reference
+def test_raw_reference_is_the_left_border_of_the_leftmost_drivable_lane() -> None:
+    lanes = {ln.lane_id: ln for ln in edge("E", 3, 0.0, 4.0, 0)}
+    lanes["E_2"] = lane("E", 2, 3, 0.0, 4.0, pos=0, drivable=False, width_m=2.0, y_m=-0.5)
+    # E_1 (centre y = -5.25) is the leftmost drivable lane: its left border is y = -3.5
+    raw = rr._raw_reference(lanes, [["E_0", "E_1", "E_2"]], 1.0)
+    np.testing.assert_allclose(raw, [[0, -3.5], [1, -3.5], [2, -3.5], [3, -3.5], [4, -3.5]])
+    # no lane drivable: the leftmost of all
+    for k in lanes:
+        lanes[k] = Lane(**{**lanes[k].__dict__, "drivable": False})
+    raw = rr._raw_reference(lanes, [["E_0", "E_1", "E_2"]], 2.0)
+    np.testing.assert_allclose(raw, [[0, 0.5], [2, 0.5], [4, 0.5]])
+
+
+def test_raw_reference_takes_sideways_jumps_out() -> None:
+    """A: 2 lanes, left border y = 0; B: 3 lanes with a lane added on the left, its left
+    border y = +3.5 (lanes at y = -5.25, -1.75, 1.75): the raw line stays at y = 0, and goes
+    on straight. A third piece whose border starts behind the end is cut to what lies ahead."""
+    a = edge("A", 2, 0.0, 2.0, 0)
+    b = [lane("B", k, 3, 2.0, 4.0, pos=1, y_m=y) for k, y in enumerate((-5.25, -1.75, 1.75))]
+    c = [lane("C", k, 3, 3.0, 6.0, pos=2, y_m=y) for k, y in enumerate((-5.25, -1.75, 1.75))]
+    lanes = {ln.lane_id: ln for ln in (*a, *b, *c)}
+    pieces = [[ln.lane_id for ln in p] for p in (a, b, c)]
+    raw = rr._raw_reference(lanes, pieces, 1.0)
+    np.testing.assert_allclose(raw, [[x, 0.0] for x in range(7)], atol=1e-12)
+    # a lane dropped on the left (border y = +3.5 -> 0): the jump -3.5 is taken out too
+    raw = rr._raw_reference(lanes, [pieces[1], pieces[0]], 1.0)
+    np.testing.assert_allclose(raw[:3], [[2, 3.5], [3, 3.5], [4, 3.5]], atol=1e-12)
+
+
+def test_raw_reference_errors() -> None:
+    tiny = lane("E", 0, 1, 0.0, 0.04, pos=0)
+    with pytest.raises(ValueError, match=r"^the route has no lane geometry$"):
+        rr._raw_reference({"E_0": tiny}, [["E_0"]], 1.0)
+    with pytest.raises(ValueError, match=r"^the route has no lane geometry$"):
+        rr._raw_reference({}, [[]], 1.0)
+
+
+# ------------------------------------------------------------------ building
+def test_straight_road_cross_section_by_hand() -> None:
+    road = straight(3, 200.0)
+    assert road.length_m == pytest.approx(200.0, abs=1e-9)
+    assert road.max_slots == 3 and road.route_edges == ("E",) and road.depart_lane == 0
+    assert road.lane_ids == ("E_0", "E_1", "E_2")
+    np.testing.assert_allclose(road.grid_s_m, np.linspace(0.0, 200.0, 201), atol=1e-9)
+    cs = road.cross_section(np.array([-5.0, 0.0, 37.3, 200.0, 250.0]))
+    np.testing.assert_allclose(cs.s_m, [0.0, 0.0, 37.3, 200.0, 200.0], atol=1e-9)
+    np.testing.assert_allclose(cs.center_d_m, [[0.0, W, 2 * W]] * 5, atol=1e-9)
+    np.testing.assert_allclose(cs.width_m, W)
+    np.testing.assert_allclose(cs.d_lower_m, -W / 2, atol=1e-9)
+    np.testing.assert_allclose(cs.d_upper_m, 2.5 * W, atol=1e-9)
+    np.testing.assert_allclose(cs.divider_d_m, [[W / 2, 1.5 * W]] * 5, atol=1e-9)
+    np.testing.assert_allclose(cs.speed_limit_mps, 30.0)
+    assert cs.drivable.all() and cs.on_route.all() and np.isinf(cs.dist_to_end_m).all()
+    assert cs.lane_index.tolist() == [[0, 1, 2]] * 5 and cs.n_slots == 3
+    # the frame: lane 0's centre (y = -8.75) is d = 0, s = x
+    s, d = road.locate(np.array([12.0, 150.0]), np.array([-8.75, 0.0]))
+    np.testing.assert_allclose(s, [12.0, 150.0], atol=1e-9)
+    np.testing.assert_allclose(d, [0.0, 8.75], atol=1e-9)
+    grid = road.grid_s_m
+    grid[0] = 5.0
+    assert road.grid_s_m[0] == 0.0  # a copy
+
+
+def test_depart_lane_and_grid_step() -> None:
+    road = straight(3, 100.0, depart=2, grid_step_m=4.0)
+    assert road.depart_lane == 2
+    np.testing.assert_allclose(road.grid_s_m, np.arange(0.0, 101.0, 4.0), atol=1e-9)
+    np.testing.assert_allclose(
+        road.cross_section(np.array([50.0])).center_d_m, [[-2 * W, -W, 0.0]], atol=1e-9
+    )
+    # 10 m at a 3 m step: ceil(10 / 3) + 1 = 5 grid points 2.5 m apart
+    np.testing.assert_allclose(straight(1, 10.0, grid_step_m=3.0).grid_s_m, [0, 2.5, 5, 7.5, 10])
+
+
+def test_lanes_passed_in_are_not_changed() -> None:
+    lanes = edge("E", 2, 0.0, 50.0, 0)
+    road_of([lanes], [])
+    assert lanes[0].s_m.size == 0 and lanes[0].end_s_m == -math.inf and not lanes[0].on_route
+
+
+def test_build_errors_name_the_argument() -> None:
+    e = edge("E", 2, 0.0, 50.0, 0)
+    lanes = {ln.lane_id: ln for ln in e}
+    with pytest.raises(ValueError, match=r"^route_edges is empty$"):
+        RouteRoad.from_lanes(lanes, [["E_0", "E_1"]], [], (), 0)
+    for key in ("step_m", "grid_step_m"):
+        for bad in (0.0, -1.0, math.nan):
+            with pytest.raises(ValueError, match=f"^{key} must be positive, got {bad!r}$"):
+                RouteRoad.from_lanes(lanes, [["E_0", "E_1"]], [], ("E",), 0, **{key: bad})
+    with pytest.raises(ValueError, match=r"^connections must have one list per pair of route "):
+        RouteRoad.from_lanes(lanes, [["E_0", "E_1"]], [[]], ("E",), 0)
+    with pytest.raises(ValueError, match=r"^connections .*\(1\), got 0$"):
+        road_of([e, edge("F", 2, 50.0, 90.0, 1)], [])
+    with pytest.raises(ValueError, match=r"^depart_lane 2 is not a lane of the first route edge$"):
+        RouteRoad.from_lanes(lanes, [["E_0", "E_1"]], [], ("E",), 2)
+    with pytest.raises(ValueError, match=r"^depart_lane 0 is not a lane of the first route edge$"):
+        RouteRoad.from_lanes(lanes, [], [], ("E",), 0)
+    # a lane of the first piece that is a junction lane, or of another edge, is not a depart lane
+    j = Lane(**{**e[0].__dict__, "internal": True})
+    with pytest.raises(ValueError, match=r"^depart_lane 0 is not"):
+        RouteRoad.from_lanes({"E_0": j, "E_1": e[1]}, [["E_0", "E_1"]], [], ("E",), 0)
+    f = Lane(**{**e[0].__dict__, "edge_pos": 1})
+    with pytest.raises(ValueError, match=r"^depart_lane 0 is not"):
+        RouteRoad.from_lanes({"E_0": f, "E_1": e[1]}, [["E_0", "E_1"]], [], ("E",), 0)
+
+
+def test_lane_drop_on_the_right() -> None:
+    road = drop_road()
+    assert road.length_m == pytest.approx(200.0, abs=1e-9) and road.max_slots == 3
+    cs = road.cross_section(np.array([20.0, 60.0, 99.0]))
+    np.testing.assert_allclose(cs.center_d_m, [[-W, 0.0, W]] * 3, atol=1e-9)
+    assert cs.on_route.tolist() == [[False, True, True]] * 3
+    # A_0 ends with its own lane at s = 100; A_1 and A_2 go on to the route's end
+    np.testing.assert_allclose(cs.dist_to_end_m[:, 0], [80.0, 40.0, 1.0], atol=1e-9)
+    assert np.isinf(cs.dist_to_end_m[:, 1:]).all()
+    np.testing.assert_allclose(cs.d_lower_m, -1.5 * W, atol=1e-9)
+    after = road.cross_section(np.array([101.0, 150.0, 200.0]))
+    np.testing.assert_allclose(after.center_d_m[:, :2], [[0.0, W]] * 3, atol=1e-9)
+    assert np.isnan(after.center_d_m[:, 2]).all() and (after.lane_index[:, 2] == -1).all()
+    assert not after.drivable[:, 2].any() and not after.on_route[:, 2].any()
+    assert [road.lane_ids[i] for i in after.lane_index[1, :2]] == ["B_0", "B_1"]
+    np.testing.assert_allclose(after.d_lower_m, -W / 2, atol=1e-9)
+    np.testing.assert_allclose(after.d_upper_m, 1.5 * W, atol=1e-9)
+    np.testing.assert_allclose(after.divider_d_m[:, 0], W / 2, atol=1e-9)
+    assert np.isnan(after.divider_d_m[:, 1]).all()
+    assert after.on_route[:, :2].all() and np.isinf(after.dist_to_end_m[:, :2]).all()
+
+
+def test_merge_only_the_lane_lined_up_continues() -> None:
+    """B_0 and B_1 both connect to C_0. B_1 ends 0 m beside C_0 (C_0 continues its d), B_0
+    3.5 m beside it: B_0 stays on route (it has a connection) but ends with its own lane."""
+    a = edge("B", 3, 0.0, 60.0, 0)
+    c = [lane("C", k, 2, 60.0, 120.0, pos=1, y_m=y) for k, y in enumerate((-5.25, -1.75))]
+    conns = [
+        [
+            Connection("B_0", (), "C_0"),
+            Connection("B_1", (), "C_0"),
+            Connection("B_2", (), "C_1"),
+        ]
+    ]
+    road = road_of([a, c], conns, depart=1)
+    cs = road.cross_section(np.array([30.0]))
+    assert cs.on_route.tolist() == [[True, True, True]]
+    assert cs.dist_to_end_m[0, 0] == pytest.approx(30.0, abs=1e-9)
+    assert np.isinf(cs.dist_to_end_m[0, 1:]).all()
+    # the same with the connections listed the other way round
+    road = road_of([a, c], [conns[0][::-1]], depart=1)
+    assert road.cross_section(np.array([30.0])).dist_to_end_m[0, 0] == pytest.approx(30.0)
+
+
+def test_junction_lanes_carry_the_connection() -> None:
+    """A (2 lanes, x in [0, 50]) -> junction lanes on [50, 60] -> B (2 lanes, [60, 110]).
+    Only A_1 -> B_1 is connected: A_0 ends at s = 50 off the route; the junction lane :j_1
+    continues the route and :j_0, of a connection off the route, does not exist here."""
+    a = edge("A", 2, 0.0, 50.0, 0)
+    j = lane(":j", 1, 2, 50.0, 60.0, pos=0, internal=True)
+    b = edge("B", 2, 60.0, 110.0, 1)
+    lanes = {ln.lane_id: ln for ln in (*a, j, *b)}
+    pieces = [["A_0", "A_1"], [":j_1"], ["B_0", "B_1"]]
+    conns = [[Connection("A_1", (":j_1",), "B_1")]]
+    road = RouteRoad.from_lanes(lanes, pieces, conns, ("A", "B"), 1)
+    cs = road.cross_section(np.array([25.0, 55.0, 80.0]))
+    # d = 0 at A_1; A_0 is at d = -3.5
+    np.testing.assert_allclose(cs.center_d_m[0, :2], [-W, 0.0], atol=1e-9)
+    assert cs.on_route[0].tolist() == [False, True]
+    assert cs.dist_to_end_m[0, 0] == pytest.approx(25.0, abs=1e-9)
+    assert math.isinf(cs.dist_to_end_m[0, 1])
+    # in the junction only :j_1 (at d = 0) is there
+    assert road.lane_ids[cs.lane_index[1, 0]] == ":j_1"
+    assert cs.center_d_m[1, 0] == pytest.approx(0.0, abs=1e-9) and cs.lane_index[1, 1] == -1
+    assert cs.on_route[1, 0] and math.isinf(cs.dist_to_end_m[1, 0])
+    # B_0 has no connection onwards but B is the last edge: on route to the end
+    assert cs.on_route[2].tolist() == [True, True]
+    assert np.isinf(cs.dist_to_end_m[2]).all()
+
+
+def test_junction_lane_of_a_non_primary_connection_ends_with_itself() -> None:
+    """A_0 and A_1 both reach B_0, A_0 through junction lane :j_0 (ending 3.5 m right of
+    B_0), A_1 through :j_1 (lined up with B_0): only A_1's connection continues; A_0 ends
+    with its own lane (s = 50), :j_0 with itself (s = 60)."""
+    a = edge("A", 2, 0.0, 50.0, 0)
+    j0 = lane(":j", 0, 2, 50.0, 60.0, pos=0, internal=True)
+    j1 = lane(":j", 1, 2, 50.0, 60.0, pos=0, internal=True)
+    b = [lane("B", 0, 1, 60.0, 100.0, pos=1, y_m=-1.75)]
+    lanes = {ln.lane_id: ln for ln in (*a, j0, j1, *b)}
+    pieces = [["A_0", "A_1"], [":j_0", ":j_1"], ["B_0"]]
+    conns = [[Connection("A_0", (":j_0",), "B_0"), Connection("A_1", (":j_1",), "B_0")]]
+    road = RouteRoad.from_lanes(lanes, pieces, conns, ("A", "B"), 1)
+    cs = road.cross_section(np.array([20.0, 55.0]))
+    assert cs.on_route.tolist() == [[True, True], [True, True]]
+    np.testing.assert_allclose(cs.dist_to_end_m[:, 0], [30.0, 5.0], atol=1e-9)
+    assert np.isinf(cs.dist_to_end_m[:, 1]).all()
+
+
+def test_overlapping_pieces_count_once_and_the_covering_lane_is_kept() -> None:
+    """Two pieces in line overlap 4 m (A_0 on [0, 52], B_0 on [48, 100]): one slot. A_0 has
+    no connection (it ends at s = 52): where both are there B_0, which goes on further, is
+    kept. Connected (both go on to the end), a row where only one of them covers the row's
+    s keeps that one (A_0 on [0, 51.7] and B_0 on [48.3, 100] both reach rows 48 and 52 by
+    the grid's half-step tolerance)."""
+    a = [lane("A", 0, 1, 0.0, 52.0, pos=0)]
+    b = [lane("B", 0, 1, 48.0, 100.0, pos=1)]
+    road = road_of([a, b], [[]])
+    assert road.max_slots == 1
+    cs = road.cross_section(np.array([10.0, 49.0, 51.0, 90.0]))
+    assert [road.lane_ids[i] for i in cs.lane_index[:, 0]] == ["A_0", "B_0", "B_0", "B_0"]
+    assert cs.dist_to_end_m[0, 0] == pytest.approx(42.0) and not cs.on_route[0, 0]
+    a = [lane("A", 0, 1, 0.0, 51.7, pos=0)]
+    b = [lane("B", 0, 1, 48.3, 100.0, pos=1)]
+    road = road_of([a, b], [[Connection("A_0", (), "B_0")]])
+    cs = road.cross_section(np.array([48.0, 52.0]))
+    assert [road.lane_ids[i] for i in cs.lane_index[:, 0]] == ["A_0", "B_0"]
+    # beside each other (3.5 m apart, more than half a lane width): two slots
+    b2 = [lane("B", 0, 1, 48.0, 100.0, pos=1, y_m=-1.75 - W)]
+    road = road_of([a, b2], [[Connection("A_0", (), "B_0")]])
+    assert road.max_slots == 2
+    cs = road.cross_section(np.array([50.0]))
+    assert [road.lane_ids[i] for i in cs.lane_index[0]] == ["B_0", "A_0"]
+
+
+def test_cross_section_blends_only_like_rows() -> None:
+    """Speed limit 30 m/s on A (x < 100), 20 m/s on B, grid rows 10 m apart: row s = 100
+    holds A's lane (both pieces reach it; in line, the first listed is kept), row 110 B's.
+    Between rows with the same lanes values are interpolated; across the change the nearest
+    row is taken, so the limit drops half-way, at s = 105."""
+    a = edge("A", 1, 0.0, 100.0, 0, speed_mps=30.0)
+    b = edge("B", 1, 100.0, 200.0, 1, speed_mps=20.0)
+    road = road_of([a, b], [[Connection("A_0", (), "B_0")]], grid_step_m=10.0)
+    lim = road.speed_limit_mps(np.array([50.0, 94.0, 96.0, 104.0, 106.0, 150.0]))
+    np.testing.assert_allclose(lim, [30.0, 30.0, 30.0, 30.0, 20.0, 20.0])
+    assert isinstance(road.speed_limit_mps(50.0), float) and road.speed_limit_mps(50) == 30.0
+    assert road.speed_limit_mps(np.array([[10.0], [150.0]])).tolist() == [[30.0], [20.0]]
+    # widths 3.5 -> 3.0 m: the centre (d = 0) stays, the borders are the nearest grid row's
+    a = edge("A", 1, 0.0, 100.0, 0)
+    b = edge("B", 1, 100.0, 200.0, 1, width_m=3.0, y_m=-1.75)
+    road = road_of([a, b], [[Connection("A_0", (), "B_0")]], grid_step_m=10.0)
+    cs = road.cross_section(np.array([50.0, 94.0, 96.0, 104.0, 106.0]))
+    np.testing.assert_allclose(cs.d_lower_m, [-1.75, -1.75, -1.75, -1.75, -1.5], atol=1e-9)
+    np.testing.assert_allclose(cs.width_m[:, 0], [3.5, 3.5, 3.5, 3.5, 3.0])
+
+
+def test_cross_section_interpolates_a_lane_moving_sideways() -> None:
+    """Lane 1 straight (y = -1.75, the reference along its left border), lane 0 drifting
+    from y = -5.25 to y = -6.25 over x in [0, 100]: lane 0's centre is d = -s / 100, and
+    between grid points 10 m apart it is interpolated linearly (exact for a straight drift)."""
+    e0 = lane("E", 0, 2, 0.0, 100.0, pos=0)
+    e0 = Lane(**{**e0.__dict__, "shape": np.array([[0.0, -5.25], [100.0, -6.25]])})
+    e1 = lane("E", 1, 2, 0.0, 100.0, pos=0)
+    road = RouteRoad.from_lanes(
+        {"E_0": e0, "E_1": e1}, [["E_0", "E_1"]], [], ("E",), 0, grid_step_m=10.0
+    )
+    s = np.array([12.5, 25.0, 57.0])
+    cs = road.cross_section(s)
+    np.testing.assert_allclose(cs.center_d_m[:, 0], -s / 100.0, atol=1e-9)
+    np.testing.assert_allclose(cs.center_d_m[:, 1], W, atol=1e-9)
+    np.testing.assert_allclose(cs.d_lower_m, -s / 100.0 - 1.75, atol=1e-9)
+    np.testing.assert_allclose(cs.divider_d_m[:, 0], 0.5 * (-s / 100.0 + W), atol=1e-9)
+
+
+def test_lane_at() -> None:
+    road = straight(3, 100.0)
+    assert road.lane_at(50.0, 0.0) == 0
+    assert road.lane_at(50.0, 1.75) == 0  # on the divider: the lower slot (both contain it)
+    assert road.lane_at(50.0, 1.76) == 1
+    assert road.lane_at(50.0, 8.75) == 2  # the left border is inside
+    assert road.lane_at(50.0, 8.76) is None
+    assert road.lane_at(50.0, -1.75) == 0 and road.lane_at(50.0, -1.76) is None
+    # a lane the vehicle may not use is not a lane for it
+    e = edge("E", 2, 0.0, 100.0, 0)
+    e[1] = lane("E", 1, 2, 0.0, 100.0, pos=0, drivable=False)
+    road = road_of([e], [])
+    assert road.lane_at(50.0, 3.5) is None and road.lane_at(50.0, 1.0) == 0
+
+
+def test_lane_at_in_overlapping_lanes_takes_the_closest_centre() -> None:
+    """Two lanes 2.5 m apart (more than half a 3.5 m width: two slots) overlap 1 m: between
+    their borders the closer centre wins."""
+    e0 = lane("E", 0, 2, 0.0, 100.0, pos=0, y_m=-4.25)
+    e1 = lane("E", 1, 2, 0.0, 100.0, pos=0, y_m=-1.75)
+    road = road_of([[e0, e1]], [])
+    assert road.max_slots == 2
+    assert road.lane_at(50.0, 1.2) == 0  # 1.2 from 0, 1.3 from 2.5
+    assert road.lane_at(50.0, 1.3) == 1
+    assert road.lane_at(50.0, 0.5) == 0 and road.lane_at(50.0, 2.0) == 1
+
+
+# ------------------------------------------------------------------ the planner's view
+def test_route_view_on_a_lane_that_continues() -> None:
+    road = straight(3, 200.0)
+    v = rr.route_view(road, 50.0, 0.2, 20.0, 10.0)
+    assert v.ego_slot == 0 and v.lane_end_m is None and v.target_d_m is None
+    assert v.here.boundaries_y_m == (-1.75, 1.75, 5.25, 8.75)
+    assert v.here.y_lower_m == -1.75 and v.here.y_upper_m == 8.75
+    assert v.here.lane_width_m == W and v.here.speed_limit_mps == 30.0
+    assert v.here.route_pull == 0.0 and v.here.open_boundaries == () and v.here.target_y_m is None
+    assert v.here.curvature_1pm == pytest.approx(0.0, abs=1e-12)
+    # nothing changes ahead: one section
+    assert v.corridor.x_m == (50.0,) and len(v.corridor.sections) == 1
+    # off every lane
+    assert rr.route_view(road, 50.0, -3.0, 20.0, 0.0).ego_slot is None
+
+
+def test_route_view_pulls_towards_the_lane_that_continues() -> None:
+    """Ego in A_0 at s = 20 of the lane drop (A_0 ends at s = 100: 80 m ahead) at 10 m/s:
+    prepare = 12 * 10 + 60 = 180 m, urgent = 5 * 10 + 25 = 75 m, so the pull is
+    (180 - 80) / (180 - 75) = 0.952; the target is A_1's centre, d = 0, and the divider
+    between (d = -1.75, inner divider 0 of the boundaries -5.25, -1.75, 1.75, 5.25) opens."""
+    road = drop_road()
+    v = rr.route_view(road, 20.0, -3.5, 10.0, 100.0)
+    assert v.ego_slot == 0
+    assert v.lane_end_m == pytest.approx(80.0, abs=1e-9)
+    assert v.target_d_m == pytest.approx(0.0, abs=1e-9)
+    assert v.here.route_pull == pytest.approx(100.0 / 105.0, rel=1e-12)
+    assert v.here.open_boundaries == (0,)
+    assert v.here.boundaries_y_m == (-5.25, -1.75, 1.75, 5.25)
+    assert v.here.target_y_m == pytest.approx(0.0, abs=1e-9)
+    # rows 2 m apart from s = 20 to 120: the lane ends between s = 100 and 102, one new section
+    assert len(v.corridor.sections) == 2
+    assert v.corridor.x_m[0] == 20.0 and 98.0 <= v.corridor.x_m[1] <= 102.0
+    assert v.corridor.sections[1].boundaries_y_m == (-1.75, 1.75, 5.25)
+    # far from the end: no pull yet (prepare 180 m < 199 m... the lane ends 99 m ahead at s=1)
+    far = rr.route_view(road, 1.0, -3.5, 0.0, 0.0)  # prepare = 60 m < 99 m
+    assert far.lane_end_m == pytest.approx(99.0) and far.here.route_pull == 0.0
+    assert far.target_d_m is None and far.here.target_y_m is None
+    assert far.here.open_boundaries == ()
+    # close to the end: full pull (urgent 25 m at v = 0; 5 m left)
+    near = rr.route_view(road, 95.0, -3.5, 0.0, 0.0)
+    assert near.here.route_pull == 1.0 and near.lane_end_m == pytest.approx(5.0)
+    # a negative speed counts as 0; beyond the lane's end the distance left is 0
+    assert rr.route_view(road, 95.0, -3.5, -5.0, 0.0).here.route_pull == 1.0
+
+
+def test_route_view_needs_a_lane_per_lane_change() -> None:
+    """Three lanes, only the leftmost continues: from lane 0 the target is two lanes away,
+    so prepare and urgent double: 2 * (12 * 10 + 60) = 360 m, 2 * 75 = 150 m; 80 m left
+    gives (360 - 80) / 210 = 4 / 3, clipped to 1; with 200 m left: 160 / 210."""
+    a = edge("A", 3, 0.0, 300.0, 0)
+    b = [lane("B", 0, 1, 300.0, 400.0, pos=1, y_m=-1.75)]
+    road = road_of([a, b], [[Connection("A_2", (), "B_0")]])
+    v = rr.route_view(road, 220.0, 0.0, 10.0, 0.0)
+    assert v.target_d_m == pytest.approx(2 * W) and v.here.route_pull == 1.0
+    assert v.here.open_boundaries == (0, 1)
+    v = rr.route_view(road, 100.0, 0.0, 10.0, 0.0)
+    assert v.here.route_pull == pytest.approx(160.0 / 210.0, rel=1e-12)
+    # from lane 1 one lane away: 180 m, 75 m; 200 m left: no pull
+    v = rr.route_view(road, 100.0, W, 10.0, 0.0)
+    assert v.here.route_pull == 0.0 and v.target_d_m is None and v.lane_end_m == 200.0
+
+
+def test_route_view_without_a_lane_to_go_to() -> None:
+    """The ego's lane A_0 ends at s = 100; the only lane that goes on, A_1, is one the
+    vehicle may not use: no target, no pull."""
+    a = edge("A", 2, 0.0, 100.0, 0)
+    a[1] = lane("A", 1, 2, 0.0, 100.0, pos=0, drivable=False)
+    b = [lane("B", 0, 1, 100.0, 200.0, pos=1, y_m=-1.75)]
+    road = road_of([a, b], [[Connection("A_1", (), "B_0")]])
+    v = rr.route_view(road, 50.0, 0.0, 10.0, 0.0)
+    assert v.ego_slot == 0 and v.lane_end_m == pytest.approx(50.0)
+    assert v.target_d_m is None and v.here.route_pull == 0.0
+
+
+def test_section_merges_overlapping_lanes_and_skips_repeats() -> None:
+    cs = rr.CrossSection(
+        s_m=np.array([0.0, 2.0, 4.0]),
+        center_d_m=np.array([[0.0, 1.0, 3.5], [0.0, 1.0, 3.5], [0.0, np.nan, 3.5]]),
+        width_m=np.array([[3.5, 3.5, 3.0], [3.5, 3.5, 3.0], [3.5, np.nan, 3.0]]),
+        drivable=np.array([[True, True, True], [True, True, True], [True, False, True]]),
+        on_route=np.ones((3, 3), bool),
+        dist_to_end_m=np.full((3, 3), np.inf),
+        lane_index=np.array([[0, 1, 2], [0, 1, 2], [0, -1, 2]]),
+        d_lower_m=np.full(3, -1.75),
+        d_upper_m=np.full(3, 5.0),
+        divider_d_m=np.full((3, 2), np.nan),
+        speed_limit_mps=np.array([30.0, 30.0, 25.0]),
+    )
+    # 1.0 - 0.0 <= 1.75: the lane at d = 1 is the one at d = 0; borders -1.75, 5.0 and the
+    # divider 0.5 * ((0 + 1.75) + (3.5 - 1.5)) = 1.875; the narrower width is the lane width
+    g = rr._section(cs, 0, 0.01, None, 0.0, 0.0)
+    assert g.boundaries_y_m == (-1.75, 1.875, 5.0) and g.lane_width_m == 3.0
+    assert g.curvature_1pm == 0.01 and g.speed_limit_mps == 30.0
+    assert rr._section(cs, 1, 0.0, None, 0.0, 0.0, cache=(g.boundaries_y_m, 30.0)) is None
+    assert rr._section(cs, 1, 0.0, None, 0.0, 0.0, cache=(g.boundaries_y_m, 25.0)) is not None
+    assert rr._same_as_previous(cs).tolist() == [False, True, False]
+    # a target but no pull opens nothing and names no target
+    g = rr._section(cs, 0, 0.0, 3.5, 0.0, 0.0)
+    assert g.open_boundaries == () and g.target_y_m is None and g.route_pull == 0.0
+    g = rr._section(cs, 0, 0.0, 3.5, 0.5, 0.0)
+    assert g.open_boundaries == (0,) and g.target_y_m == 3.5 and g.route_pull == 0.5
+    g = rr._section(cs, 0, 0.0, -1.0, 0.5, 3.5)  # target to the right: the same divider
+    assert g.open_boundaries == (0,)
+    assert rr._section(cs, 0, 0.0, 1.875, 0.5, 3.5).open_boundaries == ()  # strictly between
+
+
+def test_same_as_previous_compares_every_field_it_names() -> None:
+    base = {
+        "s_m": np.array([0.0, 2.0]),
+        "center_d_m": np.array([[0.0, np.nan], [0.0, np.nan]]),
+        "width_m": np.array([[3.5, np.nan], [3.5, np.nan]]),
+        "drivable": np.array([[True, False], [True, False]]),
+        "on_route": np.ones((2, 2), bool),
+        "dist_to_end_m": np.full((2, 2), np.inf),
+        "lane_index": np.array([[0, -1], [0, -1]]),
+        "d_lower_m": np.full(2, -1.75),
+        "d_upper_m": np.full(2, 1.75),
+        "divider_d_m": np.full((2, 1), np.nan),
+        "speed_limit_mps": np.array([30.0, 30.0]),
+    }
+    assert rr._same_as_previous(rr.CrossSection(**base)).tolist() == [False, True]
+    for key, row in (
+        ("center_d_m", [0.1, np.nan]),
+        ("width_m", [3.0, np.nan]),
+        ("drivable", [False, False]),
+        ("speed_limit_mps", None),
+    ):
+        changed = {k: v.copy() for k, v in base.items()}
+        if row is None:
+            changed[key][1] = 20.0
+        else:
+            changed[key][1] = row
+        assert rr._same_as_previous(rr.CrossSection(**changed)).tolist() == [False, False], key
+
+
+def test_speed_ahead_slows_for_a_lower_limit_ahead() -> None:
+    """30 m/s on A (x < 100), 20 m/s on B: the grid row s = 100 holds A's lane (in line,
+    the first listed is kept), so 20 m/s holds from s = 100.5 on. From s = 0 with
+    b = 2 m/s^2 the limit ahead is reachable if v^2 <= 20^2 + 2 * 2 * s_B, s_B = 105 the
+    first point of the 5 m steps at 20 m/s: sqrt(400 + 420) = 28.64 m/s. The speed factor
+    scales every limit."""
+    a = edge("A", 1, 0.0, 100.0, 0, speed_mps=30.0)
+    b = edge("B", 1, 100.0, 300.0, 1, speed_mps=20.0)
+    road = road_of([a, b], [[Connection("A_0", (), "B_0")]])
+    v = rr.speed_ahead_mps(road, 0.0, 1.0, 3.0, 2.0, 150.0)
+    assert v == pytest.approx(math.sqrt(400.0 + 4.0 * 105.0), rel=1e-12)
+    # not looking far enough: the limit here
+    assert rr.speed_ahead_mps(road, 0.0, 1.0, 3.0, 2.0, 50.0) == pytest.approx(30.0)
+    # the speed factor: 0.5 * 20 = 10 m/s at s = 105, 15 m/s here: sqrt(100 + 420) > 15
+    assert rr.speed_ahead_mps(road, 0.0, 0.5, 3.0, 2.0, 150.0) == pytest.approx(15.0)
+    # ahead_m below one step still looks one step ahead: s = 96 and 101 (at 20 m/s)
+    assert rr.speed_ahead_mps(road, 96.0, 1.0, 3.0, 2.0, 0.0) == pytest.approx(
+        math.sqrt(400.0 + 4.0 * 5.0), rel=1e-12
+    )
+    assert rr.speed_ahead_mps(road, 95.0, 1.0, 3.0, 2.0, 0.0) == 30.0  # s = 95 and 100
+    # steps of 2 m: from s = 99, 99 and 101; from 97, 97 and 99 (both at 30 m/s)
+    assert rr.speed_ahead_mps(road, 99.0, 1.0, 3.0, 2.0, 0.0, step_m=2.0) == pytest.approx(
+        math.sqrt(400.0 + 4.0 * 2.0), rel=1e-12
+    )
+    assert rr.speed_ahead_mps(road, 97.0, 1.0, 3.0, 2.0, 0.0, step_m=2.0) == 30.0
+
+
+def test_speed_ahead_on_a_curve() -> None:
+    """A polyline on a circle of radius 100 m: the curve speed sqrt(a_lat / kappa) =
+    sqrt(2 * 100) = 14.1 m/s is below the 30 m/s limit."""
+    ang = np.linspace(0.0, 1.5, 301)
+    r = 100.0 + 1.75  # lane centre; the reference (left border) has radius 100 m
+    shape = np.column_stack((r * np.sin(ang), 100.0 - r * np.cos(ang)))
+    ln = Lane("E_0", 0, False, 0, W, 30.0, True, shape)
+    road = RouteRoad.from_lanes({"E_0": ln}, [["E_0"]], [], ("E",), 0, smoothing_sigma_m=0.0)
+    v = rr.speed_ahead_mps(road, 50.0, 1.0, 2.0, 1.0, 20.0)
+    # the reference is the lane centre after the offset: radius 101.75 m
+    assert v == pytest.approx(math.sqrt(2.0 * r), rel=2e-3)
+
+
+def test_lane_problem() -> None:
+    e = edge("E", 3, 0.0, 100.0, 0)
+    e[2] = lane("E", 2, 3, 0.0, 100.0, pos=0, drivable=False)
+    road = road_of([e], [])  # drivable d in [-1.75, 5.25]; E_2 at d in [5.25, 8.75]
+    assert rr.lane_problem(road, 50.0, 0.0, 0.5) is None
+    assert rr.lane_problem(road, 50.0, 6.0, 0.5) == "disallowed_lane"
+    assert rr.lane_problem(road, 50.0, 5.25, 0.5) is None  # the border belongs to E_1
+    assert rr.lane_problem(road, 50.0, -2.25, 0.5) is None  # within the margin
+    assert rr.lane_problem(road, 50.0, -2.26, 0.5) == "left_road"
+    assert rr.lane_problem(road, 50.0, 9.0, 0.5) == "left_road"
+    road = straight(2, 100.0)  # d in [-1.75, 5.25]
+    assert rr.lane_problem(road, 50.0, 5.75, 0.5) is None
+    assert rr.lane_problem(road, 50.0, 5.76, 0.5) == "left_road"
