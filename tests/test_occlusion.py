@@ -716,3 +716,82 @@ def test_contains_point_names_its_point_in_the_message():
         contains_point((1.0,), box)
     with pytest.raises(ValueError, match=r"^point_xy must be finite$"):
         contains_point((math.nan, 0.0), box)
+
+
+def test_box_behind_a_truck_the_sensor_is_less_than_1_m_beside_is_hidden() -> None:
+    """A 12 m x 2.5 m truck alongside, its near side 0.9 m to the left of the sensor
+    (y in [0.9, 3.4], x in [-6, 6]): it spans atan2(0.9, 6) = 0.149 rad to pi - 0.149 rad.
+    A car at (0, 8) (y in [7.1, 8.9]) spans atan2(7.1, 2.25) = 1.264 rad to pi - 1.264 rad,
+    inside that and beyond the truck's near side: hidden, in either order; the truck is
+    seen whole. (The depth test enters the truck through the side the sensor is 0.9 m in
+    front of; treating only sides more than 1 m away as facing it saw the car in front.)"""
+    truck, behind = car(0.0, 0.9 + 1.25, 0.0, 12.0, 2.5), car(0.0, 8.0)
+    for boxes, t in (([truck, behind], 1), ([behind, truck], 0)):
+        r = compute_occlusion((0.0, 0.0), np.array(boxes))
+        assert r.occluded.tolist() == [i == t for i in range(2)]
+        assert r.visible_fraction[1 - t] == 1.0
+
+
+def test_car_in_front_of_a_crossing_truck_hides_part_of_it() -> None:
+    """A truck crossing ahead, x in [12, 14.5], y in [-6, 6], spans +-atan(6 / 12); a car at
+    (9.25, 0), x in [7, 11.5], in front of it spans +-atan(0.9 / 7). The sensor faces the
+    truck's long side and the car's rear: the car is nearer (7 m < 12 m on the axis), so the
+    truck keeps 1 - atan(0.9 / 7) / atan(0.5) of its extent and the car all of it."""
+    truck = car(13.25, 0.0, math.pi / 2, 12.0, 2.5)
+    front = car(9.25, 0.0)
+    share = 1.0 - math.atan(0.9 / 7.0) / math.atan(0.5)
+    for boxes, t in (([truck, front], 0), ([front, truck], 1)):
+        r = compute_occlusion((0.0, 0.0), np.array(boxes))
+        assert r.occluded.tolist() == [False, False]
+        assert r.visible_fraction[t] == pytest.approx(share, rel=1e-12)
+        assert r.visible_fraction[1 - t] == 1.0
+
+
+def test_thin_plate_close_to_the_sensor_hides_a_box_behind_it() -> None:
+    """A 0.2 m thick plate 0.3 m ahead (x in [0.3, 0.5], y in [-1, 1]) spans +-atan(1 / 0.3);
+    a box at x in [0.6, 0.8], y in [-0.25, 0.25] behind it spans +-atan(0.25 / 0.6): hidden,
+    in either order. Both are nearer than 1 m, where the depth coefficients 1 / g of the
+    facing sides exceed 1."""
+    plate, box = [0.4, 0.0, 0.2, 2.0, 0.0], [0.7, 0.0, 0.2, 0.5, 0.0]
+    for boxes, t in (([plate, box], 1), ([box, plate], 0)):
+        r = compute_occlusion((0.0, 0.0), np.array(boxes))
+        assert r.occluded.tolist() == [i == t for i in range(2)]
+        assert r.visible_fraction[1 - t] == 1.0
+
+
+def test_box_straddling_the_minus_x_direction_hides_a_car_behind_it() -> None:
+    """A 10 m x 1 m box centred at (-10, 0) with heading 150 deg runs from about (-5.7, -2.5)
+    to (-14.3, 2.5): seen from the origin it spans about pi - 0.17 rad to pi + 0.42 rad, its
+    middle direction beyond +pi. A car at (-30, 2) spans pi - 0.104 rad to pi - 0.034 rad, on
+    the other side of the -x axis, and lies behind the box (the ray at pi - 0.07 rad crosses
+    the box about 11 m out, the car from 27.75 m): hidden, in either order."""
+    long_box, behind = car(-10.0, 0.0, 5 * math.pi / 6, 10.0, 1.0), car(-30.0, 2.0)
+    for boxes, t in (([long_box, behind], 1), ([behind, long_box], 0)):
+        r = compute_occlusion((0.0, 0.0), np.array(boxes))
+        assert r.occluded.tolist() == [i == t for i in range(2)]
+        assert r.visible_fraction[1 - t] == 1.0
+
+
+def test_angle_tolerance_is_inclusive() -> None:
+    """Uncovered <= angle_tol_rad counts as hidden (the module docstring: "at most"): with a
+    tolerance of 0 a car covered whole by a nearer one (uncovered exactly 0) is occluded, a
+    partly covered one is not."""
+    r = compute_occlusion((0.0, 0.0), np.array([car(20, 0), car(10, 0)]), angle_tol_rad=0.0)
+    assert r.occluded.tolist() == [True, False]
+    assert r.visible_fraction.tolist() == [0.0, 1.0]
+    r = compute_occlusion((0.0, 0.0), np.array([car(20, 1.5), car(10, 0)]), angle_tol_rad=0.0)
+    assert r.occluded.tolist() == [False, False]
+
+
+def test_float32_boxes_are_computed_in_float64() -> None:
+    """Boxes of another dtype are converted to float64 first: float32 boxes give, to the bit,
+    the result of the same values as float64, and float64 arrays."""
+    boxes = np.array([car(10.3, 0.2, 0.1), car(20.7, 1.1, -0.2), car(31.1, -2.3)], np.float32)
+    same = boxes.astype(np.float64)
+    got, want = compute_occlusion((0.1, 0.2), boxes), compute_occlusion((0.1, 0.2), same)
+    assert got.visible_fraction.dtype == np.float64
+    assert got.visible_fraction.tolist() == want.visible_fraction.tolist()
+    assert 0.0 < want.visible_fraction[1] < 1.0
+    corners = box_corners(boxes)
+    assert corners.dtype == np.float64
+    assert corners.tolist() == box_corners(same).tolist()
