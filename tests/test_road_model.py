@@ -49,7 +49,7 @@ NETS = Path(__file__).resolve().parent / "data" / "road_nets"
 @pytest.fixture(scope="module")
 def nets() -> dict[str, Path]:
     out = {p.name.removesuffix(".net.xml"): p for p in sorted(NETS.glob("*.net.xml"))}
-    assert len(out) == 12, sorted(out)
+    assert len(out) == 14, sorted(out)
     return out
 
 
@@ -86,8 +86,12 @@ def test_depart_lane_moves_d_zero(nets):
     road = RouteRoad.from_net(nets["straight"], ["E1", "E2"], depart_lane=2)
     cs = road.cross_section(np.array([5.0, 900.0]))
     np.testing.assert_allclose(cs.center_d_m, [[-2 * W, -W, 0.0]] * 2, atol=1e-6)
-    with pytest.raises(ValueError, match="depart_lane"):
+    with pytest.raises(
+        ValueError, match=r"^depart_lane 3 out of range for edge 'E1' with 3 lanes$"
+    ):
         RouteRoad.from_net(nets["straight"], ["E1"], depart_lane=3)
+    with pytest.raises(ValueError, match=r"^depart_lane -1 out of range for edge 'E1' "):
+        RouteRoad.from_net(nets["straight"], ["E1"], depart_lane=-1)
 
 
 def test_default_sumo_lane_width(nets):
@@ -104,12 +108,66 @@ def test_default_sumo_lane_width(nets):
 
 
 def test_bad_routes_rejected(nets):
-    with pytest.raises(ValueError, match="not in the network"):
+    with pytest.raises(ValueError, match=r"^route edge 'nope' is not in the network$"):
         RouteRoad.from_net(nets["straight"], ["E1", "nope"])
-    with pytest.raises(ValueError, match="not connected"):
+    with pytest.raises(ValueError, match=r"^route edge 'E1' is not connected from 'E2'$"):
         RouteRoad.from_net(nets["straight"], ["E2", "E1"])
-    with pytest.raises(ValueError, match="empty"):
+    with pytest.raises(ValueError, match=r"^route_edges is empty$"):
         RouteRoad.from_net(nets["straight"], [])
+    with pytest.raises(ValueError, match=r"^route edge ':b_0' is an internal \(junction\) edge$"):
+        RouteRoad.from_net(nets["straight"], ["E1", ":b_0", "E2"])
+    missing = nets["straight"].with_name("missing.net.xml")
+    with pytest.raises(FileNotFoundError, match=r"^SUMO network not found: .*missing\.net\.xml$"):
+        RouteRoad.from_net(missing, ["E1"])
+    with pytest.raises(ValueError, match=r"^no lane of edge 'F' allows vClass 'passenger'$"):
+        RouteRoad.from_net(nets["bus_lane"], ["F"])
+
+
+def test_from_net_passes_its_parameters_on(nets):
+    """The defaults are step 1 m, sigma 10 m, grid 1 m; other values reach the build: a 2 m
+    grid, a reference resampled every 2 m, no smoothing (the 35 degree kinks then stay
+    corners, curvature 2 sin(35 deg) / 2 m = 0.57 1/m at a vertex, against < 0.04 smoothed)."""
+    net = nets["kinks"]
+    default = RouteRoad.from_net(net, ["K"])
+    same = RouteRoad.from_net(net, ["K"], step_m=1.0, smoothing_sigma_m=10.0, grid_step_m=1.0)
+    assert default.reference.points_xy.tolist() == same.reference.points_xy.tolist()
+    n = math.ceil(default.length_m / 2.0) + 1
+    coarse = RouteRoad.from_net(net, ["K"], grid_step_m=2.0)
+    np.testing.assert_allclose(coarse.grid_s_m, np.linspace(0.0, coarse.length_m, n))
+    spacing = np.diff(RouteRoad.from_net(net, ["K"], step_m=2.0).reference.points_xy, axis=0)
+    assert 1.9 < np.hypot(*spacing.T).mean() <= 2.0
+    sharp = RouteRoad.from_net(net, ["K"], smoothing_sigma_m=0.0)
+    s = np.arange(0.0, sharp.length_m, 0.25)
+    assert np.abs(sharp.reference.curvature_at(s)).max() > 0.3
+    assert np.abs(default.reference.curvature_at(s)).max() < 0.04
+
+
+def test_bus_lane_and_its_junction_lane_are_not_drivable(nets):
+    """Lane 0 is bus-only on both edges, and so is its junction lane at the kinked node: no
+    slot of the cross-section there is drivable for a car, and d = 0 is lane 1."""
+    road = RouteRoad.from_net(nets["bus_lane"], ["E1", "E2"])
+    assert road.depart_lane == 1
+    grid = road.cross_section(road.grid_s_m)
+    _check_against_sumolib(nets["bus_lane"], road, grid)
+    junction = road.lane_ids.index(":b_0_0")
+    rows = np.any(grid.lane_index == junction, axis=1)
+    assert rows.sum() >= 2
+    assert not grid.drivable[grid.lane_index == junction].any()
+    assert grid.drivable[rows].sum(axis=1).tolist() == [2] * int(rows.sum())
+
+
+def test_left_turn_with_a_junction_lane_split_in_two(nets):
+    """WC -> CN turns 45 degrees left across the oncoming EC -> CW: SUMO's connection goes
+    through two junction lanes (:c_2_0, 1.8 m, then :c_3_0, 12.3 m). Both are part of the
+    road, which has its lane at every grid point of the route."""
+    road = RouteRoad.from_net(nets["left_turn"], ["WC", "CN"])
+    assert {":c_2_0", ":c_3_0"} <= set(road.lane_ids)
+    grid = road.cross_section(road.grid_s_m)
+    assert np.all(np.isfinite(grid.d_lower_m)) and grid.drivable.any(axis=1).all()
+    assert grid.on_route[grid.lane_index >= 0].all()
+    in_junction = np.isin(grid.lane_index, [road.lane_ids.index(i) for i in (":c_2_0", ":c_3_0")])
+    assert in_junction.sum() >= 10  # about 14 m of junction at a 1 m grid
+    _check_against_sumolib(nets["left_turn"], road, grid)
 
 
 # ------------------------------------------------------------------ lane counts changing
@@ -294,6 +352,11 @@ def test_kinks_smooth_reference_and_accurate_lanes(nets, name, route):
     # three lanes everywhere, lane widths in d stay close to 3.5 m
     cs = road.cross_section(s)
     assert np.all(np.sum(cs.lane_index >= 0, axis=1) == 3)
+    # every lane of every edge continues the route to its end
+    assert (
+        cs.on_route[cs.lane_index >= 0].all()
+        and np.isinf(cs.dist_to_end_m[cs.lane_index >= 0]).all()
+    )
     gaps = np.diff(cs.center_d_m, axis=1)
     assert np.all(np.abs(gaps - W) < 0.25)
     # d = 0 is lane 0's centre at s = 0

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from oapp_sumo.core import route_road as rr
+from oapp_sumo.core.frames import Centerline
 from oapp_sumo.core.route_road import Connection, Lane, RouteRoad
 
 W = 3.5
@@ -381,8 +382,8 @@ def test_cross_section_blends_only_like_rows() -> None:
     a = edge("A", 1, 0.0, 100.0, 0, speed_mps=30.0)
     b = edge("B", 1, 100.0, 200.0, 1, speed_mps=20.0)
     road = road_of([a, b], [[Connection("A_0", (), "B_0")]], grid_step_m=10.0)
-    lim = road.speed_limit_mps(np.array([50.0, 94.0, 96.0, 104.0, 106.0, 150.0]))
-    np.testing.assert_allclose(lim, [30.0, 30.0, 30.0, 30.0, 20.0, 20.0])
+    lim = road.speed_limit_mps(np.array([50.0, 94.0, 96.0, 104.0, 105.0, 106.0, 150.0]))
+    np.testing.assert_allclose(lim, [30.0, 30.0, 30.0, 30.0, 20.0, 20.0, 20.0])  # 105: the next
     assert isinstance(road.speed_limit_mps(50.0), float) and road.speed_limit_mps(50) == 30.0
     assert road.speed_limit_mps(np.array([[10.0], [150.0]])).tolist() == [[30.0], [20.0]]
     # widths 3.5 -> 3.0 m: the centre (d = 0) stays, the borders are the nearest grid row's
@@ -628,3 +629,242 @@ def test_lane_problem() -> None:
     road = straight(2, 100.0)  # d in [-1.75, 5.25]
     assert rr.lane_problem(road, 50.0, 5.75, 0.5) is None
     assert rr.lane_problem(road, 50.0, 5.76, 0.5) == "left_road"
+
+
+# ------------------------------------------- gaps found by mutation testing (docs/testing.md)
+def _cs(center, width, drivable, speed=None) -> rr.CrossSection:
+    """A CrossSection with the fields _section and _same_as_previous read."""
+    center = np.asarray(center, float)
+    n, k = center.shape
+    return rr.CrossSection(
+        s_m=np.arange(n) * 2.0,
+        center_d_m=center,
+        width_m=np.asarray(width, float),
+        drivable=np.asarray(drivable, bool),
+        on_route=np.ones((n, k), bool),
+        dist_to_end_m=np.full((n, k), np.inf),
+        lane_index=np.tile(np.arange(k), (n, 1)),
+        d_lower_m=np.zeros(n),
+        d_upper_m=np.zeros(n),
+        divider_d_m=np.full((n, k - 1), np.nan),
+        speed_limit_mps=np.full(n, 30.0) if speed is None else np.asarray(speed, float),
+    )
+
+
+def test_section_hand_values() -> None:
+    # a lane the vehicle may not use is left out even where its centre is known
+    g = rr._section(_cs([[0.0, 3.5]], [[3.5, 3.5]], [[True, False]]), 0, 0.0, None, 0.0, 0.0)
+    assert g.boundaries_y_m == (-1.75, 1.75)
+    # exactly half a width apart (1.75 of 3.5) counts as the same lane; more is another one
+    g = rr._section(_cs([[0.0, 1.75]], [[3.5, 3.5]], [[True, True]]), 0, 0.0, None, 0.0, 0.0)
+    assert g.boundaries_y_m == (-1.75, 1.75)
+    g = rr._section(_cs([[0.0, 1.76]], [[3.5, 3.5]], [[True, True]]), 0, 0.0, None, 0.0, 0.0)
+    assert g.boundaries_y_m == (-1.75, 0.88, 3.51)  # 0.5 * ((0 + 1.75) + (1.76 - 1.75))
+    # three widths: dividers half-way between neighbouring borders,
+    # 0.5 * ((0 + 1.75) + (3.25 - 1.5)) = 1.75 and 0.5 * ((3.25 + 1.5) + (6.5 - 1.625)) = 4.8125
+    cs = _cs([[0.0, 3.25, 6.5]], [[3.5, 3.0, 3.25]], [[True, True, True]])
+    g = rr._section(cs, 0, 0.0, None, 0.0, 0.0)
+    assert g.boundaries_y_m == (-1.75, 1.75, 4.8125, 8.125) and g.lane_width_m == 3.0
+    # boundaries are rounded to 0.1 mm
+    g = rr._section(_cs([[0.00004, 3.5]], [[3.5, 3.5]], [[True, True]]), 0, 0.0, None, 0.0, 0.0)
+    assert g.boundaries_y_m == (-1.75, 1.75, 5.25)
+    # the ego exactly on the divider: it is not strictly between the ego and the target
+    cs = _cs([[0.0, 3.5]], [[3.5, 3.5]], [[True, True]])
+    assert rr._section(cs, 0, 0.0, 0.0, 0.5, 1.75).open_boundaries == ()
+    assert rr._section(cs, 0, 0.0, 3.5, 0.5, 1.75).open_boundaries == ()
+    assert rr._section(cs, 0, 0.0, 3.5, 0.5, 1.7).open_boundaries == (0,)
+
+
+def test_same_as_previous_compares_each_row_with_the_one_before() -> None:
+    a, b = [0.0, 3.5], [0.0, 4.0]
+    cs = _cs([a, b, b, a], [[3.5, 3.5]] * 4, [[True, True]] * 4)
+    assert rr._same_as_previous(cs).tolist() == [False, False, True, False]
+    # a lane appearing (NaN -> a number) is a change, NaN in both rows is not
+    nan = [0.0, np.nan]
+    cs = _cs([nan, a, a, nan, nan], [[3.5, 3.5]] * 5, [[True, True]] * 5)
+    assert rr._same_as_previous(cs).tolist() == [False, False, True, False, True]
+
+
+def test_route_view_corridor_rows_are_2_m_apart_and_start_at_the_ego() -> None:
+    """Lane drop road: A_0 is in the grid row s = 100 and gone from s = 101 on. Rows every
+    CORRIDOR_STEP_M = 2 m from s = 20: the change shows at s = 102. From s = 99 the first
+    row after the ego's (101) already has it; with ahead_m = 0 the ego's row is the only one."""
+    road = drop_road()
+    assert rr.CORRIDOR_STEP_M == 2.0
+    assert rr.route_view(road, 20.0, 0.0, 10.0, 100.0).corridor.x_m == (20.0, 102.0)
+    assert rr.route_view(road, 99.0, 0.0, 10.0, 10.0).corridor.x_m == (99.0, 101.0)
+    assert rr.route_view(road, 99.0, 0.0, 10.0, 0.0).corridor.x_m == (99.0,)
+    assert rr.route_view(road, 99.0, 0.0, 10.0, -5.0).corridor.x_m == (99.0,)
+
+
+def test_route_view_pull_reaches_the_later_sections() -> None:
+    road = drop_road()
+    v = rr.route_view(road, 20.0, -3.5, 10.0, 100.0)
+    later = v.corridor.sections[1]
+    assert later.target_y_m == pytest.approx(0.0, abs=1e-9)
+    assert later.route_pull == pytest.approx(100.0 / 105.0, rel=1e-12)
+    assert later.open_boundaries == ()  # -3.5 -> 0 crosses no divider of (-1.75, 1.75, 5.25)
+
+
+def test_route_view_at_and_beyond_the_end_of_the_lane() -> None:
+    """A_0 ends at s = 100: 0.5 m before it 0.5 m are left; 0.3 m beyond (the grid row
+    s = 100 still holds it) the distance left is 0, not negative."""
+    road = drop_road()
+    assert rr.route_view(road, 99.5, -3.5, 0.0, 0.0).lane_end_m == pytest.approx(0.5)
+    assert rr.route_view(road, 100.3, -3.5, 0.0, 0.0).lane_end_m == 0.0
+
+
+def test_route_view_pull_at_standstill() -> None:
+    """v = 0 (or below): prepare 60 m, urgent 25 m; 40 m left: (60 - 40) / 35 = 4 / 7."""
+    road = drop_road()
+    for v in (0.0, -5.0):
+        assert rr.route_view(road, 60.0, -3.5, v, 0.0).here.route_pull == pytest.approx(4 / 7)
+
+
+def _ending_lanes_road(a1_end_m: float) -> RouteRoad:
+    """A: three lanes on x in [0, 100] (A_1 to ``a1_end_m``); B: one lane in line with A_2.
+    A_0 has no connection (ends at 100). A_1 and A_2 both feed B_0; A_2 is lined up with
+    it, so A_1 stays on route but ends with its own lane."""
+    a = edge("A", 3, 0.0, 100.0, 0)
+    a[1] = lane("A", 1, 3, 0.0, a1_end_m, pos=0)
+    b = [lane("B", 0, 1, 100.0, 200.0, pos=1, y_m=-1.75)]
+    return road_of([a, b], [[Connection("A_1", (), "B_0"), Connection("A_2", (), "B_0")]])
+
+
+@pytest.mark.parametrize(("a1_end_m", "target_d_m"), [(99.5, 2 * W), (101.0, 2 * W), (101.5, W)])
+def test_route_view_target_must_go_more_than_1_m_further(a1_end_m, target_d_m) -> None:
+    """From A_0 (80 m left at s = 20) A_1 counts as a lane to go to only if it goes on more
+    than 1 m further than A_0 (81.5 m left: yes; 81 m: no; 79.5 m: no); else A_2, which goes
+    on to the route's end."""
+    road = _ending_lanes_road(a1_end_m)
+    cs = road.cross_section(np.array([20.0]))
+    assert cs.on_route[0].tolist() == [False, True, True]
+    assert cs.dist_to_end_m[0, 1] == a1_end_m - 20.0
+    v = rr.route_view(road, 20.0, 0.0, 10.0, 0.0)
+    assert v.ego_slot == 0 and v.target_d_m == pytest.approx(target_d_m)
+
+
+def test_route_view_on_a_lane_that_is_on_route_but_ends() -> None:
+    """From A_1 of the road above (on route, ending at s = 100): 80 m left at s = 20, and
+    A_2, next to it, is the target."""
+    road = _ending_lanes_road(100.0)
+    v = rr.route_view(road, 20.0, W, 10.0, 0.0)
+    assert v.ego_slot == 1 and v.lane_end_m == pytest.approx(80.0)
+    assert v.target_d_m == pytest.approx(2 * W) and v.here.route_pull > 0.0
+
+
+def test_route_view_targets_the_nearest_lane_that_goes_on() -> None:
+    """The leftmost of three lanes ends (A_2 has no connection): the nearest lane that goes
+    on is A_1, not A_0."""
+    a = edge("A", 3, 0.0, 100.0, 0)
+    b = [lane("B", k, 2, 100.0, 200.0, pos=1, y_m=y) for k, y in enumerate((-8.75, -5.25))]
+    road = road_of([a, b], [[Connection("A_0", (), "B_0"), Connection("A_1", (), "B_1")]])
+    v = rr.route_view(road, 50.0, 2 * W, 10.0, 0.0)
+    assert v.ego_slot == 2 and v.target_d_m == pytest.approx(W)
+
+
+def test_route_view_skips_rows_whose_section_does_not_change() -> None:
+    """A shoulder (a lane the vehicle may not use) right of A_0 from s = 60 to 140 changes the
+    cross-section's rows at 60 and 140 but not the section (drivable lanes only); the lane
+    drop at s = 100 does. From s = 20, 200 m ahead: sections at 20 and 102 only."""
+    a = edge("A", 3, 0.0, 100.0, 0)
+    shoulder = Lane(
+        "A_s", 0, False, 9, 2.5, 30.0, False, np.array([[60.0, -11.75], [140.0, -11.75]])
+    )
+    b = edge("B", 2, 100.0, 200.0, 1)
+    lanes = {ln.lane_id: ln for ln in (*a, shoulder, *b)}
+    pieces = [["A_0", "A_1", "A_2", "A_s"], ["B_0", "B_1"]]
+    conns = [[Connection("A_1", (), "B_0"), Connection("A_2", (), "B_1")]]
+    road = RouteRoad.from_lanes(lanes, pieces, conns, ("A", "B"), 1)
+    cs = road.cross_section(np.array([50.0, 70.0]))
+    assert not rr._same_as_previous(cs)[1]
+    v = rr.route_view(road, 20.0, 0.0, 10.0, 200.0)
+    assert v.corridor.x_m == (20.0, 102.0)
+    assert v.corridor.sections[1].boundaries_y_m == (-1.75, 1.75, 5.25)
+
+
+def test_lane_problem_on_the_outer_border_of_a_lane_it_may_not_use() -> None:
+    """E_2 (not drivable) spans d in [5.25, 8.75]: its outer border is inside it."""
+    e = edge("E", 3, 0.0, 100.0, 0)
+    e[2] = lane("E", 2, 3, 0.0, 100.0, pos=0, drivable=False)
+    road = road_of([e], [])
+    cs = road.cross_section(np.array([50.0]))
+    assert cs.center_d_m[0, 2] + 0.5 * cs.width_m[0, 2] == 8.75
+    assert rr.lane_problem(road, 50.0, 8.75, 0.5) == "disallowed_lane"
+
+
+def test_cross_section_flattens_its_input() -> None:
+    road = straight(2, 100.0)
+    for s in (50.0, np.array(50.0), np.array([[50.0], [60.0]])):
+        cs = road.cross_section(s)
+        n = np.size(s)
+        assert cs.s_m.shape == (n,) and cs.center_d_m.shape == (n, 2)
+        assert cs.d_upper_m.shape == (n,) and cs.divider_d_m.shape == (n, 1)
+
+
+def test_cross_section_in_the_last_grid_interval() -> None:
+    """E_0 ends 0.8 m before the route's end (x = 99.2 of 100; the route follows E_1): the
+    grid row s = 99 holds it, the last row, s = 100, does not; s = 99.6 and 100 read that
+    last row."""
+    e = edge("E", 2, 0.0, 100.0, 0)
+    e[0] = lane("E", 0, 2, 0.0, 99.2, pos=0)
+    road = road_of([e], [])
+    assert road.length_m == pytest.approx(100.0)
+    cs = road.cross_section(np.array([99.0, 99.4, 99.6, 100.0]))
+    assert (cs.lane_index >= 0).sum(axis=1).tolist() == [2, 2, 1, 1]
+    assert cs.lane_index[:, 0].tolist() == [0, 0, 1, 1]  # slot 0: the rightmost lane there
+    assert np.isinf(cs.dist_to_end_m[:2, 0]).all()  # on the last edge: on route to the end
+
+
+def test_project_on_a_window_agrees_with_the_whole_reference() -> None:
+    """_project solves on a window of the reference around the chunk (margin_m beyond its
+    ends); with a small margin the window is tight, yet every point gets the s and d of the
+    whole reference: inside, before the start and beyond the end of a circular arc (where
+    a window missing the right segments would project onto the wrong piece of the arc)."""
+    ang = np.linspace(0.0, 2.0, 101)  # radius 50 m, 1 m apart
+    line = Centerline(np.column_stack((50.0 * np.sin(ang), 50.0 - 50.0 * np.cos(ang))))
+    pts_xy = line.points_xy
+    ref_s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(pts_xy, axis=0).T))))
+    for s_lo, s_hi in ((30.0, 36.0), (0.0, 3.0), (95.0, 100.0), (-8.0, -5.0), (104.0, 109.0)):
+        s = np.linspace(s_lo, s_hi, 7)
+        for d in (-2.0, 1.5):
+            x, y, _ = line.to_world(s, np.full_like(s, d))
+            pts = np.column_stack((x, y))
+            got_s, got_d = rr._project(line, ref_s, pts, 0.1)
+            want_s, want_d, _ = line.to_frenet(x, y)
+            np.testing.assert_allclose(got_s, want_s, atol=1e-9, err_msg=f"{s_lo} {d}")
+            np.testing.assert_allclose(got_d, want_d, atol=1e-9, err_msg=f"{s_lo} {d}")
+    # a reference of two points: the window is the whole of it
+    short = Centerline(np.array([[0.0, 0.0], [1.0, 0.0]]))
+    got = rr._project(short, np.array([0.0, 1.0]), np.array([[0.5, 1.0], [3.0, -1.0]]), 0.1)
+    np.testing.assert_allclose(got[0], [0.5, 3.0], atol=1e-12)
+    np.testing.assert_allclose(got[1], [1.0, -1.0], atol=1e-12)
+
+
+def test_every_edge_of_a_longer_route_is_on_route() -> None:
+    """Four edges in line, one lane each: every lane continues the route to its end."""
+    edges = [edge(name, 1, 50.0 * i, 50.0 * (i + 1), i) for i, name in enumerate("ABCD")]
+    conns = [[Connection(f"{a}_0", (), f"{b}_0")] for a, b in zip("ABC", "BCD", strict=True)]
+    road = road_of(edges, conns)
+    cs = road.cross_section(np.array([10.0, 60.0, 110.0, 160.0]))
+    assert cs.on_route[:, 0].all() and np.isinf(cs.dist_to_end_m[:, 0]).all()
+    assert [road.lane_ids[i] for i in cs.lane_index[:, 0]] == ["A_0", "B_0", "C_0", "D_0"]
+
+
+def test_merge_is_decided_by_the_lined_up_lane_not_by_d_zero() -> None:
+    """The merge road departing in B_0 (d = 0): C_0 is at d = 3.5, in line with B_1, so B_1
+    continues and B_0, though at d = 0, ends with its own lane."""
+    a = edge("B", 3, 0.0, 60.0, 0)
+    c = [lane("C", k, 2, 60.0, 120.0, pos=1, y_m=y) for k, y in enumerate((-5.25, -1.75))]
+    conns = [
+        [
+            Connection("B_0", (), "C_0"),
+            Connection("B_1", (), "C_0"),
+            Connection("B_2", (), "C_1"),
+        ]
+    ]
+    road = road_of([a, c], conns, depart=0)
+    cs = road.cross_section(np.array([30.0]))
+    np.testing.assert_allclose(cs.center_d_m[0], [0.0, W, 2 * W], atol=1e-9)
+    assert cs.dist_to_end_m[0, 0] == pytest.approx(30.0, abs=1e-9)
+    assert np.isinf(cs.dist_to_end_m[0, 1:]).all()

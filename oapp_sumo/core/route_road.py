@@ -252,7 +252,7 @@ class RouteRoad:
     look-ups on a precomputed s-grid (lane centres, widths, borders, dividers and speed
     interpolated linearly between grid points that hold the same slots at nearly the same
     place, with equal widths, permissions and speed limits; the nearest grid point otherwise
-    and always for masks, lane indices and lane ends).
+    and always for masks, lane indices and lane ends, the next one at exactly half-way).
     """
 
     def __init__(
@@ -300,7 +300,7 @@ class RouteRoad:
 
     # ------------------------------------------------------------------ queries
     def cross_section(self, s_m: FloatArray) -> CrossSection:
-        """Cross-section at the positions ``s_m`` [m] (1-D array; clamped to [0, length])."""
+        """Cross-section at the positions ``s_m`` [m] (flattened to 1-D; clamped to [0, length])."""
         s = np.clip(np.asarray(s_m, dtype=float).reshape(-1), 0.0, self._grid[-1])
         u = s / self._ds
         i0 = np.minimum(u.astype(np.intp), self._n - 2)

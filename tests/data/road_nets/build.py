@@ -142,6 +142,28 @@ def networks() -> dict[str, tuple[str, str, str]]:
         f'<edge id="R" from="a" to="b" numLanes="1" width="{W}" shape="{_shape(bend)}"/>',
         "",
     )
+    # a bus lane (lane 0) through a node with a 35 degree kink, so that its junction lane is
+    # real and also bus-only; and a cycle path, an edge no car may use
+    kink_xy = (250.0 + 250.0 * math.cos(kink), 250.0 * math.sin(kink))
+    out["bus_lane"] = (
+        _nodes(("a", 0, 0), ("b", 250, 0), ("c", *kink_xy), ("p", 0, -100), ("q", 100, -100)),
+        f'<edge id="E1" from="a" to="b" numLanes="3" width="{W}">'
+        '<lane index="0" allow="bus"/></edge>'
+        f'<edge id="E2" from="b" to="c" numLanes="3" width="{W}">'
+        '<lane index="0" allow="bus"/></edge>'
+        '<edge id="F" from="p" to="q" numLanes="1" allow="bicycle"/>',
+        "",
+    )
+    # a 45 degree left turn across oncoming traffic: SUMO splits its junction lane in two (an
+    # internal junction where the turning car waits), a connection with two via lanes
+    out["left_turn"] = (
+        _nodes(("w", -200, 0), ("c", 0, 0), ("e", 200, 0), ("n", 150, 150)),
+        f'<edge id="WC" from="w" to="c" numLanes="1" width="{W}"/>'
+        f'<edge id="EC" from="e" to="c" numLanes="1" width="{W}"/>'
+        f'<edge id="CW" from="c" to="w" numLanes="1" width="{W}"/>'
+        f'<edge id="CN" from="c" to="n" numLanes="1" width="{W}"/>',
+        "",
+    )
     return out
 
 
