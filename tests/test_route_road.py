@@ -66,6 +66,7 @@ def test_dedupe_drops_points_within_the_tolerance_of_their_predecessor() -> None
     np.testing.assert_array_equal(rr._dedupe(pts), [[0, 0], [1, 0], [1.5, 0], [2, 0]])
     # exactly the tolerance from the point before it (in the input): dropped
     np.testing.assert_array_equal(rr._dedupe(pts, tol_m=0.5), [[0, 0], [1, 0]])
+    np.testing.assert_array_equal(rr._dedupe(np.array([[1.0, 1.0], [1.0, 1.0]])), [[1.0, 1.0]])
     one = np.array([[3.0, 4.0]])
     assert rr._dedupe(one) is one
 
@@ -868,3 +869,142 @@ def test_merge_is_decided_by_the_lined_up_lane_not_by_d_zero() -> None:
     np.testing.assert_allclose(cs.center_d_m[0], [0.0, W, 2 * W], atol=1e-9)
     assert cs.dist_to_end_m[0, 0] == pytest.approx(30.0, abs=1e-9)
     assert np.isinf(cs.dist_to_end_m[0, 1:]).all()
+
+
+def test_gaussian_smooth_with_a_half_metre_step() -> None:
+    """y = |x| every 0.5 m, sigma 1 m: ceil(4 / 0.5) = 8 points each side, weights
+    exp(-(0.5 k)^2 / 2): the apex becomes sum_k w_k |0.5 k|."""
+    x = np.arange(-10.0, 10.5, 0.5)
+    pts = np.column_stack((x, np.abs(x)))
+    got = rr._gaussian_smooth(pts, 0.5, 1.0)
+    k = np.arange(-8, 9)
+    w = np.exp(-0.5 * (0.5 * k) ** 2.0)
+    w /= w.sum()
+    assert got[20, 1] == pytest.approx(float(np.sum(w * np.abs(0.5 * k))), rel=1e-12)
+    np.testing.assert_allclose(got[29:], pts[29:], atol=1e-12)  # 4.5 m from the apex on
+
+
+def test_from_lanes_defaults() -> None:
+    """1 m steps, sigma 10 m and a 1 m grid, as the docstring says."""
+    e = edge("E", 1, 0.0, 60.0, 0)
+    e[0] = Lane(**{**e[0].__dict__, "shape": np.array([[0.0, -1.75], [30.0, -1.75], [60.0, 5.0]])})
+    lanes, pieces = {"E_0": e[0]}, [["E_0"]]
+    default = RouteRoad.from_lanes(lanes, pieces, [], ("E",), 0)
+    same = RouteRoad.from_lanes(
+        lanes, pieces, [], ("E",), 0, step_m=1.0, smoothing_sigma_m=10.0, grid_step_m=1.0
+    )
+    assert default.reference.points_xy.tolist() == same.reference.points_xy.tolist()
+    assert default.grid_s_m.tolist() == same.grid_s_m.tolist()
+
+
+@pytest.mark.parametrize(("offset_m", "slots"), [(1.0, 1), (1.75, 2), (2.0, 2)])
+def test_pieces_overlapping_by_more_than_half_a_width_count_once(offset_m, slots) -> None:
+    """A_0 on [0, 52] and B_0 on [48, 100], B_0 offset_m to the right: lanes 3.5 m wide
+    overlap laterally by 3.5 - offset_m, which is more than half a width (one lane) only for
+    an offset below 1.75 m (module docstring)."""
+    a = [lane("A", 0, 1, 0.0, 52.0, pos=0)]
+    b = [lane("B", 0, 1, 48.0, 100.0, pos=1, y_m=-1.75 - offset_m)]
+    road = road_of([a, b], [[Connection("A_0", (), "B_0")]])
+    assert road.max_slots == slots
+    cs = road.cross_section(np.array([50.0]))
+    assert int((cs.lane_index[0] >= 0).sum()) == slots
+
+
+@pytest.mark.parametrize("radius_m", [20.0, 50.0])
+@pytest.mark.parametrize("sigma_m", [0.0, 10.0])
+def test_depart_lane_is_d_zero_on_a_road_starting_in_a_bend(radius_m, sigma_m) -> None:
+    """Two lanes on an arc (left border radius R, 1.5 rad): the reference is the left border
+    smoothed and offset by the depart lane's d, which on a bend needs the second correction
+    (the first offset is off by 0.2 to 3 mm here); d = 0 at the depart lane's start, to 1e-5 m."""
+    ang = np.linspace(0.0, 1.5, 61)
+    lanes = {}
+    for k in range(2):
+        r = radius_m + 1.75 + 3.5 * (1 - k)
+        shape = np.column_stack((r * np.sin(ang), radius_m - r * np.cos(ang)))
+        lanes[f"E_{k}"] = Lane(f"E_{k}", 0, False, k, W, 30.0, True, shape)
+    road = RouteRoad.from_lanes(lanes, [["E_0", "E_1"]], [], ("E",), 0, smoothing_sigma_m=sigma_m)
+    assert road.cross_section(np.array([0.0])).center_d_m[0, 0] == pytest.approx(0.0, abs=1e-5)
+
+
+def test_a_lane_is_in_the_grid_rows_within_half_a_step_of_it() -> None:
+    """Grid rows 10 m apart on a 200 m road (the route along E_1); E_0 on [15, 105] is in the
+    rows from 10 to 110 (15 - 5 and 105 + 5: half a step, inclusive), covering their s from
+    20 to 100; a 4 m lane on [47, 51] is in row 50 only; a right lane running 3 m past the
+    route's end is in the last row."""
+    e1 = lane("E", 1, 2, 0.0, 200.0, pos=0)
+    e0 = lane("E", 0, 2, 15.0, 105.0, pos=0)
+    road = road_of([[e0, e1]], [], depart=1, grid_step_m=10.0)
+    cs = road.cross_section(road.grid_s_m)
+    present = (cs.lane_index >= 0).sum(axis=1)
+    assert np.flatnonzero(present == 2).tolist() == list(range(1, 12))
+    short = lane("E", 0, 2, 47.0, 51.0, pos=0)
+    road = road_of([[short, e1]], [], depart=1, grid_step_m=10.0)
+    assert np.flatnonzero(
+        (road.cross_section(road.grid_s_m).lane_index >= 0).sum(axis=1) == 2
+    ).tolist() == [5]
+    long = lane("E", 0, 2, 0.0, 203.0, pos=0)
+    road = road_of([[long, e1]], [], depart=1)
+    assert road.length_m == pytest.approx(200.0)
+    assert (road.cross_section(np.array([200.0])).lane_index >= 0).sum() == 2
+
+
+def test_pieces_in_line_the_row_goes_to_the_piece_covering_it() -> None:
+    """A_0 on [0, 50] (no connection: it ends there) and B_0 from a grid row, s = 50, on:
+    row 50 is B_0's (both cover it, B_0 goes on). A_0 on [0, 51] and B_0 from 50.5: row 50
+    is covered by A_0 only (B_0 is there by the half-step tolerance), row 51 by both."""
+    for a_end, b_start, rows in (
+        (50.0, 50.0, ["A_0", "B_0", "B_0"]),
+        (51.0, 50.5, ["A_0", "A_0", "B_0"]),
+    ):
+        a = [lane("A", 0, 1, 0.0, a_end, pos=0)]
+        b = [lane("B", 0, 1, b_start, 100.0, pos=1)]
+        road = road_of([a, b], [[]])
+        cs = road.cross_section(np.array([49.0, 50.0, 51.0]))
+        assert [road.lane_ids[i] for i in cs.lane_index[:, 0]] == rows, (a_end, b_start)
+
+
+def test_blending_follows_a_drifting_lane_after_the_lanes_change() -> None:
+    """10 m grid. The route follows E_1 (straight, y = -1.75); E_0 drifts from y = -5.25 to
+    y = -9.25 over x in [0, 200], so d = -3.5 - s / 50 (0.2 m per grid step); a 3 m lane E_x
+    right of it that the vehicle may not use (limit 40 m/s) exists on [0, 30] only. Where
+    consecutive rows hold the same lanes (all rows from s = 40 on, unlike row 0) E_0's centre
+    is interpolated between the rows, also where it has moved more than half a width away
+    from its place at s = 0. The speed limit is that of the drivable lanes only."""
+    e1 = lane("E", 1, 2, 0.0, 200.0, pos=0)
+    e0 = lane("E", 0, 2, 0.0, 200.0, pos=0)
+    e0 = Lane(**{**e0.__dict__, "shape": np.array([[0.0, -5.25], [200.0, -9.25]])})
+    ex = Lane("E_x", 0, False, -1, 3.0, 40.0, False, np.array([[0.0, -8.75], [30.0, -8.75]]))
+    road = RouteRoad.from_lanes(
+        {"E_0": e0, "E_1": e1, "E_x": ex},
+        [["E_x", "E_0", "E_1"]],
+        [],
+        ("E",),
+        1,
+        grid_step_m=10.0,
+    )
+    s = np.array([57.0, 123.0, 187.0])
+    cs = road.cross_section(s)
+    assert [road.lane_ids[i] for i in cs.lane_index[:, 0]] == ["E_0"] * 3
+    np.testing.assert_allclose(cs.center_d_m[:, 0], -W - s / 50.0, atol=1e-9)
+    np.testing.assert_allclose(cs.divider_d_m[:, 0], 0.5 * (-W - s / 50.0), atol=1e-9)
+    start = road.cross_section(np.array([10.0]))
+    assert road.lane_ids[start.lane_index[0, 0]] == "E_x" and not start.drivable[0, 0]
+    assert road.speed_limit_mps(10.0) == 30.0
+
+
+def test_dividers_beside_a_shoulder() -> None:
+    """A 2.5 m shoulder the vehicle may not use right of two 3.5 m lanes: no divider between
+    the shoulder and lane 1, one between lanes 1 and 2, half-way between their borders."""
+    e = edge("E", 3, 0.0, 100.0, 0)
+    e[0] = lane("E", 0, 3, 0.0, 100.0, pos=0, drivable=False, width_m=2.5, y_m=-8.25)
+    road = road_of([e], [], depart=1)
+    cs = road.cross_section(np.array([50.0]))
+    np.testing.assert_allclose(cs.center_d_m[0], [-3.0, 0.0, W], atol=1e-9)
+    assert np.isnan(cs.divider_d_m[0, 0])
+    assert cs.divider_d_m[0, 1] == pytest.approx(1.75, abs=1e-9)
+    assert cs.d_lower_m[0] == pytest.approx(-1.75, abs=1e-9)
+
+
+def test_a_road_shorter_than_one_grid_step() -> None:
+    road = straight(1, 0.6)
+    np.testing.assert_allclose(road.grid_s_m, [0.0, 0.6], atol=1e-9)
