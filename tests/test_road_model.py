@@ -1,9 +1,9 @@
-"""RouteRoad on small networks built with netconvert from plain XML."""
+"""RouteRoad on small networks built with netconvert from plain XML (committed in
+``tests/data/road_nets``; ``build.py`` there rebuilds them)."""
 
 from __future__ import annotations
 
 import math
-import subprocess
 import timeit
 from pathlib import Path
 
@@ -14,39 +14,6 @@ import sumolib
 from oapp_sumo.sim.road_model import CrossSection, RouteRoad
 
 W = 3.5  # our lane width [m]
-
-
-def _netconvert(folder: Path, nodes: str, edges: str, connections: str = "") -> Path:
-    """Write plain XML into ``folder`` and build ``net.net.xml`` from it."""
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "n.nod.xml").write_text(f"<nodes>{nodes}</nodes>")
-    (folder / "e.edg.xml").write_text(f"<edges>{edges}</edges>")
-    out = folder / "net.net.xml"
-    cmd = [
-        sumolib.checkBinary("netconvert"),
-        "--node-files",
-        str(folder / "n.nod.xml"),
-        "--edge-files",
-        str(folder / "e.edg.xml"),
-        "--output-file",
-        str(out),
-        "--no-turnarounds",
-        "--offset.disable-normalization",
-    ]
-    if connections:
-        (folder / "c.con.xml").write_text(f"<connections>{connections}</connections>")
-        cmd += ["--connection-files", str(folder / "c.con.xml")]
-    res = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    assert res.returncode == 0, res.stderr
-    return out
-
-
-def _nodes(*xy: tuple[str, float, float]) -> str:
-    return "".join(f'<node id="{n}" x="{x}" y="{y}"/>' for n, x, y in xy)
-
-
-def _shape(pts) -> str:
-    return " ".join(f"{x:.3f},{y:.3f}" for x, y in pts)
 
 
 def _dist_to_polyline(p: np.ndarray, poly: np.ndarray) -> np.ndarray:
@@ -74,119 +41,15 @@ def _check_against_sumolib(net_file: Path, road: RouteRoad, cs: CrossSection) ->
 
 
 # ------------------------------------------------------------------ networks
+#: small networks built once with netconvert and committed; their plain XML and the command
+#: that rebuilds them are in build.py beside them
+NETS = Path(__file__).resolve().parent / "data" / "road_nets"
+
+
 @pytest.fixture(scope="module")
-def nets(tmp_path_factory) -> dict[str, Path]:
-    base = tmp_path_factory.mktemp("nets")
-    out: dict[str, Path] = {}
-    out["straight"] = _netconvert(
-        base / "straight",
-        _nodes(("a", 0, 0), ("b", 600, 0), ("c", 1200, 0)),
-        f'<edge id="E1" from="a" to="b" numLanes="3" width="{W}" speed="33.33"/>'
-        f'<edge id="E2" from="b" to="c" numLanes="3" width="{W}" speed="33.33"/>',
-    )
-    out["default_width"] = _netconvert(
-        base / "default_width",
-        _nodes(("a", 0, 0), ("b", 500, 0)),
-        '<edge id="E" from="a" to="b" numLanes="2" speed="27.78"/>',
-    )
-    out["accel"] = _netconvert(
-        base / "accel",
-        _nodes(("a", 0, 0), ("b", 300, 0), ("c", 600, 0), ("d", 1000, 0)),
-        f'<edge id="A" from="a" to="b" numLanes="2" width="{W}"/>'
-        f'<edge id="B" from="b" to="c" numLanes="3" width="{W}"/>'
-        f'<edge id="C" from="c" to="d" numLanes="2" width="{W}"/>',
-        '<connection from="A" to="B" fromLane="0" toLane="1"/>'
-        '<connection from="A" to="B" fromLane="1" toLane="2"/>'
-        '<connection from="B" to="C" fromLane="1" toLane="0"/>'
-        '<connection from="B" to="C" fromLane="2" toLane="1"/>',
-    )
-    out["merge"] = _netconvert(
-        base / "merge",
-        _nodes(("a", 0, 0), ("b", 300, 0), ("c", 600, 0), ("d", 1000, 0)),
-        f'<edge id="A" from="a" to="b" numLanes="2" width="{W}"/>'
-        f'<edge id="B" from="b" to="c" numLanes="3" width="{W}"/>'
-        f'<edge id="C" from="c" to="d" numLanes="2" width="{W}"/>',
-        '<connection from="A" to="B" fromLane="0" toLane="1"/>'
-        '<connection from="A" to="B" fromLane="1" toLane="2"/>'
-        '<connection from="B" to="C" fromLane="0" toLane="0"/>'
-        '<connection from="B" to="C" fromLane="1" toLane="0"/>'
-        '<connection from="B" to="C" fromLane="2" toLane="1"/>',
-    )
-    out["drop"] = _netconvert(
-        base / "drop",
-        _nodes(("a", 0, 0), ("b", 500, 0), ("c", 1000, 0)),
-        f'<edge id="A" from="a" to="b" numLanes="3" width="{W}"/>'
-        f'<edge id="B" from="b" to="c" numLanes="2" width="{W}"/>',
-    )
-    out["diverge"] = _netconvert(
-        base / "diverge",
-        _nodes(("a", 0, 0), ("b", 500, 0), ("c", 1000, 0), ("r", 900, -120)),
-        f'<edge id="A" from="a" to="b" numLanes="3" width="{W}" speed="33.33"/>'
-        f'<edge id="M" from="b" to="c" numLanes="2" width="{W}" speed="33.33"/>'
-        f'<edge id="R" from="b" to="r" numLanes="1" width="{W}" speed="22.22"/>',
-        '<connection from="A" to="R" fromLane="0" toLane="0"/>'
-        '<connection from="A" to="M" fromLane="1" toLane="0"/>'
-        '<connection from="A" to="M" fromLane="2" toLane="1"/>',
-    )
-    out["onramp"] = _netconvert(
-        base / "onramp",
-        _nodes(("a", 0, 0), ("o", 150, -120), ("b", 500, 0), ("c", 800, 0), ("d", 1200, 0)),
-        f'<edge id="H1" from="a" to="b" numLanes="2" width="{W}"/>'
-        f'<edge id="O" from="o" to="b" numLanes="1" width="{W}"/>'
-        f'<edge id="H2" from="b" to="c" numLanes="3" width="{W}"/>'
-        f'<edge id="H3" from="c" to="d" numLanes="2" width="{W}"/>',
-        '<connection from="O" to="H2" fromLane="0" toLane="0"/>'
-        '<connection from="H1" to="H2" fromLane="0" toLane="1"/>'
-        '<connection from="H1" to="H2" fromLane="1" toLane="2"/>'
-        '<connection from="H2" to="H3" fromLane="1" toLane="0"/>'
-        '<connection from="H2" to="H3" fromLane="2" toLane="1"/>',
-    )
-    out["median"] = _netconvert(
-        base / "median",
-        _nodes(("a", 0, 0), ("b", 800, 0)),
-        f'<edge id="E" from="a" to="b" numLanes="4" width="{W}">'
-        '<lane index="3" disallow="all" width="2.0"/></edge>',
-    )
-    out["shoulder"] = _netconvert(
-        base / "shoulder",
-        _nodes(("a", 0, 0), ("b", 800, 0)),
-        f'<edge id="E" from="a" to="b" numLanes="3" width="{W}">'
-        '<lane index="0" disallow="all" width="2.5"/></edge>',
-    )
-    # one edge whose shape has 35 degree kinks (lanes with real corners)
-    kink = math.radians(35.0)
-    headings = [0.0, kink, 0.0, -kink, 0.0]
-    pts = [(0.0, 0.0)]
-    for h in headings:
-        pts.append((pts[-1][0] + 250.0 * math.cos(h), pts[-1][1] + 250.0 * math.sin(h)))
-    out["kinks"] = _netconvert(
-        base / "kinks",
-        _nodes(("a", *pts[0]), ("b", *pts[-1])),
-        f'<edge id="K" from="a" to="b" numLanes="3" width="{W}" shape="{_shape(pts)}"/>',
-    )
-    # the same polyline as separate edges meeting at nodes (junction lanes at the kinks)
-    names = [f"n{i}" for i in range(len(pts))]
-    out["node_kinks"] = _netconvert(
-        base / "node_kinks",
-        _nodes(*[(n, x, y) for n, (x, y) in zip(names, pts, strict=True)]),
-        "".join(
-            f'<edge id="K{i}" from="{names[i]}" to="{names[i + 1]}" numLanes="3" width="{W}"/>'
-            for i in range(len(pts) - 1)
-        ),
-    )
-    # a left bend: one 3.5 m lane whose centre has radius 250 m (edge line = left border)
-    r_edge = 250.0 - 0.5 * W
-    ang = np.linspace(-math.pi / 2, -math.pi / 2 + math.radians(80.0), 141)
-    arc = [(r_edge * math.cos(a), r_edge * math.sin(a) + r_edge) for a in ang]
-    bend = [(-200.0, 0.0), *arc]
-    end = arc[-1]
-    heading = ang[-1] + math.pi / 2
-    bend.append((end[0] + 200.0 * math.cos(heading), end[1] + 200.0 * math.sin(heading)))
-    out["bend"] = _netconvert(
-        base / "bend",
-        _nodes(("a", *bend[0]), ("b", *bend[-1])),
-        f'<edge id="R" from="a" to="b" numLanes="1" width="{W}" shape="{_shape(bend)}"/>',
-    )
+def nets() -> dict[str, Path]:
+    out = {p.name.removesuffix(".net.xml"): p for p in sorted(NETS.glob("*.net.xml"))}
+    assert len(out) == 14, sorted(out)
     return out
 
 
@@ -223,8 +86,12 @@ def test_depart_lane_moves_d_zero(nets):
     road = RouteRoad.from_net(nets["straight"], ["E1", "E2"], depart_lane=2)
     cs = road.cross_section(np.array([5.0, 900.0]))
     np.testing.assert_allclose(cs.center_d_m, [[-2 * W, -W, 0.0]] * 2, atol=1e-6)
-    with pytest.raises(ValueError, match="depart_lane"):
+    with pytest.raises(
+        ValueError, match=r"^depart_lane 3 out of range for edge 'E1' with 3 lanes$"
+    ):
         RouteRoad.from_net(nets["straight"], ["E1"], depart_lane=3)
+    with pytest.raises(ValueError, match=r"^depart_lane -1 out of range for edge 'E1' "):
+        RouteRoad.from_net(nets["straight"], ["E1"], depart_lane=-1)
 
 
 def test_default_sumo_lane_width(nets):
@@ -241,12 +108,66 @@ def test_default_sumo_lane_width(nets):
 
 
 def test_bad_routes_rejected(nets):
-    with pytest.raises(ValueError, match="not in the network"):
+    with pytest.raises(ValueError, match=r"^route edge 'nope' is not in the network$"):
         RouteRoad.from_net(nets["straight"], ["E1", "nope"])
-    with pytest.raises(ValueError, match="not connected"):
+    with pytest.raises(ValueError, match=r"^route edge 'E1' is not connected from 'E2'$"):
         RouteRoad.from_net(nets["straight"], ["E2", "E1"])
-    with pytest.raises(ValueError, match="empty"):
+    with pytest.raises(ValueError, match=r"^route_edges is empty$"):
         RouteRoad.from_net(nets["straight"], [])
+    with pytest.raises(ValueError, match=r"^route edge ':b_0' is an internal \(junction\) edge$"):
+        RouteRoad.from_net(nets["straight"], ["E1", ":b_0", "E2"])
+    missing = nets["straight"].with_name("missing.net.xml")
+    with pytest.raises(FileNotFoundError, match=r"^SUMO network not found: .*missing\.net\.xml$"):
+        RouteRoad.from_net(missing, ["E1"])
+    with pytest.raises(ValueError, match=r"^no lane of edge 'F' allows vClass 'passenger'$"):
+        RouteRoad.from_net(nets["bus_lane"], ["F"])
+
+
+def test_from_net_passes_its_parameters_on(nets):
+    """The defaults are step 1 m, sigma 10 m, grid 1 m; other values reach the build: a 2 m
+    grid, a reference resampled every 2 m, no smoothing (the 35 degree kinks then stay
+    corners, curvature 2 sin(35 deg) / 2 m = 0.57 1/m at a vertex, against < 0.04 smoothed)."""
+    net = nets["kinks"]
+    default = RouteRoad.from_net(net, ["K"])
+    same = RouteRoad.from_net(net, ["K"], step_m=1.0, smoothing_sigma_m=10.0, grid_step_m=1.0)
+    assert default.reference.points_xy.tolist() == same.reference.points_xy.tolist()
+    n = math.ceil(default.length_m / 2.0) + 1
+    coarse = RouteRoad.from_net(net, ["K"], grid_step_m=2.0)
+    np.testing.assert_allclose(coarse.grid_s_m, np.linspace(0.0, coarse.length_m, n))
+    spacing = np.diff(RouteRoad.from_net(net, ["K"], step_m=2.0).reference.points_xy, axis=0)
+    assert 1.9 < np.hypot(*spacing.T).mean() <= 2.0
+    sharp = RouteRoad.from_net(net, ["K"], smoothing_sigma_m=0.0)
+    s = np.arange(0.0, sharp.length_m, 0.25)
+    assert np.abs(sharp.reference.curvature_at(s)).max() > 0.3
+    assert np.abs(default.reference.curvature_at(s)).max() < 0.04
+
+
+def test_bus_lane_and_its_junction_lane_are_not_drivable(nets):
+    """Lane 0 is bus-only on both edges, and so is its junction lane at the kinked node: no
+    slot of the cross-section there is drivable for a car, and d = 0 is lane 1."""
+    road = RouteRoad.from_net(nets["bus_lane"], ["E1", "E2"])
+    assert road.depart_lane == 1
+    grid = road.cross_section(road.grid_s_m)
+    _check_against_sumolib(nets["bus_lane"], road, grid)
+    junction = road.lane_ids.index(":b_0_0")
+    rows = np.any(grid.lane_index == junction, axis=1)
+    assert rows.sum() >= 2
+    assert not grid.drivable[grid.lane_index == junction].any()
+    assert grid.drivable[rows].sum(axis=1).tolist() == [2] * int(rows.sum())
+
+
+def test_left_turn_with_a_junction_lane_split_in_two(nets):
+    """WC -> CN turns 45 degrees left across the oncoming EC -> CW: SUMO's connection goes
+    through two junction lanes (:c_2_0, 1.8 m, then :c_3_0, 12.3 m). Both are part of the
+    road, which has its lane at every grid point of the route."""
+    road = RouteRoad.from_net(nets["left_turn"], ["WC", "CN"])
+    assert {":c_2_0", ":c_3_0"} <= set(road.lane_ids)
+    grid = road.cross_section(road.grid_s_m)
+    assert np.all(np.isfinite(grid.d_lower_m)) and grid.drivable.any(axis=1).all()
+    assert grid.on_route[grid.lane_index >= 0].all()
+    in_junction = np.isin(grid.lane_index, [road.lane_ids.index(i) for i in (":c_2_0", ":c_3_0")])
+    assert in_junction.sum() >= 10  # about 14 m of junction at a 1 m grid
+    _check_against_sumolib(nets["left_turn"], road, grid)
 
 
 # ------------------------------------------------------------------ lane counts changing
@@ -431,6 +352,11 @@ def test_kinks_smooth_reference_and_accurate_lanes(nets, name, route):
     # three lanes everywhere, lane widths in d stay close to 3.5 m
     cs = road.cross_section(s)
     assert np.all(np.sum(cs.lane_index >= 0, axis=1) == 3)
+    # every lane of every edge continues the route to its end
+    assert (
+        cs.on_route[cs.lane_index >= 0].all()
+        and np.isinf(cs.dist_to_end_m[cs.lane_index >= 0]).all()
+    )
     gaps = np.diff(cs.center_d_m, axis=1)
     assert np.all(np.abs(gaps - W) < 0.25)
     # d = 0 is lane 0's centre at s = 0
