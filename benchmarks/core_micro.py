@@ -1,7 +1,7 @@
 """Micro-benchmarks of the planning core, per call (min of 5 repeats).
 
 Run: python benchmarks/core_micro.py. RSS state, occlusion and perception at 60 vehicles,
-and one 0.05 s bicycle step.
+one 0.05 s bicycle step, and the road model's cross-section at 40 stations.
 """
 
 import math
@@ -58,3 +58,14 @@ s = dynamics.BicycleState(0, 0, 0, 30.0, 0, 0)
 u = dynamics.BicycleInput(math.radians(2), 0.0)
 t = timeit.repeat(lambda: dynamics.step(s, u, 0.05, vp), number=500, repeat=5)
 print(f"dynamics.step, 0.05 s at 5 ms RK4 sub-steps: {min(t) / 500 * 1e6:.0f} us")
+
+# The road model's cross-section at 40 stations (was a timed unit test; timings live here).
+from pathlib import Path  # noqa: E402
+
+from oapp_sumo.sim.road_model import RouteRoad  # noqa: E402
+
+net = Path(__file__).resolve().parents[1] / "networks" / "straight" / "straight.net.xml"
+road = RouteRoad.from_net(net, ["road"])
+stations_m = np.linspace(250.0, 400.0, 40)
+t = timeit.repeat(lambda: road.cross_section(stations_m), number=2000, repeat=5)
+print(f"road model cross_section, 40 stations: {min(t) / 2000 * 1e6:.1f} us")

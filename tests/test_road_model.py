@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import math
-import timeit
 from pathlib import Path
 
 import numpy as np
@@ -379,15 +378,6 @@ def test_bend_curvature(nets):
 
 
 # ------------------------------------------------------------------ speed
-def test_query_time_for_40_points(nets):
-    road = RouteRoad.from_net(nets["accel"], ["A", "B", "C"])
-    s = np.linspace(250.0, 400.0, 40)
-    n = 2000
-    per_call = min(timeit.repeat(lambda: road.cross_section(s), number=n, repeat=5)) / n
-    print(f"cross_section(40 points): {per_call * 1e6:.1f} us")
-    assert per_call < 200e-6
-
-
 @pytest.mark.parametrize("name", ["accel", "merge", "drop", "straight"])
 def test_scalar_queries_are_the_cross_section_bit_for_bit(nets, name):
     """lane_at and the scalar speed limit read one row (RouteRoad._row) instead of a
