@@ -195,6 +195,7 @@ def test_drivable_and_paper_sets_differ_only_in_documented_keys(name: str) -> No
         ("planner", "max_lateral_accel_mps2"),
         ("planner", "desired_speed_gain_per_s"),
         ("planner", "rss_floor"),
+        ("planner", "rss_lateral_response"),
         ("field", "route_force"),
     }
     diff = set()

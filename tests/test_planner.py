@@ -274,3 +274,51 @@ def test_culled_path_is_the_full_field_path_bit_for_bit(
     want = _reference_path(pl.pf_sp(max_lateral_accel_mps2=a_lat), inp)
     for name in ("x_m", "y_m", "yaw_rad"):
         np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+
+
+def _drivable(**overrides) -> pl.PFPlanner:
+    """PF-OAPP with the drivable sets' path and floors (controllers/pf-oapp.yaml)."""
+    return pl.pf_oapp(max_lateral_accel_mps2=4.0, rss_floor=True, **overrides)
+
+
+def _beside_input(yaw_rad: float, merger_vy_mps: float, side: float = -1.0) -> pl.PlannerInput:
+    """The ego 0.6 m left of its lane's centre; a car 3 m behind it in the lane to the right
+    (``side`` -1) or left (+1), moving sideways at ``merger_vy_mps`` [m/s] (left +)."""
+    ob = _obstacles(-3.0, 0.6 + side * 3.5, 25.0, merger_vy_mps, Label.VISIBLE)
+    ego = pl.EgoState(x_m=0.0, y_m=0.6, yaw_rad=yaw_rad, speed_mps=25.0)
+    return pl.PlannerInput(time_s=0.0, ego=ego, obstacles=ob, road=ROAD)
+
+
+@pytest.mark.parametrize("yaw_rad", [-0.02, 0.0, 0.02])
+def test_rss_lateral_response_never_heads_towards_a_car_merging_into_the_ego(
+    yaw_rad: float,
+) -> None:
+    inp = _beside_input(yaw_rad, merger_vy_mps=1.5)
+    on = _drivable(rss_lateral_response=True).plan(inp)
+    assert bool(on.diagnostics.rss.violation[0])
+    yaw = on.path.yaw_rad
+    # heading towards the merger (right) only while braking the ego's own yaw, never more
+    assert np.all(yaw >= min(yaw_rad, 0.0) - 1e-12)
+    assert np.all(np.diff(yaw[yaw < 0.0]) >= 0.0)  # turning back to parallel
+    assert yaw[-1] >= 0.0
+    # and no further away than the ego heads now: the path the tracker gets is no S-curve
+    assert np.all(yaw <= max(yaw_rad, 0.0) + 1e-12)
+    off = _drivable().plan(inp)  # the field alone swerves away, further than the ego heads
+    assert off.path.yaw_rad.max() > max(yaw_rad, 0.0) + 1e-3
+
+
+def test_rss_lateral_response_mirrors_for_a_car_on_the_left() -> None:
+    inp = _beside_input(0.02, merger_vy_mps=-1.5, side=1.0)
+    yaw = _drivable(rss_lateral_response=True).plan(inp).path.yaw_rad
+    assert np.all(yaw <= 0.02 + 1e-12)
+    assert yaw[-1] <= 0.0
+
+
+@pytest.mark.parametrize("merger_vy_mps", [0.0, 0.1, -1.5])  # holding, within the tolerance, away
+def test_rss_lateral_response_ignores_a_car_not_moving_towards_the_ego(
+    merger_vy_mps: float,
+) -> None:
+    inp = _beside_input(-0.02, merger_vy_mps)
+    on = _drivable(rss_lateral_response=True).plan(inp)
+    off = _drivable().plan(inp)
+    np.testing.assert_array_equal(on.path.yaw_rad, off.path.yaw_rad)

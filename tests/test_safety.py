@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import csv
+import itertools
 import json
 from pathlib import Path
 
 import pytest
 from helpers import run_cli
+
+from oapp_sumo.core.blame import lateral_tolerance_mps
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the working directory of runs with the planners of ``tests/safety_planners.py``
@@ -14,15 +18,20 @@ TESTS = Path(__file__).resolve().parent
 LIMIT_MPS = 33.33  # the speed limit of networks/straight
 
 
-def _vehicle(vid: str, vtype: str, lane: int, pos_m: float, speed_mps: float) -> str:
+def _vehicle(
+    vid: str, vtype: str, lane: int, pos_m: float, speed_mps: float, pos_lat: str = "center"
+) -> str:
+    """A vehicle of the route file; ``pos_lat`` is SUMO's ``departPosLat`` (offset [m], left +)."""
     return (
         f'<vehicle id="{vid}" type="{vtype}" route="road" depart="0" departLane="{lane}" '
-        f'departPos="{pos_m}" departPosLat="center" departSpeed="{speed_mps}" '
+        f'departPos="{pos_m}" departPosLat="{pos_lat}" departSpeed="{speed_mps}" '
         f'speedFactor="{speed_mps / LIMIT_MPS}"/>'
     )
 
 
-def _scenario(tmp_path: Path, vehicles: list[str], events: str = "", end_s: float = 8.0) -> Path:
+def _scenario(
+    tmp_path: Path, vehicles: list[str], events: str = "", end_s: float = 8.0, extra: str = ""
+) -> Path:
     routes = tmp_path / "case.rou.xml"
     routes.write_text(
         '<routes>\n<route id="road" edges="road"/>\n' + "\n".join(vehicles) + "\n</routes>\n"
@@ -31,7 +40,7 @@ def _scenario(tmp_path: Path, vehicles: list[str], events: str = "", end_s: floa
     path.write_text(
         f"name: case\nnetwork: {ROOT / 'networks/straight/straight.net.xml'}\n"
         f"additional: [{ROOT / 'routes/vtypes.add.xml'}]\nroutes: [{routes}]\n"
-        f"step_length_s: 0.05\nduration_s: {end_s}\nego: {{id: ego}}\n" + events
+        f"step_length_s: 0.05\nduration_s: {end_s}\nego: {{id: ego}}\n{extra}" + events
     )
     return path
 
@@ -97,6 +106,68 @@ def test_a_car_swerving_into_the_ego_from_beside_is_at_fault(tmp_path: Path) -> 
     )
     assert s["collisions_at_fault"] == 0
     assert s["collision_blame"] == {"side_swiped_by_other": 1}
+
+
+@pytest.mark.sumo
+@pytest.mark.parametrize("response", [True, False])
+def test_the_ego_does_not_move_sideways_towards_a_car_merging_into_it(
+    tmp_path: Path, response: bool
+) -> None:
+    """The drivable PF-OAPP's RSS lateral proper response (``rss_lateral_response``).
+
+    The ego starts 0.6 m left of its lane's centre (lane 2); a car beside it, 3 m behind in
+    lane 1, moves left into lane 2 at 1.5 m/s without looking. With the response the ego
+    holds its lateral position once it has braked its first drift to the centre, and the
+    merging car alone is at fault; without it (the set with the key off) the field sends the
+    ego away to the left and then back right into the merging car: both at fault, as in
+    the safety study (docs/safety.md).
+    """
+    sc = _scenario(
+        tmp_path,
+        [
+            _vehicle("ego", "ego", 2, 100.0, 25.0, pos_lat="0.6"),
+            _vehicle("merger", "scripted_car", 1, 97.0, 25.0),
+        ],
+        "events:\n  - {vehicle: merger, action: lane_change, when: {at_s: 0.5}, to_lane: 2,"
+        " lateral_speed_mps: 1.5}\n",
+        end_s=5.0,
+        extra="lateral_resolution_m: 0.25\n",
+    )
+    planner = tmp_path / "pf-oapp-off.yaml"
+    planner.write_text(
+        f"extends: {ROOT / 'controllers/pf-oapp.yaml'}\nplanner:\n  rss_lateral_response: false\n"
+    )
+    out = tmp_path / "run"
+    proc = run_cli(
+        "run",
+        str(sc),
+        "--planner",
+        "pf-oapp" if response else str(planner),
+        "--out",
+        str(out),
+        "--quiet",
+    )
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads((out / "summary.json").read_text())
+    (event,) = s["collision_events"]
+    assert event["other"] == "merger"
+    with (out / "trace.csv").open(encoding="utf-8") as f:
+        rows = [(float(r["time_s"]), float(r["d_m"])) for r in csv.DictReader(f)]
+    # [m/s] the ego's speed to the right (towards the merger) from 1 s to the contact
+    rightward = [
+        -(d1 - d0) / (t1 - t0)
+        for (t0, d0), (t1, d1) in itertools.pairwise(rows)
+        if t0 >= 1.0 and t1 <= event["time_s"]
+    ]
+    tolerance = lateral_tolerance_mps()
+    if response:
+        assert event["blame"] == "side_swiped_by_other", event
+        assert s["collisions_at_fault"] == 0
+        assert max(rightward) <= tolerance
+    else:
+        assert event["blame"] == "both_side_swiped", event
+        assert s["collisions_at_fault"] == 1
+        assert max(rightward) > tolerance
 
 
 @pytest.mark.sumo

@@ -77,6 +77,7 @@ class PlannerSection:
     rss_proper_response: bool = False
     desired_speed_gain_per_s: float | None = None
     rss_floor: bool = False
+    rss_lateral_response: bool = False
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,7 @@ from typing import Any, Literal
 import numpy as np
 
 from oapp_sumo.core import oapp, potential, rss
+from oapp_sumo.core.blame import lateral_tolerance_mps
 from oapp_sumo.core.perception import Label
 from oapp_sumo.core.potential import (
     FieldParams,
@@ -295,6 +296,17 @@ class PFPlannerConfig:
             obstacle behind the ego that overlaps it laterally (in its lane) exerts no force:
             it keeps its own distance, and the ego neither swerves nor speeds up for it.
             The same for PF-CS, PF-SP and PF-OAPP.
+        rss_lateral_response: our extension, off in the paper sets: RSS's lateral proper
+            response (Shalev-Shwartz et al. 2017, Sec. 3) towards a car that moves sideways
+            into the ego. While a perceived obstacle beside the ego (lateral gap > 0) violates
+            RSS (both gaps unsafe) and moves towards the ego faster than ``a_lat,max * rho``
+            (:func:`oapp_sumo.core.blame.lateral_tolerance_mps`), the field's heading at the
+            ego and at every waypoint is clipped to [0, max(0, psi)] for such a car on the
+            right ([min(0, psi), 0] on the left; psi the ego's heading to the road): the path
+            never heads towards it (the ego brakes its lateral motion towards it at the
+            path's curvature limit) and turns no further away than the ego heads now, so the
+            tracking controller gets no swerve-and-return S-bend whose second bend it would
+            follow first. The same for PF-CS, PF-SP and PF-OAPP.
     """
 
     name: str = "pf-oapp"
@@ -313,6 +325,7 @@ class PFPlannerConfig:
     rss_proper_response: bool = False
     desired_speed_gain_per_s: float | None = None
     rss_floor: bool = False
+    rss_lateral_response: bool = False
 
     def __post_init__(self) -> None:
         if self.speed_mode not in ("constant", "field"):
@@ -475,11 +488,47 @@ class PFPlanner(Planner):
                 v_ref = min(v_ref, float(np.min(v_safe)))
         return v_ref, a_des
 
-    def _path(
-        self, inp: PlannerInput, obstacles: Obstacles, speed_mps: float, first_heading: float
-    ) -> LocalPath:
-        """Follow the field from the ego with obstacles predicted at constant velocity."""
+    def _heading_bounds(self, inp: PlannerInput, state: rss.RSSState | None) -> tuple[float, float]:
+        """(lo, hi) [rad]: the path headings (relative to the road) the RSS lateral proper
+        response allows (``rss_lateral_response``); (-inf, inf) when it does not apply.
+
+        An obstacle presses from its side while it is beside the ego (lateral gap > 0), in
+        RSS violation with it and moving towards it faster than ``a_lat,max * rho`` [m/s].
+        Pressed from the right: (0, max(0, psi)); from the left: (min(0, psi), 0); from
+        both: (0, 0); psi = the ego's heading [rad].
+        """
         cfg = self.config
+        if not cfg.rss_lateral_response or state is None:
+            return -math.inf, math.inf
+        ego, ob = inp.ego, inp.obstacles
+        dy = np.asarray(ob.y_m) - ego.y_m
+        beside = np.abs(dy) > 0.5 * (np.asarray(ob.width_m) + ego.width_m)
+        side = np.sign(dy)  # +1: the obstacle is on the ego's left
+        towards_ego_mps = -side * np.asarray(ob.vy_mps)
+        pressing = (
+            beside
+            & np.asarray(state.violation, dtype=bool)
+            & (towards_ego_mps > lateral_tolerance_mps(cfg.rss))
+        )
+        right, left = bool(np.any(pressing & (side < 0))), bool(np.any(pressing & (side > 0)))
+        yaw = ego.yaw_rad
+        lo = 0.0 if right else (min(0.0, yaw) if left else -math.inf)
+        hi = 0.0 if left else (max(0.0, yaw) if right else math.inf)
+        return lo, hi
+
+    def _path(
+        self,
+        inp: PlannerInput,
+        obstacles: Obstacles,
+        speed_mps: float,
+        first_heading: float,
+        heading_bounds: tuple[float, float] = (-math.inf, math.inf),
+    ) -> LocalPath:
+        """Follow the field from the ego with obstacles predicted at constant velocity, the
+        field's heading clipped to ``heading_bounds`` [rad] (:meth:`_heading_bounds`)."""
+        cfg = self.config
+        lo, hi = heading_bounds
+        first_heading = min(max(first_heading, lo), hi)
         n = round(cfg.horizon_s / cfg.path_dt_s) + 1
         t = np.arange(n) * cfg.path_dt_s
         xs = np.empty(n)
@@ -511,7 +560,7 @@ class PFPlanner(Planner):
                 x += step_m * math.cos(heading)
                 y += step_m * math.sin(heading)
                 road = inp.road if corridor is None else corridor.at(x)
-                target = field.heading(k, x, y, road)
+                target = min(max(field.heading(k, x, y, road), lo), hi)
                 heading += max(-turn_max, min(turn_max, target - heading))
             xs[k], ys[k], yaws[k] = x, y, heading
         return LocalPath(t, xs, ys, yaws)
@@ -527,7 +576,8 @@ class PFPlanner(Planner):
             inp.ego.x_m, inp.ego.y_m, inp.road, inp.ego.width_m, obstacles, cfg.field
         )
         speed_ref, accel_des = self._speed_ref(f, inp, state)
-        path = self._path(inp, obstacles, speed_ref, f.heading_rad)
+        bounds = self._heading_bounds(inp, state)
+        path = self._path(inp, obstacles, speed_ref, f.heading_rad, bounds)
         diag = PlannerDiagnostics(
             fx=f.fx,
             fy=f.fy,

@@ -17,6 +17,7 @@ planner:
   max_lateral_accel_mps2: null # [m/s^2] curvature limit a / v^2 of the local path; null: none (the paper)
   desired_speed_gain_per_s: null # [1/s] track the desired speed (our extension); null: the paper's Eq. 9 alone
   rss_floor: false             # [-] longitudinal RSS safety floor (our extension); false: the paper
+  rss_lateral_response: false  # [-] RSS lateral proper response (our extension); false: the paper
 
 field:                         # potential field, Eqs. 1-6 (potentials in field units)
   attraction_gain: 0.29        # [field units / m^2] lambda of Eq. 1
