@@ -1,8 +1,9 @@
 # Safety study (format: docs/study-format.md; results: docs/safety.md): how often each planner
 # collides, is at fault (RSS blame), violates RSS, how close it gets (minimum TTC) and leaves
 # its lane unplanned, in the density study's traffic with cut-ins from behind occluders, in
-# short runs so that many fit: 3 densities x 3 planners x 70 seeds = 630 runs, 210 per planner
-# (20 s measured at 10 Hz; 2.7 CPU-s per run measured, results in docs/safety.md).
+# short runs so that many fit: 3 densities x 3 planners x 84 seeds = 756 runs, 252 per planner
+# (>= 245: with no event the 95 % upper bound is then <= 1.5 %; 20 s measured at 10 Hz;
+# 1.9 CPU-s per run measured, results in docs/safety.md).
 #   oapp-sumo study scenarios/safety-study.yaml --out runs/safety-study --workers 2
 #   oapp-sumo study scenarios/safety-study.yaml --out runs/safety-study --resume   # continue
 name: safety-study
@@ -15,7 +16,7 @@ planners:                                   # the drivable default sets
   - ../controllers/pf-cs.yaml
   - ../controllers/pf-sp.yaml
   - ../controllers/pf-oapp.yaml
-seeds: 70                                   # [-] runs per density x planner
+seeds: 84                                   # [-] runs per density x planner
 warmup_s: 5.0                               # [s] traffic only; then the ego enters
 duration_s: 20.0                            # [s] measured, ego under control
 step_length_s: 0.1                          # [s] SUMO step and planning period (10 Hz)
