@@ -478,6 +478,24 @@ def test_projection_outside_a_corner_picks_the_nearer_segment() -> None:
     assert (d.nearest_index, d.cross_track_error_m) == (0, pytest.approx(-2.0))
 
 
+def test_a_hairpin_path_extends_its_last_segment_beyond_the_end() -> None:
+    """A path that turns back: the CoG on the last segment's extension, 3 segment lengths
+    beyond its start, is 0 m from that (extended) segment, while the last waypoint is
+    about 10 m away and the first segment's backward extension 2 or 3 m. With the last
+    segment extended (two segments, and three) the CoG is on segment M - 2 with e1 = 0,
+    heading along it: e2 = 0 (if the end were not extended, segment 0 would be nearer)."""
+    h = math.atan2(1.0, -5.0)
+    two = ([[0, 0], [10, 0], [5, 1]], [0.0, h, h])
+    d = _errors(*two, -5.0, 3.0, h)  # (10, 0) + 3 (-5, 1)
+    assert (d.nearest_index, d.cross_track_error_m) == (1, pytest.approx(0.0, abs=1e-12))
+    assert d.heading_error_rad == pytest.approx(0.0, abs=1e-12)
+    h1 = math.atan2(-1.0, 2.0)
+    three = ([[0, 0], [10, 0], [12, -1], [7, 0]], [0.0, h1, h, h])
+    d = _errors(*three, -3.0, 2.0, h)  # (12, -1) + 3 (-5, 1)
+    assert (d.nearest_index, d.cross_track_error_m) == (2, pytest.approx(0.0, abs=1e-12))
+    assert d.heading_error_rad == pytest.approx(0.0, abs=1e-12)
+
+
 def test_curvature_feedforward_reads_the_segment_a_preview_distance_ahead() -> None:
     """Segments of 10 m; the heading turns by 0.1 rad over the third one (curvature
     0.01 1/m) and not before. At 10 m/s with a 0.2 s preview (2 m) the CoG 1 m before the
