@@ -468,6 +468,27 @@ def test_in_sensor_range_field_of_view():
     assert in_sensor_range((0, 0), 0.0, boxes, wide).tolist() == [True, False, True, True, True]
 
 
+def test_in_sensor_range_cone_edge_touching_a_box_at_one_point_or_at_the_range():
+    """Both boundaries are inclusive, also where only the cone's edge ray reaches the box.
+    Heading 0.5 rad, FOV 1 rad: the lower edge ray is the +x axis exactly. A square turned
+    by 45 deg below that axis touches it with its top corner at (10, 0) only (the ray's
+    entry and exit coincide), while the square's nearest point to the sensor is below the
+    axis, outside the cone: in range. A long box turned by 45 deg whose upper-left face
+    (the line x - y = 10) crosses the axis at (10, 0) is entered by the edge ray at exactly
+    the 10 m range; its nearest point (5, -5), 7.07 m away, is outside the cone: in range.
+    The boxes are nudged by a few ulps (centre x 4e-14 m, width 1.3e-15 m) so that the
+    floating-point slab test lands on the boundary exactly; at 1 mm less reach both are
+    out."""
+    s2 = math.sqrt(2.0)
+    corner = np.array([[10.0 - 4e-14, -s2, 2.0, 2.0, math.pi / 4]])
+    assert in_sensor_range((0, 0), 0.5, corner, SensorParams(range_m=20.0, fov_rad=1.0))[0]
+    lower = np.array([[10.0 - 4e-14, -s2 - 1e-3, 2.0, 2.0, math.pi / 4]])
+    assert not in_sensor_range((0, 0), 0.5, lower, SensorParams(range_m=20.0, fov_rad=1.0))[0]
+    face = np.array([[8.0 + s2 / 2, -2.0 - s2 / 2, 8 * s2, 2.0000000000000013, math.pi / 4]])
+    assert in_sensor_range((0, 0), 0.5, face, SensorParams(range_m=10.0, fov_rad=1.0))[0]
+    assert not in_sensor_range((0, 0), 0.5, face, SensorParams(range_m=9.999, fov_rad=1.0))[0]
+
+
 def _any_in_sector(r, off, params, extra_m):
     """Any sample point (range r, angle off the heading) in the sector grown by extra_m."""
     slack = extra_m / np.maximum(r, 1e-9)
