@@ -871,6 +871,32 @@ def test_merge_is_decided_by_the_lined_up_lane_not_by_d_zero() -> None:
     assert np.isinf(cs.dist_to_end_m[0, 1:]).all()
 
 
+def test_merge_is_decided_by_the_first_and_last_samples_only() -> None:
+    """B_0 (d = -3.5) and B_1 (d = 0) both connect to C_0, which starts at d = -1.5
+    (y = -6.75): B_1 is 1.5 m off it, B_0 2 m, so B_1 continues and B_0 ends at x = 60
+    (30 m ahead of s = 30). Side steps of 0.6 m over 0.7 m (shorter than the 1 m sample
+    step, so the step's vertex is the next sample) sit next to the ends the decision reads:
+    B_1 is at d = +0.6 at its second and its second-last sample (2.1 m off C_0's start,
+    more than B_0's 2 m), C_0 at d = -2.1 at its second sample (B_0 1.4 m off it, B_1
+    2.1 m). Read at any of those samples instead, B_0 would be the lane that continues."""
+    b = edge("B", 3, 0.0, 60.0, 0)
+    steps = [[0, -5.25], [0.7, -4.65], [1.4, -5.25], [58.6, -5.25], [59.3, -4.65], [60, -5.25]]
+    b[1].shape = np.array(steps)
+    c = [lane("C", k, 2, 60.0, 120.0, pos=1, y_m=y) for k, y in enumerate((-6.75, -1.75))]
+    c[0].shape = np.array([[60, -6.75], [60.7, -7.35], [61.4, -6.75], [120, -6.75]])
+    conns = [
+        [
+            Connection("B_0", (), "C_0"),
+            Connection("B_1", (), "C_0"),
+            Connection("B_2", (), "C_1"),
+        ]
+    ]
+    cs = road_of([b, c], conns, depart=1).cross_section(np.array([30.0]))
+    assert cs.on_route.tolist() == [[True, True, True]]
+    assert cs.dist_to_end_m[0, 0] == pytest.approx(30.0, abs=1e-9)
+    assert np.isinf(cs.dist_to_end_m[0, 1:]).all()
+
+
 def test_gaussian_smooth_with_a_half_metre_step() -> None:
     """y = |x| every 0.5 m, sigma 1 m: ceil(4 / 0.5) = 8 points each side, weights
     exp(-(0.5 k)^2 / 2): the apex becomes sum_k w_k |0.5 k|."""
