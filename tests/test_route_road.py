@@ -396,6 +396,37 @@ def test_cross_section_blends_only_like_rows() -> None:
     np.testing.assert_allclose(cs.width_m[:, 0], [3.5, 3.5, 3.5, 3.5, 3.0])
 
 
+def test_cross_section_does_not_blend_across_a_lane_jumping_sideways() -> None:
+    """Lane 1 straight (the reference along its left border), lane 0 (the first lane id)
+    jumping 3.5 m to the right between x = 50 and 51 (departing in it: d = 0 to -3.5, lane 1
+    at d = 3.5). Grid rows 10 m apart: rows 50 and 60 hold the same two lanes, but lane 0
+    moved by a whole width (not within half a width), so between them the nearest row is
+    taken, not a blend (which would give -1.4 at s = 54 and -2.1 at 56)."""
+    e0 = lane("E", 0, 2, 0.0, 100.0, pos=0)
+    jump = [[0.0, -5.25], [50.0, -5.25], [51.0, -8.75], [100.0, -8.75]]
+    e0 = Lane(**{**e0.__dict__, "shape": np.array(jump)})
+    e1 = lane("E", 1, 2, 0.0, 100.0, pos=0)
+    road = RouteRoad.from_lanes(
+        {"E_0": e0, "E_1": e1}, [["E_0", "E_1"]], [], ("E",), 0, grid_step_m=10.0
+    )
+    cs = road.cross_section(np.array([40.0, 50.0, 54.0, 56.0, 60.0]))
+    np.testing.assert_allclose(cs.center_d_m[:, 0], [0.0, 0.0, 0.0, -W, -W], atol=1e-9)
+    np.testing.assert_allclose(cs.center_d_m[:, 1], W, atol=1e-9)
+
+
+def test_cross_section_does_not_blend_across_a_speed_limit_change_back() -> None:
+    """Limits 30, 20, 30 m/s on A, B, C (100 m each), grid rows 10 m apart: at each change
+    the limit steps half-way between the rows (s = 105 and 205), also where it goes back
+    to the first edge's value."""
+    a = edge("A", 1, 0.0, 100.0, 0, speed_mps=30.0)
+    b = edge("B", 1, 100.0, 200.0, 1, speed_mps=20.0)
+    c = edge("C", 1, 200.0, 300.0, 2, speed_mps=30.0)
+    conns = [[Connection("A_0", (), "B_0")], [Connection("B_0", (), "C_0")]]
+    road = road_of([a, b, c], conns, grid_step_m=10.0)
+    lim = road.speed_limit_mps(np.array([104.0, 106.0, 150.0, 204.0, 206.0, 250.0]))
+    np.testing.assert_allclose(lim, [30.0, 20.0, 20.0, 20.0, 30.0, 30.0])
+
+
 def test_cross_section_interpolates_a_lane_moving_sideways() -> None:
     """Lane 1 straight (y = -1.75, the reference along its left border), lane 0 drifting
     from y = -5.25 to y = -6.25 over x in [0, 100]: lane 0's centre is d = -s / 100, and
