@@ -427,6 +427,36 @@ def test_cross_section_does_not_blend_across_a_speed_limit_change_back() -> None
     np.testing.assert_allclose(lim, [30.0, 20.0, 20.0, 20.0, 30.0, 30.0])
 
 
+def test_cross_section_blend_checks_compare_each_row_with_the_one_before() -> None:
+    """Two roads, grid rows 10 m apart, where row 0 differs from the rows being compared.
+    (1) A (x < 100): a 2 m wide A_0 beside A_1; B: B_1 straight (d = 0, departing in A_1),
+    B_0 (3.5 m wide) drifting right by 1.5 m per 10 m (d = -3.5 - 0.15 (s - 100)). Rows 150
+    and 160 move B_0 by 1.5 m, within half of B_0's own width (1.75 m; half of A_0's 2 m
+    would not be): blended, exact for a straight drift, -11.45 at s = 153.
+    (2) A: 2 lanes; B: 3, the third (left) one a non-drivable 3.5 m lane at d = 3.5 that
+    jumps to 7 between x = 150 and 151. That slot is empty in row 0 but present in rows
+    150 and 160, which are not blended across the jump: 3.5 at s = 154, 7 at s = 156."""
+    a = [
+        lane("A", 0, 2, 0.0, 100.0, pos=0, width_m=2.0, y_m=-4.5),
+        lane("A", 1, 2, 0.0, 100.0, pos=0),
+    ]
+    b = edge("B", 2, 100.0, 200.0, 1)
+    b[0].shape = np.array([[100.0, -5.25], [200.0, -20.25]])
+    conns = [[Connection("A_0", (), "B_0"), Connection("A_1", (), "B_1")]]
+    cs = road_of([a, b], conns, depart=1, grid_step_m=10.0).cross_section(np.array([153.0]))
+    np.testing.assert_allclose(cs.center_d_m[0], [-11.45, 0.0], atol=1e-9)
+    a = edge("A", 2, 0.0, 100.0, 0)
+    b = edge("B", 3, 100.0, 200.0, 1, y_m=0.0)
+    for k, y in enumerate((-5.25, -1.75)):
+        b[k].shape = np.array([[100.0, y], [200.0, y]])
+    b[2].drivable = False
+    jump = [[100.0, 1.75], [150.0, 1.75], [151.0, 5.25], [200.0, 5.25]]
+    b[2].shape = np.array(jump)
+    conns = [[Connection("A_0", (), "B_0"), Connection("A_1", (), "B_1")]]
+    cs = road_of([a, b], conns, depart=1, grid_step_m=10.0).cross_section(np.array([154.0, 156.0]))
+    np.testing.assert_allclose(cs.center_d_m[:, 2], [W, 2 * W], atol=1e-9)
+
+
 def test_cross_section_interpolates_a_lane_moving_sideways() -> None:
     """Lane 1 straight (y = -1.75, the reference along its left border), lane 0 drifting
     from y = -5.25 to y = -6.25 over x in [0, 100]: lane 0's centre is d = -s / 100, and
