@@ -457,6 +457,22 @@ def test_cross_section_blend_checks_compare_each_row_with_the_one_before() -> No
     np.testing.assert_allclose(cs.center_d_m[:, 2], [W, 2 * W], atol=1e-9)
 
 
+def test_a_lane_going_backwards_keeps_only_its_samples_beyond_the_furthest_so_far() -> None:
+    """Lane 1 straight (d = 0, departing in it); lane 0 (d = -3.5) runs to x = 50, goes
+    back to x = 45 while stepping 1 m right, then on to x = 100 at d = -4.5. Only samples
+    beyond the furthest s so far are kept: lane 0 is at -3.5 up to s = 50, then its next
+    kept sample is (51, -4.5); its backward part and the re-run of x in (45, 50] are
+    dropped. Grid rows 1 m apart."""
+    e0 = lane("E", 0, 2, 0.0, 100.0, pos=0)
+    back = [[0.0, -5.25], [50.0, -5.25], [45.0, -6.25], [100.0, -6.25]]
+    e0 = Lane(**{**e0.__dict__, "shape": np.array(back)})
+    e1 = lane("E", 1, 2, 0.0, 100.0, pos=0)
+    road = RouteRoad.from_lanes({"E_0": e0, "E_1": e1}, [["E_0", "E_1"]], [], ("E",), 1)
+    s = np.array([30.0, 46.0, 48.0, 49.0, 50.0, 50.5, 51.0, 60.0])
+    want = [-3.5, -3.5, -3.5, -3.5, -3.5, -4.0, -4.5, -4.5]
+    np.testing.assert_allclose(road.cross_section(s).center_d_m[:, 0], want, atol=1e-9)
+
+
 def test_cross_section_interpolates_a_lane_moving_sideways() -> None:
     """Lane 1 straight (y = -1.75, the reference along its left border), lane 0 drifting
     from y = -5.25 to y = -6.25 over x in [0, 100]: lane 0's centre is d = -s / 100, and
