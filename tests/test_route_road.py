@@ -184,6 +184,18 @@ def test_raw_reference_takes_sideways_jumps_out() -> None:
     np.testing.assert_allclose(raw[:3], [[2, 3.5], [3, 3.5], [4, 3.5]], atol=1e-12)
 
 
+def test_raw_reference_skips_a_piece_behind_the_end_and_goes_on() -> None:
+    """A (x in [0, 2]), then B lying wholly behind A's end (x in [0.5, 1.5], in line): B
+    adds nothing, and C (x in [2, 5]) still continues the line: y = 0 for x = 0, 1, ..., 5."""
+    a = edge("A", 2, 0.0, 2.0, 0)
+    b = edge("B", 2, 0.5, 1.5, 1)
+    c = edge("C", 2, 2.0, 5.0, 2)
+    lanes = {ln.lane_id: ln for ln in (*a, *b, *c)}
+    pieces = [[ln.lane_id for ln in p] for p in (a, b, c)]
+    raw = rr._raw_reference(lanes, pieces, 1.0)
+    np.testing.assert_allclose(raw, [[x, 0.0] for x in range(6)], atol=1e-12)
+
+
 def test_raw_reference_errors() -> None:
     tiny = lane("E", 0, 1, 0.0, 0.04, pos=0)
     with pytest.raises(ValueError, match=r"^the route has no lane geometry$"):
