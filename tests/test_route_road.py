@@ -196,6 +196,32 @@ def test_raw_reference_skips_a_piece_behind_the_end_and_goes_on() -> None:
     np.testing.assert_allclose(raw, [[x, 0.0] for x in range(6)], atol=1e-12)
 
 
+def test_raw_reference_joins_at_the_last_point_what_lies_more_than_a_millimetre_ahead() -> None:
+    """In-line pieces, step 1 m, y = 0 throughout. (1) A [0, 2], B [2, 4], then C with
+    vertices at x = 3, 4.5, 6: C is joined at B's end x = 4 from its first vertex ahead of
+    it (4.5; 4.5 -> 6 densified in two): x = 0, 1, 2, 3, 4, 4.5, 5.25, 6. (2) A [0, 2], a
+    short B with vertices 2, 2.5, 2.8 (reaching only 0.8 m ahead, still kept), then C
+    [2.8, 5] joined at 2.8 (2.2 m densified in three): x = 0, 1, 2, 2.5, 2.8, 3.53, 4.27, 5."""
+    a = edge("A", 2, 0.0, 2.0, 0)
+    b = edge("B", 2, 2.0, 4.0, 1)
+    c = edge("C", 2, 3.0, 6.0, 2)
+    for ln in c:
+        ln.shape = np.array([[3.0, ln.shape[0, 1]], [4.5, ln.shape[0, 1]], [6.0, ln.shape[0, 1]]])
+    lanes = {ln.lane_id: ln for ln in (*a, *b, *c)}
+    raw = rr._raw_reference(lanes, [[ln.lane_id for ln in p] for p in (a, b, c)], 1.0)
+    np.testing.assert_allclose(raw[:, 0], [0, 1, 2, 3, 4, 4.5, 5.25, 6], atol=1e-12)
+    np.testing.assert_allclose(raw[:, 1], 0.0, atol=1e-12)
+    b = edge("B", 2, 2.0, 2.8, 1)
+    for ln in b:
+        ln.shape = np.array([[2.0, ln.shape[0, 1]], [2.5, ln.shape[0, 1]], [2.8, ln.shape[0, 1]]])
+    c = edge("C", 2, 2.8, 5.0, 2)
+    lanes = {ln.lane_id: ln for ln in (*a, *b, *c)}
+    raw = rr._raw_reference(lanes, [[ln.lane_id for ln in p] for p in (a, b, c)], 1.0)
+    want = [0, 1, 2, 2.5, 2.8, 2.8 + 2.2 / 3, 2.8 + 4.4 / 3, 5]
+    np.testing.assert_allclose(raw[:, 0], want, atol=1e-12)
+    np.testing.assert_allclose(raw[:, 1], 0.0, atol=1e-12)
+
+
 def test_raw_reference_errors() -> None:
     tiny = lane("E", 0, 1, 0.0, 0.04, pos=0)
     with pytest.raises(ValueError, match=r"^the route has no lane geometry$"):
