@@ -511,6 +511,19 @@ def test_a_lane_going_backwards_keeps_only_its_samples_beyond_the_furthest_so_fa
     np.testing.assert_allclose(road.cross_section(s).center_d_m[:, 0], want, atol=1e-9)
 
 
+def test_every_sample_of_a_lane_is_projected_also_at_a_chunk_boundary() -> None:
+    """Lanes are projected in chunks of 64 samples. Lane 1 straight (d = 0, departing in
+    it); lane 0 (d = -3.5) runs straight to x = 64, its 65th sample (1 m steps), then turns
+    0.7 m right within 0.6 m and goes on at d = -4.2. With that sample projected, lane 0 is
+    at -3.5 at s = 64 (grid rows 1 m apart), not at -3.94 on the chord from 63 to 64.6."""
+    e0 = lane("E", 0, 2, 0.0, 100.0, pos=0)
+    e0.shape = np.array([[0.0, -5.25], [64.0, -5.25], [64.6, -5.95], [100.0, -5.95]])
+    e1 = lane("E", 1, 2, 0.0, 100.0, pos=0)
+    road = RouteRoad.from_lanes({"E_0": e0, "E_1": e1}, [["E_0", "E_1"]], [], ("E",), 1)
+    cs = road.cross_section(np.array([63.0, 64.0, 66.0]))
+    np.testing.assert_allclose(cs.center_d_m[:, 0], [-3.5, -3.5, -4.2], atol=1e-9)
+
+
 def test_cross_section_interpolates_a_lane_moving_sideways() -> None:
     """Lane 1 straight (y = -1.75, the reference along its left border), lane 0 drifting
     from y = -5.25 to y = -6.25 over x in [0, 100]: lane 0's centre is d = -s / 100, and
