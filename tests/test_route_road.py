@@ -745,6 +745,23 @@ def test_speed_ahead_on_a_curve() -> None:
     assert v == pytest.approx(math.sqrt(2.0 * r), rel=2e-3)
 
 
+def test_speed_ahead_reads_the_curvature_at_the_ego_on_a_road_bending_at_its_start() -> None:
+    """A 10.5 m lane bending left by 2 m from x = 2.2 (no smoothing): the reference's
+    vertices are about 0.94 m apart and its curvature changes between the first and the
+    third (0.008 1/m at s = 0, twice that at s = 1). At s = 0 with a hard 1000 m/s² decel
+    the bound is the curve speed there, sqrt(a_lat / |kappa(0)|) (15.6 m/s), below the
+    30 m/s limit. (The expectation reads kappa from the reference itself: the curvature of
+    a resampled, offset polyline has no simple hand value.)"""
+    shape = np.array([[0.0, -1.75], [2.2, -1.75], [10.5, 0.25]])
+    ln = Lane("E_0", 0, False, 0, W, 30.0, True, shape)
+    road = RouteRoad.from_lanes({"E_0": ln}, [["E_0"]], [], ("E",), 0, smoothing_sigma_m=0.0)
+    k0 = abs(road.reference.curvature_at(0.0))
+    assert abs(road.reference.curvature_at(1.0)) > 1.5 * k0 > 0.0
+    v = rr.speed_ahead_mps(road, 0.0, 1.0, 2.0, 1000.0, 0.0)
+    assert v == pytest.approx(math.sqrt(2.0 / k0), rel=1e-12)
+    assert v < 20.0
+
+
 def test_lane_problem() -> None:
     e = edge("E", 3, 0.0, 100.0, 0)
     e[2] = lane("E", 2, 3, 0.0, 100.0, pos=0, drivable=False)
