@@ -426,6 +426,18 @@ def test_two_line_check_agrees_with_occluded_for_single_occluders():
     assert hidden > 100
 
 
+def test_two_line_check_picks_the_near_corners_of_a_box_below_an_offset_sensor():
+    """Sensor at (0, 10), occluder 4 x 2 m centred at (0, 5) (y in [4, 6]) straight below it:
+    the extreme corners are the near ones (+-2, 6), 2 m aside over 4 m (the far corners
+    (+-2, 4) are only 2 m over 6 m), so the shadow is |x| <= (10 - y) / 2 beyond y = 6. A
+    12 m wide target with y in [-6, -4] (|x| <= 6 <= 7) is hidden; 16 m wide (|x| <= 8 > 7
+    at y = -4) it is not. The corner angles are measured from the direction to the
+    occluder's centre, (0, -5) here."""
+    occluder = np.array([0.0, 5.0, 4.0, 2.0, 0.0])
+    assert two_line_occluded((0.0, 10.0), occluder, np.array([0.0, -5.0, 12.0, 2.0, 0.0]))
+    assert not two_line_occluded((0.0, 10.0), occluder, np.array([0.0, -5.0, 16.0, 2.0, 0.0]))
+
+
 def test_two_line_check_hand_made():
     assert two_line_occluded((0, 0), car(10, 0), car(20, 0))
     assert not two_line_occluded((0, 0), car(20, 0), car(10, 0))  # target in front
