@@ -124,6 +124,10 @@ def _parent_script(tmp_path: Path, body: str) -> Path:
     return script
 
 
+def _sigint_default() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_and_sigterm_kill_every_child(tmp_path: Path) -> None:
     """A parent process with two 60 s tasks is interrupted; no child outlives it."""
     script = _parent_script(
@@ -138,7 +142,14 @@ def test_ctrl_c_and_sigterm_kill_every_child(tmp_path: Path) -> None:
         """,
     )
     for sig in (signal.SIGINT, signal.SIGTERM):
-        proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+        proc = subprocess.Popen(
+            [sys.executable, str(script)],
+            stdout=subprocess.PIPE,
+            text=True,
+            # as a terminal's foreground job: a shell starts background jobs with SIGINT
+            # ignored, which Python (and so the pool) then keeps ignoring, rightly
+            preexec_fn=_sigint_default,
+        )
         children = _children(proc.pid, 2)
         assert len(children) == 2, children
         os.kill(proc.pid, sig)
