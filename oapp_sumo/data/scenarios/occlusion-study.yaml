@@ -20,11 +20,11 @@ road:
   network: ../networks/straight/straight.net.xml
   length_m: 1500.0                          # [m] traffic on the first 1.5 km of the 4 km road
 densities_veh_per_km_lane: [15, 25]         # [veh/km/lane] target densities
-planners:
-  - pf-sp
-  - pf-oapp
-  - pf-oapp-anticipate
-  - ../controllers/pf-oapp-anticipate-ahead-only.yaml # without rules 9-10: phantoms ahead only
+planners:                                   # the drivable sets without the RSS lateral
+  - ../controllers/occlusion-study/pf-sp.yaml    # response, which hides the sway occlusion
+  - ../controllers/occlusion-study/pf-oapp.yaml  # awareness removes (docs/occlusion.md)
+  - ../controllers/occlusion-study/pf-oapp-anticipate.yaml
+  - ../controllers/occlusion-study/pf-oapp-anticipate-ahead-only.yaml # rules 9-10 off
 seeds: 18                                   # [-] runs per density x planner
 warmup_s: 8.0                               # [s] traffic only; then the ego enters
 duration_s: 25.0                            # [s] measured, ego under control
@@ -61,5 +61,8 @@ outputs:
   routes: false
 quick:                                      # --quick: small enough for CI (6 runs, the
   densities_veh_per_km_lane: [25]           # full study's k25 s000-s001 runs of these planners)
-  planners: [pf-sp, pf-oapp, pf-oapp-anticipate]
+  planners:
+    - ../controllers/occlusion-study/pf-sp.yaml
+    - ../controllers/occlusion-study/pf-oapp.yaml
+    - ../controllers/occlusion-study/pf-oapp-anticipate.yaml
   seeds: 2
