@@ -321,9 +321,10 @@ def test_lane_drop_on_the_right() -> None:
     assert after.on_route[:, :2].all() and np.isinf(after.dist_to_end_m[:, :2]).all()
 
 
-def test_merge_only_the_lane_lined_up_continues() -> None:
-    """B_0 and B_1 both connect to C_0. B_1 ends 0 m beside C_0 (C_0 continues its d), B_0
-    3.5 m beside it: B_0 stays on route (it has a connection) but ends with its own lane."""
+def _merge_road(depart: int, *, reverse_connections: bool = False):
+    """Three lanes B (d = 0, 3.5, 7) merging into two lanes C at d = 3.5 and 7: B_0 and B_1
+    both connect to C_0, B_2 to C_1 (listed the other way round if ``reverse_connections``);
+    the ego departs in lane ``depart``."""
     a = edge("B", 3, 0.0, 60.0, 0)
     c = [lane("C", k, 2, 60.0, 120.0, pos=1, y_m=y) for k, y in enumerate((-5.25, -1.75))]
     conns = [
@@ -333,13 +334,21 @@ def test_merge_only_the_lane_lined_up_continues() -> None:
             Connection("B_2", (), "C_1"),
         ]
     ]
-    road = road_of([a, c], conns, depart=1)
+    if reverse_connections:
+        conns = [conns[0][::-1]]
+    return road_of([a, c], conns, depart=depart)
+
+
+def test_merge_only_the_lane_lined_up_continues() -> None:
+    """B_0 and B_1 both connect to C_0. B_1 ends 0 m beside C_0 (C_0 continues its d), B_0
+    3.5 m beside it: B_0 stays on route (it has a connection) but ends with its own lane."""
+    road = _merge_road(depart=1)
     cs = road.cross_section(np.array([30.0]))
     assert cs.on_route.tolist() == [[True, True, True]]
     assert cs.dist_to_end_m[0, 0] == pytest.approx(30.0, abs=1e-9)
     assert np.isinf(cs.dist_to_end_m[0, 1:]).all()
     # the same with the connections listed the other way round
-    road = road_of([a, c], [conns[0][::-1]], depart=1)
+    road = _merge_road(depart=1, reverse_connections=True)
     assert road.cross_section(np.array([30.0])).dist_to_end_m[0, 0] == pytest.approx(30.0)
 
 
@@ -1000,16 +1009,7 @@ def test_every_edge_of_a_longer_route_is_on_route() -> None:
 def test_merge_is_decided_by_the_lined_up_lane_not_by_d_zero() -> None:
     """The merge road departing in B_0 (d = 0): C_0 is at d = 3.5, in line with B_1, so B_1
     continues and B_0, though at d = 0, ends with its own lane."""
-    a = edge("B", 3, 0.0, 60.0, 0)
-    c = [lane("C", k, 2, 60.0, 120.0, pos=1, y_m=y) for k, y in enumerate((-5.25, -1.75))]
-    conns = [
-        [
-            Connection("B_0", (), "C_0"),
-            Connection("B_1", (), "C_0"),
-            Connection("B_2", (), "C_1"),
-        ]
-    ]
-    road = road_of([a, c], conns, depart=0)
+    road = _merge_road(depart=0)
     cs = road.cross_section(np.array([30.0]))
     np.testing.assert_allclose(cs.center_d_m[0], [0.0, W, 2 * W], atol=1e-9)
     assert cs.dist_to_end_m[0, 0] == pytest.approx(30.0, abs=1e-9)
