@@ -529,3 +529,18 @@ def test_yaw_just_above_pi_wraps_to_plus_pi() -> None:
     assert s.yaw_rad == math.pi
     s = step(BicycleState(0.0, 0.0, -math.pi, 0.0), BicycleInput(), 0.0, LINEAR)
     assert s.yaw_rad == math.pi
+
+
+def test_braking_through_zero_from_above_the_kinematic_band_stops_without_reversing() -> None:
+    """1.5 m/s (above v_lo = 1 m/s) at -1000 m/s^2 stops within one 5 ms sub-step: the step
+    is cut at t = 1.5 / 1000 = 1.5 ms, so the car stops after v0^2 / (2|a|) = 1.125 mm,
+    straight ahead, at rest (it used to integrate the whole sub-step: x = -5 mm)."""
+    out = step(
+        BicycleState(0.0, 0.0, 0.0, 1.5),
+        BicycleInput(0.0, -1000.0),
+        0.005,
+        BicycleParams(),
+    )
+    assert out.x_m == pytest.approx(1.5**2 / 2000.0, rel=1e-9)
+    assert out.y_m == 0.0 and out.vx_mps == 0.0 and out.vy_mps == 0.0
+    assert out.yaw_rate_rps == 0.0

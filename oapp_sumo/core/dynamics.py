@@ -48,9 +48,12 @@ model's own lateral time constants at v_lo. Below v_lo the model is purely kinem
 slip-angle denominators are floored at v_lo. ``BicycleParams`` rejects a ``substep_s`` too
 long for RK4 to stay stable at these time constants.
 
-No reversing: v_x never goes below 0. A braking car that reaches v_x = 0 inside a sub-step
-stops there (the sub-step is cut at the stopping time) and, with a ≤ 0, stays at rest with
-v_y = r = 0.
+No reversing: v_x never goes below 0. A braking car that would reach v_x = 0 inside a
+sub-step stops there: the sub-step is cut at the stopping time −v_x / a of dv_x/dt = a, and
+with a ≤ 0 the car stays at rest with v_y = r = 0. Below v_lo that time is exact (the model is
+kinematic); from v_x ≥ v_lo it is reached only at decelerations of at least v_lo / ``substep_s``
+(200 m/s² by default, far beyond any controller command), where it is a first-order stop
+instead of an RK4 step through v_x = 0, which would drive the car backwards.
 
 Integration: classic RK4 with sub-steps of ``substep_s`` inside the outer step (the last
 sub-step is shorter when ``dt_s`` is not a multiple). Scalar Python floats and :mod:`math`
@@ -315,7 +318,6 @@ def step(
     nonnegative("dt_s", dt_s)
     f = _make_deriv(inputs, params)
     accel = inputs.accel_mps2
-    v_lo = 0.5 * params.kinematic_below_mps
     h_max = params.substep_s
     x = state.x_m
     y = state.y_m
@@ -332,8 +334,9 @@ def step(
             break
         h = h_max if remaining > h_max + eps else remaining
         stops = False
-        if accel < 0.0 and vx < v_lo and vx + accel * h <= 0.0:
-            # Purely kinematic here (dv_x/dt = a): cut the sub-step at the stopping time.
+        if accel < 0.0 and vx + accel * h <= 0.0:
+            # Cut the sub-step at the stopping time of dv_x/dt = a (exact below v_lo, where
+            # the model is kinematic; above it only at >= v_lo / substep_s of deceleration).
             h = -vx / accel
             stops = True
         k1 = f(psi, vx, vy, r)
