@@ -290,6 +290,13 @@ def test_lane_index_on_boundaries_and_beyond_the_top_lane() -> None:
     assert [ROAD.lane_index(y) for y in (-1.75, 1.75, 5.25, 8.75, 100.0)] == [0, 1, 2, 2, 2]
 
 
+def test_lane_indices_is_lane_index_of_every_y() -> None:
+    """The array form: the same lanes, below the road (-20 m: lane 0) and above it included."""
+    ys = np.array([-20.0, -1.75, 0.0, 1.75, 5.25, 8.75, 100.0])
+    assert ROAD.lane_indices(ys).tolist() == [0, 0, 0, 1, 2, 2, 2]
+    assert ROAD.lane_indices(ys).tolist() == [ROAD.lane_index(y) for y in ys]
+
+
 def test_open_boundary_out_of_range_is_ignored() -> None:
     road = RoadGeometry(open_boundaries=(2, 5))  # only 2 interior dividers: 0 and 1
     assert np.allclose(road.marking_y_m(False), [1.75, 5.25])

@@ -206,6 +206,11 @@ class RoadGeometry:
         i = int(np.searchsorted(self._bounds, y_m, side="right")) - 1
         return min(max(i, 0), self.lane_count - 1)
 
+    def lane_indices(self, y_m: FloatArray) -> np.ndarray:
+        """:meth:`lane_index` of every Y [m] of an array, in one call (int array)."""
+        i = np.searchsorted(self._bounds, np.asarray(y_m, dtype=float), side="right") - 1
+        return np.clip(i, 0, self.lane_count - 1)
+
 
 @dataclass(frozen=True)
 class RoadCorridor:

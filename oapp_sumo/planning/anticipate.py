@@ -94,7 +94,7 @@ class AnticipatingPlanner(PFPlanner):
         self._rear_floor_mps = phantom.rear_speed_floor(ph, rear_x, ego.y_m, ego.width_m, pp)
         if len(ob):
             ob_front = ob.x_m + 0.5 * ob.length_m
-            lanes = np.array([inp.road.lane_index(float(y)) for y in ob.y_m], int)
+            lanes = inp.road.lane_indices(ob.y_m)
             near = phantom.behind_mask(
                 ob_front, lanes, front_x, rear_x, inp.road.lane_index(ego.y_m), pp
             )
@@ -113,7 +113,7 @@ class AnticipatingPlanner(PFPlanner):
         ahead = ~ph.behind
         if not ahead.any():
             return v_ref, a_des
-        gaps = ph.rear_x_m[ahead] - (ego.x_m + 0.5 * ego.length_m)
+        gaps = ph.rear_x_m[ahead] - front_x
         t_s = cfg.speed.sample_time_s
         bounds = phantom.phantom_speed_bound(gaps, ph.speed_mps[ahead], pp.criterion, cfg.rss, t_s)
         bound = float(np.min(bounds))

@@ -38,13 +38,13 @@ import numpy as np
 
 from oapp_sumo.core.perception import Label
 from oapp_sumo.sim.callbacks import RunCallback
-from oapp_sumo.sim.step import StepRecord, closing_speeds
+from oapp_sumo.sim.step import CLOSING_LON_MPS, StepRecord, closing_speeds
 
 #: [s] how long after an emergence the ego's response is measured
 RESPONSE_WINDOW_S = 5.0
-#: [m/s] an open gap closing more slowly than this is "not closing" for ``time_to_react_s``
-#: (the same 0.1 m/s as the closing test of perception's rule 5, ``step.CLOSING_LON_MPS``)
-CLOSING_FLOOR_MPS = 0.1
+#: [m/s] an open gap closing more slowly than this is "not closing" for ``time_to_react_s``:
+#: the closing test of perception's rule 5 (``step.CLOSING_LON_MPS``, 0.1 m/s)
+CLOSING_FLOOR_MPS = CLOSING_LON_MPS
 
 
 def time_to_react_s(
