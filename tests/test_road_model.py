@@ -411,3 +411,33 @@ def test_scalar_queries_are_the_cross_section_bit_for_bit(nets, name):
                 None if not hits.size else int(hits[np.argmin(np.abs(d - cs.center_d_m[0, hits]))])
             )
             assert road.lane_at(s, d) == want, (s, d)
+
+
+@pytest.mark.parametrize("name", ["straight", "bend", "accel", "merge", "drop", "bus_lane"])
+def test_column_queries_are_the_cross_section_bit_for_bit(nets, name):
+    """d_bounds_m and the array speed limit compute only their columns: the cross-section's
+    values, bit for bit, at grid points, between them, at the blend boundaries, beyond both
+    ends, in any order and on repeated calls (the cached columns)."""
+    routes = {"accel": ["A", "B", "C"], "merge": ["A", "B", "C"], "drop": ["A", "B"], "bend": ["R"]}
+    road = RouteRoad.from_net(nets[name], routes.get(name, ["E1", "E2"]))
+    rng = np.random.default_rng(6)
+    grid = road.grid_s_m
+    s = np.concatenate(
+        [
+            rng.uniform(-20.0, road.length_m + 20.0, 400),
+            grid[::7],
+            grid[:-1:5] + 0.5 * (grid[1] - grid[0]),
+            [0.0, road.length_m, grid[-1], -1.0, road.length_m + 1.0],
+        ]
+    )
+    cs = road.cross_section(s)
+    for _ in range(2):
+        lo, hi = road.d_bounds_m(s)
+        np.testing.assert_array_equal(lo, cs.d_lower_m)
+        np.testing.assert_array_equal(hi, cs.d_upper_m)
+        np.testing.assert_array_equal(road.speed_limit_mps(s), cs.speed_limit_mps)
+    grid2 = s[:100].reshape(10, 10)
+    np.testing.assert_array_equal(
+        road.speed_limit_mps(grid2), cs.speed_limit_mps[:100].reshape(10, 10)
+    )
+    assert road.d_bounds_m(np.zeros(0))[0].shape == (0,)

@@ -282,6 +282,8 @@ class RouteRoad:
         self._ints = ints
         self._blend = blend_next
         self._k = n_slots
+        #: contiguous copies of float columns, made when first asked for (_float_columns)
+        self._columns: dict[int, FloatArray] = {}
 
     # ------------------------------------------------------------------ properties
     @property
@@ -328,6 +330,32 @@ class RouteRoad:
             speed_limit_mps=vals[:, 2 * k + 2],
         )
 
+    def _float_columns(self, s_m: FloatArray, cols: list[int]) -> FloatArray:
+        """(n, len(cols)): the float columns ``cols`` of :meth:`cross_section` at ``s_m`` [m]
+        (1-D), computed element for element as it computes them, without the other columns."""
+        s = np.clip(s_m, 0.0, self._grid[-1])
+        u = s / self._ds
+        i0 = np.minimum(u.astype(np.intp), self._n - 2)
+        f = u - i0
+        i1 = i0 + 1
+        near = np.where(f < 0.5, i0, i1)
+        same = self._blend.take(i0)
+        out = np.empty((s.shape[0], len(cols)))
+        for j, col in enumerate(cols):
+            v = self._columns.get(col)
+            if v is None:
+                v = self._columns[col] = np.ascontiguousarray(self._floats[:, col])
+            a = v.take(i0)
+            out[:, j] = np.where(same, a + f * (v.take(i1) - a), v.take(near))
+        return out
+
+    def d_bounds_m(self, s_m: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The drivable edges (d_lower, d_upper) [m] at ``s_m`` [m] (flattened to 1-D): the
+        :meth:`cross_section` columns of the same names, bit for bit."""
+        k = self._k
+        vals = self._float_columns(np.asarray(s_m, dtype=float).reshape(-1), [2 * k, 2 * k + 1])
+        return vals[:, 0], vals[:, 1]
+
     def _row(self, s_m: float) -> tuple[FloatArray, np.ndarray]:
         """The float and int rows of :meth:`cross_section` at one s [m], computed as it
         computes them (the same values, without its per-call array overhead)."""
@@ -366,7 +394,7 @@ class RouteRoad:
         if isinstance(s_m, (int, float)):
             return float(self._row(s_m)[0][2 * self._k + 2])
         s = np.asarray(s_m, dtype=float)
-        return self.cross_section(s.reshape(-1)).speed_limit_mps.reshape(s.shape)
+        return self._float_columns(s.reshape(-1), [2 * self._k + 2])[:, 0].reshape(s.shape)
 
     # ------------------------------------------------------------------ construction
     @classmethod

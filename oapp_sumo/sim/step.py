@@ -185,9 +185,9 @@ def _on_carriageway(
     """(N,) bool: each vehicle's box reaches the drivable part of the ego's road at its s."""
     if not len(s_m):
         return np.zeros(0, bool)
-    cs = road_model.cross_section(s_m)
+    d_lower, d_upper = road_model.d_bounds_m(s_m)
     half = 0.5 * width_m + CARRIAGEWAY_MARGIN_M
-    inside = (d_m + half >= cs.d_lower_m) & (d_m - half <= cs.d_upper_m)
+    inside = (d_m + half >= d_lower) & (d_m - half <= d_upper)
     within = (s_m >= 0.0) & (s_m <= road_model.length_m)
     return inside | ~within  # beyond the route's ends the road is unknown: keep them
 
