@@ -322,3 +322,89 @@ def test_rss_lateral_response_ignores_a_car_not_moving_towards_the_ego(
     on = _drivable(rss_lateral_response=True).plan(inp)
     off = _drivable().plan(inp)
     np.testing.assert_array_equal(on.path.yaw_rad, off.path.yaw_rad)
+
+
+def _traffic(n: int = 12) -> pl.PerceivedObstacles:
+    rng = np.random.default_rng(3)
+    return pl.PerceivedObstacles(
+        ids=tuple(f"v{i}" for i in range(n)),
+        x_m=rng.uniform(-40.0, 80.0, n),
+        y_m=rng.choice([-3.5, 0.0, 3.5], n) + rng.normal(0.0, 0.3, n),
+        vx_mps=rng.uniform(-1.0, 35.0, n),
+        vy_mps=rng.normal(0.0, 0.5, n),
+        length_m=np.full(n, 4.5),
+        width_m=np.full(n, 1.8),
+        labels=rng.choice([Label.VISIBLE, Label.EMERGED], n).astype(np.int8),
+    )
+
+
+def _ego_key(ego: pl.EgoState) -> tuple[float, ...]:
+    return (ego.x_m, ego.road_vx_mps, ego.y_m, ego.road_vy_mps, ego.length_m, ego.width_m)
+
+
+def _assert_same_output(a: pl.PlannerOutput, b: pl.PlannerOutput) -> None:
+    assert a.speed_ref_mps == b.speed_ref_mps
+    for name in ("x_m", "y_m", "yaw_rad"):
+        np.testing.assert_array_equal(getattr(a.path, name), getattr(b.path, name))
+    for x, y in zip(a.diagnostics.rss, b.diagnostics.rss, strict=True):
+        np.testing.assert_array_equal(x, y)
+
+
+def _carried_rss(ob: pl.PerceivedObstacles, ego: pl.EgoState, params) -> object:
+    from oapp_sumo.core import rss
+
+    return rss.rss_state(
+        ego.x_m,
+        ego.road_vx_mps,
+        ego.y_m,
+        ego.road_vy_mps,
+        ob.x_m,
+        np.maximum(ob.vx_mps, 0.0),
+        ob.y_m,
+        ob.vy_mps,
+        ego_length_m=ego.length_m,
+        ego_width_m=ego.width_m,
+        ob_length_m=ob.length_m,
+        ob_width_m=ob.width_m,
+        params=params,
+    )
+
+
+@pytest.mark.parametrize("make", [pl.pf_sp, pl.pf_oapp])
+def test_a_carried_rss_state_is_the_planners_own_bit_for_bit(make) -> None:
+    """The runner hands the planner the ground truth's RSS state of the perceived obstacles
+    (PerceivedObstacles.with_rss): the plan is the one the planner computes itself."""
+    ob = _traffic()
+    inp = _input(ob)
+    params = make().config.rss
+    carried = _input(ob.with_rss(_ego_key(inp.ego), params, _carried_rss(ob, inp.ego, params)))
+    _assert_same_output(make().plan(carried), make().plan(inp))
+
+
+def test_a_carried_rss_state_is_used_only_for_its_ego_and_parameters() -> None:
+    """A state carried for another ego or other parameters is ignored (computed anew); one
+    for this ego and equal parameters is used (a made-up state shows it); a copy made with
+    dataclasses.replace carries none."""
+    import dataclasses
+
+    from oapp_sumo.core import rss
+
+    ob = _traffic()
+    inp = _input(ob)
+    params = pl.pf_sp().config.rss
+    own = _carried_rss(ob, inp.ego, params)
+    fake = rss.RSSState(*own[:4], *(np.ones(len(ob), bool) for _ in range(3)))  # all violate
+    plain = pl.pf_sp().plan(inp)
+    key = _ego_key(inp.ego)
+    other_key = (key[0] + 1.0, *key[1:])
+    other_params = dataclasses.replace(params, response_time_s=params.response_time_s + 0.1)
+    for held in (ob.with_rss(other_key, params, fake), ob.with_rss(key, other_params, fake)):
+        assert held.rss_for(key, params) is None
+        _assert_same_output(pl.pf_sp().plan(_input(held)), plain)
+    used = ob.with_rss(key, dataclasses.replace(params), fake)  # equal, not the same object
+    assert used.rss_for(key, params) is fake
+    out = pl.pf_sp().plan(_input(used))
+    assert bool(np.all(out.diagnostics.rss.violation))
+    assert not bool(np.all(plain.diagnostics.rss.violation))
+    assert dataclasses.replace(used).rss_for(key, params) is None
+    assert used == ob  # the carried state takes no part in equality

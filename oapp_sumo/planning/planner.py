@@ -101,12 +101,36 @@ class PerceivedObstacles:
     length_m: FloatArray
     width_m: FloatArray
     labels: np.ndarray
+    #: (ego key, params, state) of :meth:`with_rss`; not an argument, so that a copy made with
+    #: ``dataclasses.replace`` (other arrays, perhaps) starts without it
+    _rss: tuple[tuple[float, ...], rss.RSSParams, rss.RSSState] | None = dataclasses.field(
+        default=None, init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         n = len(self.ids)
         for name in ("x_m", "y_m", "vx_mps", "vy_mps", "length_m", "width_m", "labels"):
             if np.shape(getattr(self, name)) != (n,):
                 raise ValueError(f"PerceivedObstacles.{name} must have shape ({n},)")
+
+    def with_rss(
+        self, ego_key: tuple[float, ...], params: rss.RSSParams, state: rss.RSSState
+    ) -> PerceivedObstacles:
+        """These obstacles, carrying their RSS state with the ego (``rss.rss_state`` of the
+        ego's ``ego_key`` = (x [m], road v_x [m/s], y [m], road v_y [m/s], length [m], width
+        [m]) and of these obstacles with ``max(vx_mps, 0)``, under ``params``), which a caller
+        that has computed it anyway hands to the planner so that it is not computed twice."""
+        out = dataclasses.replace(self)
+        object.__setattr__(out, "_rss", (ego_key, params, state))
+        return out
+
+    def rss_for(self, ego_key: tuple[float, ...], params: rss.RSSParams) -> rss.RSSState | None:
+        """The state given to :meth:`with_rss` if it was for this ego key and these
+        parameters (equal values), else None."""
+        held = self._rss
+        if held is None or held[0] != ego_key or (held[1] is not params and held[1] != params):
+            return None
+        return held[2]
 
     @staticmethod
     def empty() -> PerceivedObstacles:
@@ -392,21 +416,25 @@ class PFPlanner(Planner):
         if not len(ob):
             self._alpha2.update((), np.zeros(0), dt_s)
             return Obstacles.empty(), None, 1.0, 1.0
-        state = rss.rss_state(
-            ego.x_m,
-            ego.road_vx_mps,
-            ego.y_m,
-            ego.road_vy_mps,
-            ob.x_m,
-            np.maximum(ob.vx_mps, 0.0),
-            ob.y_m,
-            ob.vy_mps,
-            ego_length_m=ego.length_m,
-            ego_width_m=ego.width_m,
-            ob_length_m=ob.length_m,
-            ob_width_m=ob.width_m,
-            params=cfg.rss,
-        )
+        ego_vx, ego_vy = ego.road_vx_mps, ego.road_vy_mps
+        key = (ego.x_m, ego_vx, ego.y_m, ego_vy, ego.length_m, ego.width_m)
+        state = ob.rss_for(key, cfg.rss)
+        if state is None:
+            state = rss.rss_state(
+                ego.x_m,
+                ego_vx,
+                ego.y_m,
+                ego_vy,
+                ob.x_m,
+                np.maximum(ob.vx_mps, 0.0),
+                ob.y_m,
+                ob.vy_mps,
+                ego_length_m=ego.length_m,
+                ego_width_m=ego.width_m,
+                ob_length_m=ob.length_m,
+                ob_width_m=ob.width_m,
+                params=cfg.rss,
+            )
         a_x, a_y = potential.ellipse_semi_axes(
             state.sigma_x_m,
             state.sigma_y_m,

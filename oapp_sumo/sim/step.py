@@ -256,6 +256,17 @@ def ego_step(
         length_m=around.length_m[idx],
         width_m=around.width_m[idx],
         labels=frame.labels[idx],
+    ).with_rss(  # the ground truth of the perceived: the planner's RSS if its parameters match
+        (
+            ego_rf.x_m,
+            ego_rf.road_vx_mps,
+            ego_rf.y_m,
+            ego_rf.road_vy_mps,
+            setup.vehicle.length_m,
+            setup.vehicle.width_m,
+        ),
+        setup.rss,
+        rss.RSSState(*(a[idx] for a in gt)),
     )
     # Plan, on the road ahead as the route sees it.
     ahead_m = max(state.vx_mps, 0.0) * setup.horizon_s + 10.0
