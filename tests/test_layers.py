@@ -191,3 +191,24 @@ def test_every_xfail_is_strict_and_names_the_exception() -> None:
             raises = kw.get("raises")
             assert isinstance(raises, ast.Name) and raises.id == "AssertionError", where
     assert found >= 1
+
+
+def test_the_parent_of_a_run_does_not_import_the_simulation() -> None:
+    """``oapp-sumo run`` checks its arguments and supervises a child that runs the
+    simulation: the modules it needs for that leave the simulation (sim.runner, libsumo,
+    sumolib) to the child, which imports them anyway."""
+    code = (
+        "import sys\n"
+        "import oapp_sumo.cli.main, oapp_sumo.sim.supervise, oapp_sumo.sim.jobs\n"
+        "import oapp_sumo.config.parameter_sets, oapp_sumo.config.scenario\n"
+        "import oapp_sumo.sim.outputs, oapp_sumo.sim.sumo_files\n"
+        "bad = sorted({'oapp_sumo.sim.runner', 'libsumo', 'sumolib'} & set(sys.modules))\n"
+        "print(' '.join(bad))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    assert out.stdout.strip() == ""
+    from oapp_sumo.sim import jobs, runner
+
+    assert runner.RunJob is jobs.RunJob  # still importable from where it was

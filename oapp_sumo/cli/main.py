@@ -117,6 +117,7 @@ def run(
         scenario_from_sumocfg,
         scenario_kind,
     )
+    from oapp_sumo.sim.jobs import RunJob
     from oapp_sumo.sim.outputs import (
         check_fcd_target,
         check_new_out,
@@ -125,7 +126,6 @@ def run(
         staged_path,
         staged_run_folder,
     )
-    from oapp_sumo.sim.runner import RunJob, Simulation
     from oapp_sumo.sim.supervise import RunFailedError, SumoCrashedError, run_supervised
 
     if screenshot_dir is not None and not gui:
@@ -178,6 +178,8 @@ def run(
         with staged_run_folder(out) as stage:
             fcd = staged_path(fcd_path, out, stage)
             if gui:  # sumo-gui is a process of its own already
+                from oapp_sumo.sim.runner import Simulation
+
                 summary = Simulation(
                     sc,
                     planners,

@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,6 +42,7 @@ from oapp_sumo.sim.emergence import EmergenceAnalysis
 from oapp_sumo.sim.events import EventScheduler
 from oapp_sumo.sim.faults import PlannerError
 from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers
+from oapp_sumo.sim.jobs import RunJob
 from oapp_sumo.sim.outputs import reserve, write_reserved
 from oapp_sumo.sim.recording import PlannerFallbacks, TraceWriter
 from oapp_sumo.sim.road_model import RouteRoad, lane_problem, route_view
@@ -389,30 +390,6 @@ class Simulation:
             curve_lat_accel_mps2=lat or EgoSetup.curve_lat_accel_mps2,
         )
         return state, road_model, setup
-
-
-@dataclass(frozen=True)
-class RunJob:
-    """One run to carry out in a process of its own (picklable).
-
-    ``planner`` is a ``--planner`` spec resolved in the child; ``callbacks`` and ``actors``
-    are picklable factories (e.g. classes) of callbacks and actors, whose ``result()`` values
-    come back with the summary (callbacks first, then actors).
-    """
-
-    scenario: Scenario
-    planner: str
-    out_dir: Path
-    seed: int | None = None
-    end_s: float | None = None
-    fcd_path: Path | None = None
-    callbacks: tuple[Callable[[], RunCallback], ...] = ()
-    base_dir: Path | None = None
-    actors: tuple[Callable[[], Actor], ...] = ()
-    #: [s] wall time after which the run ends with ``end_reason = "timeout"`` (None: no limit)
-    timeout_s: float | None = None
-    #: show a progress bar on stderr
-    progress: bool = False
 
 
 def run_job(job: RunJob) -> tuple[dict[str, Any], list[Any]]:

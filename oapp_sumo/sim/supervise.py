@@ -33,7 +33,7 @@ from oapp_sumo.config.loader import UserError
 from oapp_sumo.config.run_folder import SUMMARY_FILE, TRACE_FILE
 from oapp_sumo.sim.faults import PlannerError
 from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers
-from oapp_sumo.sim.runner import RunJob, run_job
+from oapp_sumo.sim.jobs import RunJob
 
 __all__ = ["TIMEOUT_GRACE_S", "RunFailedError", "SumoCrashedError", "run_supervised"]
 
@@ -62,6 +62,8 @@ class RunFailedError(Exception):
 def _child(job: RunJob) -> tuple[str, Any]:
     """In the child: run ``job``; how it ended as ``(status, payload)`` (picklable)."""
     import traceback
+
+    from oapp_sumo.sim.runner import run_job  # the simulation: imported by the child only
 
     restore = interrupt_handlers()  # a signal before the run starts counts as an interruption
     try:
