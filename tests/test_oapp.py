@@ -1,6 +1,7 @@
 """Tests for oapp_sumo.core.oapp: alpha weights, alpha2 treatment, reweighting, speed reference."""
 
 import math
+import struct
 
 import numpy as np
 import pytest
@@ -334,3 +335,34 @@ def test_curvature_at_the_threshold_counts_as_curved() -> None:
         math.sqrt(0.8 * 9.81 / 0.01)
     )
     assert speed_command(8.0, 30.0, math.nextafter(0.01, 0.0), p).v_max_mps == p.speed_limit_mps
+
+
+def _bits(x: float) -> bytes:
+    return struct.pack("<d", x)
+
+
+@given(
+    p=speed_params(),
+    fx=st.one_of(st.floats(-1e6, 1e6), st.sampled_from([0.0, -0.0, 8.0])),
+    v=st.one_of(st.floats(0.0, 80.0), st.sampled_from([0.0, -0.0])),
+    kappa=st.one_of(st.floats(-1.0, 1.0), st.sampled_from([0.0, -0.0, 1e-4, -1e-4])),
+)
+def test_speed_command_of_floats_is_the_array_path_bit_for_bit(p, fx, v, kappa):
+    """Floats take a path of Python float maths (one call per planner step): the same
+    results as the numpy path, bit for bit (the sign of a zero included)."""
+    scalar = speed_command(fx, v, kappa, p)
+    array = speed_command(np.array([fx]), np.array([v]), np.array([kappa]), p)
+    for got, want in zip(scalar, array, strict=True):
+        assert type(got) is float
+        assert _bits(got) == _bits(float(want[0])), (got, want)
+
+
+@pytest.mark.parametrize("fx", [-1e6, 1e6, 0.0, -0.0])
+@pytest.mark.parametrize("v", [0.0, -0.0, 33.0])
+def test_speed_command_of_floats_at_the_bounds_is_the_array_path(fx, v):
+    """At the clip's bounds, the speed limit and zero speed (equal values, signed zeros)."""
+    p = SpeedRefParams(virtual_mass=1.0, criterion_force=0.0, speed_limit_mps=33.0)
+    for kappa in (0.0, p.curvature_eps_1pm, p.friction_mu * p.g_mps2 / 33.0**2):
+        scalar = speed_command(fx, v, kappa, p)
+        array = speed_command(np.array([fx]), np.array([v]), np.array([kappa]), p)
+        assert [_bits(x) for x in scalar] == [_bits(float(a[0])) for a in array]

@@ -233,8 +233,11 @@ def speed_command(fx, speed_mps, curvature_1pm, params: SpeedRefParams) -> Speed
     """
     f = finite("fx", fx, array=True)
     v = nonnegative("speed_mps", speed_mps, array=True)
-    k = np.abs(finite("curvature_1pm", curvature_1pm, array=True))
+    c = finite("curvature_1pm", curvature_1pm, array=True)
     p = params
+    if type(f) is float and type(v) is float and type(c) is float:
+        return _speed_command_scalar(f, v, abs(c), p)
+    k = np.abs(c)
     a_des = np.clip((f - p.criterion_force) / p.virtual_mass, -p.brake_max_mps2, p.accel_max_mps2)
     curved = k >= p.curvature_eps_1pm
     v_curve = np.sqrt(p.friction_mu * p.g_mps2 / np.where(curved, k, 1.0))
@@ -242,6 +245,31 @@ def speed_command(fx, speed_mps, curvature_1pm, params: SpeedRefParams) -> Speed
     v_ref = np.maximum(0.0, np.minimum(v_max, v + a_des * p.sample_time_s))
     inputs = (fx, speed_mps, curvature_1pm)
     return SpeedReference(_out(v_ref, *inputs), _out(a_des, *inputs), _out(v_max, *inputs))
+
+
+def _np_min(a: float, b: float) -> float:
+    """``np.minimum`` of two floats that are not NaN (of equals, the second: its zero's sign)."""
+    return a if a < b else b
+
+
+def _np_max(a: float, b: float) -> float:
+    """``np.maximum`` of two floats that are not NaN (of equals, the second)."""
+    return a if a > b else b
+
+
+def _speed_command_scalar(f: float, v: float, k: float, p: SpeedRefParams) -> SpeedReference:
+    """:func:`speed_command` of checked floats (``k`` = |kappa|) with Python's float maths, the
+    numpy path's operations one for one (the same IEEE results, bit for bit), without its
+    per-call overhead: it runs once per planner call."""
+    x = (f - p.criterion_force) / p.virtual_mass
+    lo, hi = -p.brake_max_mps2, p.accel_max_mps2
+    a_des = lo if x < lo else (hi if x > hi else x)  # np.clip keeps x when equal to a bound
+    if k >= p.curvature_eps_1pm:
+        v_max = _np_min(p.speed_limit_mps, math.sqrt(p.friction_mu * p.g_mps2 / k))
+    else:
+        v_max = p.speed_limit_mps
+    v_ref = _np_max(0.0, _np_min(v_max, v + a_des * p.sample_time_s))
+    return SpeedReference(v_ref, a_des, v_max)
 
 
 def speed_reference(fx, speed_mps, curvature_1pm, params: SpeedRefParams):
