@@ -408,3 +408,55 @@ def test_a_carried_rss_state_is_used_only_for_its_ego_and_parameters() -> None:
     assert not bool(np.all(plain.diagnostics.rss.violation))
     assert dataclasses.replace(used).rss_for(key, params) is None
     assert used == ob  # the carried state takes no part in equality
+
+
+def _reach_boxes_numpy(x0, y0, h0, n, step, turn, h_max):
+    """The reach boxes as the array code before the float loop computed them (reference)."""
+    k = np.arange(n)
+    turned = k * turn if math.isfinite(turn) else np.where(k, math.inf, 0.0)
+    lo = np.maximum(h0 - turned, min(h0, -h_max)) - pl._REACH_HEADING_RAD
+    hi = np.minimum(h0 + turned, max(h0, h_max)) + pl._REACH_HEADING_RAD
+    tame = (lo >= -0.5 * math.pi) & (hi <= 0.5 * math.pi)
+    c_lo, c_hi, s_lo, s_hi = np.cos(lo), np.cos(hi), np.sin(lo), np.sin(hi)
+    ranges = (
+        np.where(tame, np.minimum(c_lo, c_hi), -1.0),
+        np.where(tame & ((lo > 0.0) | (hi < 0.0)), np.maximum(c_lo, c_hi), 1.0),
+        np.where(tame, s_lo, -1.0),
+        np.where(tame, s_hi, 1.0),
+    )
+    start = (x0, x0, y0, y0)
+    slack = pl._REACH_ABS_M + pl._REACH_REL * (abs(x0) + abs(y0) + n * step)
+    signs = (-1.0, 1.0, -1.0, 1.0)
+    return [
+        s + step * np.concatenate(([0.0], np.cumsum(r[:-1]))) + sign * slack
+        for s, r, sign in zip(start, ranges, signs, strict=True)
+    ]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_reach_boxes_hold_every_path_the_field_can_steer(seed) -> None:
+    """Point k of a local path lies in box k whatever headings the field asks for (within
+    +-heading_max, turned at most turn_max per point), and the boxes are the array
+    reference's up to rounding (the slack of ~1e-9 m covers it)."""
+    rng = np.random.default_rng(seed)
+    h_max = pl.PFPlannerConfig().field.heading_max_rad
+    for _ in range(40):
+        x0, y0 = rng.uniform(-3000.0, 3000.0), rng.uniform(-10.0, 10.0)
+        h0 = rng.uniform(-1.2 * h_max, 1.2 * h_max)
+        n, step = int(rng.integers(2, 30)), rng.uniform(0.05, 4.0)
+        turn = math.inf if rng.random() < 0.3 else rng.uniform(0.0, 0.2)
+        boxes = pl._reach_boxes(x0, y0, h0, n, step, turn, h_max)
+        for got, want in zip(
+            boxes, _reach_boxes_numpy(x0, y0, h0, n, step, turn, h_max), strict=True
+        ):
+            np.testing.assert_allclose(got, want, rtol=0.0, atol=2e-9 + 1e-9 * abs(x0))
+        for _ in range(5):
+            x, y, h = x0, y0, h0
+            for k in range(n):
+                if k:
+                    x += step * math.cos(h)
+                    y += step * math.sin(h)
+                    target = rng.choice([-h_max, h_max, rng.uniform(-h_max, h_max)])
+                    h += max(-turn, min(turn, target - h))
+                assert boxes[0][k] <= x <= boxes[1][k]
+                assert boxes[2][k] <= y <= boxes[3][k]

@@ -254,27 +254,34 @@ def _reach_boxes(
     stays in [lo_k, hi_k] with lo_k = max(lo_(k-1) - turn, min(lo_(k-1), -heading_max)) and
     likewise hi_k, and the boxes add up step * [min, max] of cos and sin over those ranges.
     """
-    k = np.arange(n)
-    turned = k * turn_max_rad if math.isfinite(turn_max_rad) else np.where(k, math.inf, 0.0)
-    lo = np.maximum(heading0_rad - turned, min(heading0_rad, -heading_max_rad))
-    hi = np.minimum(heading0_rad + turned, max(heading0_rad, heading_max_rad))
-    lo -= _REACH_HEADING_RAD
-    hi += _REACH_HEADING_RAD
+    # Python floats: n is about 20, where numpy's per-call overhead is most of the cost.
     half_pi = 0.5 * math.pi
-    tame = (lo >= -half_pi) & (hi <= half_pi)  # cos and sin are easy on [-pi/2, pi/2]
-    c_lo, c_hi, s_lo, s_hi = np.cos(lo), np.cos(hi), np.sin(lo), np.sin(hi)
-    cos_min = np.where(tame, np.minimum(c_lo, c_hi), -1.0)
-    cos_max = np.where(tame & ((lo > 0.0) | (hi < 0.0)), np.maximum(c_lo, c_hi), 1.0)
-    sin_min = np.where(tame, s_lo, -1.0)
-    sin_max = np.where(tame, s_hi, 1.0)
-    # Point k moves along h_(k-1): cumulative sums of the previous ranges.
-    zero = np.zeros(1)
-    x_lo = x0_m + step_m * np.concatenate((zero, np.cumsum(cos_min[:-1])))
-    x_hi = x0_m + step_m * np.concatenate((zero, np.cumsum(cos_max[:-1])))
-    y_lo = y0_m + step_m * np.concatenate((zero, np.cumsum(sin_min[:-1])))
-    y_hi = y0_m + step_m * np.concatenate((zero, np.cumsum(sin_max[:-1])))
+    floor = min(heading0_rad, -heading_max_rad)
+    ceil = max(heading0_rad, heading_max_rad)
+    finite_turn = math.isfinite(turn_max_rad)
     slack = _REACH_ABS_M + _REACH_REL * (abs(x0_m) + abs(y0_m) + n * step_m)
-    return x_lo - slack, x_hi + slack, y_lo - slack, y_hi + slack
+    out = np.empty((4, n))
+    x_lo = x_hi = x0_m
+    y_lo = y_hi = y0_m
+    for k in range(n):
+        out[0, k], out[1, k] = x_lo - slack, x_hi + slack
+        out[2, k], out[3, k] = y_lo - slack, y_hi + slack
+        turned = k * turn_max_rad if finite_turn else (math.inf if k else 0.0)
+        lo = max(heading0_rad - turned, floor) - _REACH_HEADING_RAD
+        hi = min(heading0_rad + turned, ceil) + _REACH_HEADING_RAD
+        if lo >= -half_pi and hi <= half_pi:  # cos and sin are easy on [-pi/2, pi/2]
+            c_lo, c_hi = math.cos(lo), math.cos(hi)
+            cos_min = min(c_lo, c_hi)
+            cos_max = max(c_lo, c_hi) if (lo > 0.0 or hi < 0.0) else 1.0
+            sin_min, sin_max = math.sin(lo), math.sin(hi)
+        else:
+            cos_min, cos_max, sin_min, sin_max = -1.0, 1.0, -1.0, 1.0
+        # Point k + 1 moves along h_k: running sums of the ranges.
+        x_lo += step_m * cos_min
+        x_hi += step_m * cos_max
+        y_lo += step_m * sin_min
+        y_hi += step_m * sin_max
+    return out[0], out[1], out[2], out[3]
 
 
 SpeedRefMode = Literal["constant", "field"]
