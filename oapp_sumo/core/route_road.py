@@ -378,16 +378,17 @@ class RouteRoad:
         """Slot of the drivable lane containing road-frame (s [m], d [m]), or None."""
         vals, ints = self._row(s_m)
         k = self._k
-        center = vals[0:k]
-        half = 0.5 * vals[k : 2 * k]
-        inside = (ints[k : 2 * k] != 0) & (np.abs(float(d_m) - center) <= half)
-        hits = np.flatnonzero(inside)
-        if hits.size == 0:
-            return None
-        if hits.size == 1:
-            return int(hits[0])
-        # Overlapping lanes (e.g. inside a merge): the one whose centre is closest.
-        return int(hits[np.argmin(np.abs(float(d_m) - center[hits]))])
+        d = float(d_m)
+        # Python floats over the K slots (a handful): the same comparisons as array code.
+        best, best_off = None, math.inf
+        drivable = ints[k : 2 * k].tolist()
+        for j, (c, w) in enumerate(zip(vals[0:k].tolist(), vals[k : 2 * k].tolist(), strict=True)):
+            off = abs(d - c)
+            # inside the lane; of overlapping lanes (e.g. in a merge) the closest centre, the
+            # first of equals (NaN slots are never inside)
+            if drivable[j] != 0 and off <= 0.5 * w and off < best_off:
+                best, best_off = j, off
+        return best
 
     def speed_limit_mps(self, s_m):
         """Speed limit [m/s] at s [m]: float for a scalar, array for an array."""
