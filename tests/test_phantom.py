@@ -463,3 +463,207 @@ def test_ahead_only_set_is_the_planner_without_rules_9_10():
     out = ahead.plan(_beside_input(22.0))
     assert out.speed_ref_mps == pytest.approx(18.5)
     assert out.diagnostics.extra["phantom_rear_floor_mps"] is None
+
+
+# --- rules 10-11: the RSS floor approached, and the escape from a cut-in ------------------
+
+
+def test_response_decel_by_hand():
+    from oapp_sumo.core.phantom import response_decel
+
+    p = rss.DEFAULT_RSS_PARAMS  # b_min 4, b_max 8 m/s^2
+    # a car 27.2 m ahead at 25 m/s, the ego at 20.3: room 27.2 + 25^2/16 = 66.26 m, need
+    # 20.3^2 / 132.5 = 3.11 < b_min: RSS's own response suffices
+    assert response_decel(20.3, [27.2], [25.0], p) == pytest.approx(4.0)
+    # beside the ego (gap 0) at 25 m/s, the ego at 21: 441 / (2 * 39.06) = 5.645 m/s^2;
+    # the nearest of two leaders sets it
+    assert response_decel(21.0, [0.0, 40.0], [25.0, 25.0], p) == pytest.approx(441 / 78.125)
+    # a standing car at the bumper: b_max; none or a standing ego: b_min
+    assert response_decel(10.0, [0.0], [0.0], p) == 8.0
+    assert response_decel(10.0, [], [], p) == 4.0
+    assert response_decel(0.0, [0.0], [0.0], p) == 4.0
+    # a_need is exact: braking with it from 20 m/s the ego stops where the leader (3.5 m
+    # ahead at 20 m/s, braking with 8) does
+    a = response_decel(20.0, [3.5], [20.0], p)
+    assert a == pytest.approx(400 / (2 * 28.5))
+    assert 20.0**2 / (2 * a) == pytest.approx(3.5 + 20.0**2 / 16)
+
+
+def _cut_in_input(ego_v: float, car: tuple[float, float, float, float]) -> PlannerInput:
+    """The ego at x 0 in lane 0 at ``ego_v``; car = (x, y, vx, vy) of a car 4.5 m x 1.8 m."""
+    x, y, vx, vy = car
+    ob = PerceivedObstacles(
+        ids=("car",),
+        x_m=np.array([x]),
+        y_m=np.array([y]),
+        vx_mps=np.array([vx]),
+        vy_mps=np.array([vy]),
+        length_m=np.array([4.5]),
+        width_m=np.array([1.8]),
+        labels=np.array([0], np.int8),
+    )
+    ego = EgoState(x_m=0.0, y_m=0.0, yaw_rad=0.0, speed_mps=ego_v)
+    return PlannerInput(0.0, ego, ob, RoadGeometry(), desired_speed_mps=30.0)
+
+
+def test_graded_response_approaches_the_rss_floor_instead_of_jumping_to_it():
+    import dataclasses
+
+    oapp = resolve_planner("pf-oapp").make_planner()
+    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    assert ant.phantom_params.graded_response
+    off = AnticipatingPlanner(
+        ant.config, dataclasses.replace(ant.phantom_params, graded_response=False)
+    )
+    # a car cutting in from lane 1 (vy -2.5 m/s) 3.5 m ahead of the ego's bumper at 20 m/s,
+    # the ego at 20: PF-OAPP's floor v_safe(3.5, 20) = 8.6 m/s, a step of 11.4 m/s that the
+    # speed loop turns into braking at its limit; rule 10 brakes with a_need =
+    # 400 / (2 (3.5 + 25)) = 7.02 m/s^2: v_ref = 20 - 7.02 * T (0.5 s)
+    inp = _cut_in_input(20.0, (8.0, 3.5, 20.0, -2.5))
+    a, b, c = oapp.plan(inp), ant.plan(inp), off.plan(inp)
+    v_safe = rss.max_safe_speed(3.5, 20.0, ant.config.rss)
+    assert a.speed_ref_mps == pytest.approx(v_safe) == pytest.approx(8.56, abs=0.01)
+    assert c.speed_ref_mps == a.speed_ref_mps  # rule 10 off: PF-OAPP's floor
+    assert b.speed_ref_mps == pytest.approx(20.0 - 400 / 57 * 0.5)
+    # 25 m ahead (gap 20.5) at 25 m/s: a_need 2.26 < b_min, so RSS's proper response (b_min
+    # while it violates RSS) sets the pace: 20 - 4 * 0.5, above the floor of 14.8
+    far = _cut_in_input(20.0, (25.0, 3.5, 25.0, -2.5))
+    a2, b2 = oapp.plan(far), ant.plan(far)
+    assert a2.speed_ref_mps == pytest.approx(rss.max_safe_speed(20.5, 25.0, ant.config.rss))
+    assert b2.speed_ref_mps == pytest.approx(18.0)
+    assert b2.diagnostics.fy == a2.diagnostics.fy  # the path's force is PF-OAPP's
+
+
+def test_graded_response_also_caps_the_fields_braking():
+    oapp = resolve_planner("pf-oapp").make_planner()
+    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    # a car at 29 m/s cutting in (vy -2.9 m/s) just ahead of the ego at 15 m/s (gap 0.1 m),
+    # pulling away: the field's Eq. 9 asks PF-OAPP for 8 m/s^2 (15 - 8 * 0.5 = 11); a_need
+    # = 225 / (2 (0.1 + 29^2 / 16)) = 2.1 < b_min, so the ego brakes with b_min: 15 - 2
+    inp = _cut_in_input(15.0, (4.6, 3.2, 29.0, -2.9))
+    a, b = oapp.plan(inp), ant.plan(inp)
+    assert a.diagnostics.accel_des_mps2 == pytest.approx(-8.0)
+    assert a.speed_ref_mps == pytest.approx(11.0)
+    assert b.speed_ref_mps == pytest.approx(13.0)
+    # the end of a lane the ego must leave, 20 m ahead of its CoG, is a standing leader
+    # 17.75 m from its bumper: a_need = 400 / 35.5 > b_max, so the ego may brake with b_max
+    # (the ego at 20 m/s: 20 - 8 * 0.5 = 16, above PF-OAPP's floor v_safe(17.75, 0))
+    import dataclasses
+
+    end = dataclasses.replace(_cut_in_input(20.0, (60.0, 7.0, 20.0, 0.0)), lane_end_m=20.0)
+    v_end = rss.max_safe_speed(17.75, 0.0, ant.config.rss)
+    assert v_end < 16.0
+    assert oapp.plan(end).speed_ref_mps == pytest.approx(v_end)
+    assert ant.plan(end).speed_ref_mps == pytest.approx(16.0)
+    # the same car holding its lane beside the ego is laterally safe: nothing to grade
+    calm = _cut_in_input(15.0, (5.0, 3.5, 29.0, 0.0))
+    assert ant.plan(calm).speed_ref_mps == oapp.plan(calm).speed_ref_mps
+
+
+def test_escape_floor_and_limits_by_hand():
+    from oapp_sumo.core.phantom import cut_in_mask, escape_floor, escape_speed_limit
+
+    p = rss.DEFAULT_RSS_PARAMS
+    # a car front 10.5 m behind the ego's rear bumper, side gap 5.2 m, at 30 m/s moving
+    # towards it at 2.6 m/s: t = 2 s; room 10.5 - 1 = 9.5 m; closing speed allowed
+    # 4 (sqrt(4 + 4.75) - 2) = 3.83 m/s: the ego must drive at least 26.17 m/s
+    v = escape_floor([-12.75], [5.2], [30.0], [2.6], -2.25, 1.0, p)
+    assert v == pytest.approx(30.0 - 4.0 * (math.sqrt(4.0 + 2.0 * 9.5 / 4.0) - 2.0))
+    u = 30.0 - v  # it then stops 1 m behind the ego, braking with b_min from the ego's side
+    assert 9.5 - u * 2.0 == pytest.approx(u * u / 8.0)
+    # beside the ego with a side gap of 0.5 m at 1 m/s (t 0.5 s), front 2 m past the rear
+    # bumper: room -3 m, 0.25 - 1.5 < 0: it cannot land behind
+    assert escape_floor([-0.25], [0.5], [25.0], [1.0], -2.25, 1.0, p) == math.inf
+    assert escape_floor([], [], [], [], -2.25, 1.0, p) is None
+    # the limit ahead: braking with 8 after 0.5 s the ego stops behind a leader 65 m ahead
+    # at 25 m/s braking with 8: 8 (sqrt(0.25 + (130 + 78.125) / 8) - 0.5) = 36.95 m/s
+    lim = escape_speed_limit(65.0, 25.0, 0.5, p)
+    assert lim == pytest.approx(8.0 * (math.sqrt(0.25 + (130.0 + 625.0 / 8.0) / 8.0) - 0.5))
+    assert lim * 0.5 + lim**2 / 16.0 == pytest.approx(65.0 + 625.0 / 16.0)
+    # which cars cut in: within 50 m behind the rear bumper (-2.25) and not ahead of the
+    # front (2.25), within two lanes, moving towards the ego faster than 0.2 m/s, and not a
+    # follower (behind the rear bumper with no side gap)
+    fronts = np.array([-12.75, -12.75, -60.0, 3.0, -5.0, -5.0, 0.0, -12.75])
+    gaps = np.array([5.2, 5.2, 5.2, 5.2, -0.1, 0.3, -0.1, 5.2])
+    lanes = np.array([2, 2, 2, 2, 0, 0, 1, 3])
+    towards = np.array([2.6, 0.1, 2.6, 2.6, 1.0, 1.0, 1.0, 2.6])
+    got = cut_in_mask(fronts, gaps, lanes, towards, 2.25, -2.25, 0, PARAMS, 0.2)
+    assert got.tolist() == [True, False, False, False, False, True, True, False]
+    off = PhantomParams(behind_m=0.0)
+    assert not cut_in_mask(fronts, gaps, lanes, towards, 2.25, -2.25, 0, off, 0.2).any()
+
+
+def test_the_ego_escapes_forward_from_a_car_cutting_in_from_behind():
+    import dataclasses
+
+    oapp = resolve_planner("pf-oapp").make_planner()
+    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    assert ant.phantom_params.escape_cut_ins
+    off = AnticipatingPlanner(
+        ant.config, dataclasses.replace(ant.phantom_params, escape_cut_ins=False)
+    )
+
+    def cut_in(car: tuple[float, float, float, float], lead: bool) -> PlannerInput:
+        inp = _cut_in_input(20.0, car)
+        if not lead:
+            return inp
+        ob = inp.obstacles  # a leader 60 m ahead in the ego's lane at 20 m/s
+        both = PerceivedObstacles(
+            ids=("car", "lead"),
+            x_m=np.append(ob.x_m, 60.0),
+            y_m=np.append(ob.y_m, 0.0),
+            vx_mps=np.append(ob.vx_mps, 20.0),
+            vy_mps=np.append(ob.vy_mps, 0.0),
+            length_m=np.append(ob.length_m, 4.5),
+            width_m=np.append(ob.width_m, 1.8),
+            labels=np.append(ob.labels, np.int8(0)),
+        )
+        return dataclasses.replace(inp, obstacles=both)
+
+    # The ego at 20 m/s; a car in lane 2 (side gap 5.2 m) at 24 m/s, its front 4.5 m behind
+    # the ego's rear bumper, moving in at 2.6 m/s (t = 2 s): v_esc = 24 - 4 (sqrt(4 + 2 *
+    # 3.5 / 4) - 2) = 22.41 m/s. The leader: the ego violates RSS with it (d_lon 65.8 m >
+    # 55.5), so PF-OAPP brakes with b_min, 20 - 4 * 0.5 (its floor v_safe(55.5, 20) is
+    # 18.46). Rule 11 raises the reference by at most the acceleration limit per step, to
+    # 21.75, well below the limit 8 (sqrt(0.25 + (111 + 50) / 8) - 0.5) = 32.0 m/s from
+    # which it still stops behind the leader. At t the car's front is then 4.5 - 4 * 2 +
+    # 3.5 * 2^2 / 2 = 3.5 m behind the ego's rear; letting it pass (braking with 4 m/s^2) it
+    # would be 4.5 - 8 - 8 = -11.5 m, its rear 11.5 - 9 = 2.5 m ahead of the ego's front:
+    # escaping leaves more room
+    car = (-9.0, 7.0, 24.0, -2.6)
+    a, b, c = (pl.plan(cut_in(car, True)) for pl in (oapp, ant, off))
+    v_safe = rss.max_safe_speed(55.5, 20.0, ant.config.rss)
+    assert v_safe == pytest.approx(18.46, abs=0.01)
+    assert a.speed_ref_mps == pytest.approx(18.0)
+    assert b.speed_ref_mps == pytest.approx(21.75)
+    assert b.diagnostics.extra["escape_speed_mps"] == pytest.approx(21.75)
+    assert c.speed_ref_mps == pytest.approx(a.speed_ref_mps)  # rule 11 off
+    assert b.diagnostics.fy == a.diagnostics.fy
+    # the same car holding its lane: nothing cuts in, PF-OAPP's reference
+    d = ant.plan(cut_in((-9.0, 7.0, 24.0, 0.0), True))
+    assert d.speed_ref_mps == pytest.approx(a.speed_ref_mps)
+    assert d.diagnostics.extra["escape_speed_mps"] is None
+    # A car at 30 m/s, front 10.5 m behind (v_esc 26.17, the test above), with nothing
+    # ahead: PF-OAPP accelerates to 21.75. Escaping, the car's front is 10.5 - 20 + 7 =
+    # -2.5 m past the ego's rear when it arrives (the boxes overlap); braking with b_min it
+    # is 10.5 - 20 - 8 = -17.5 m, its rear 8.5 m ahead of the ego's front: the ego lets it
+    # pass, braking with b_min: 20 - 4 * 0.5
+    fast = (-15.0, 7.0, 30.0, -2.6)
+    a2, b2 = oapp.plan(cut_in(fast, False)), ant.plan(cut_in(fast, False))
+    assert a2.speed_ref_mps == pytest.approx(21.75)
+    assert b2.speed_ref_mps == pytest.approx(18.0)
+    assert b2.diagnostics.extra["escape_speed_mps"] == pytest.approx(18.0)
+
+
+def test_cut_in_clearance_by_hand():
+    from oapp_sumo.core.phantom import cut_in_clearance
+
+    # the two cars of the test above, the ego's rear bumper at -2.25, both 4.5 m long
+    args = ([-6.75, -12.75], [4.5, 4.5], [5.2, 5.2], [24.0, 30.0], [2.6, 2.6], -2.25, 4.5, 20.0)
+    # ahead of the ego's rear by p = front - rear + dv t - a t^2 / 2 at t = 2 s:
+    # accelerating with 3.5: p = -4.5 + 8 - 7 = -3.5 (clear 3.5) and -10.5 + 20 - 7 = 2.5
+    # (overlap: max(-2.5, 2.5 - 9) = -2.5): the least is -2.5
+    assert cut_in_clearance(*args[:5], *args[5:], 3.5) == pytest.approx(-2.5)
+    # braking with 4: p = 11.5 (clear 2.5) and 17.5 (clear 8.5): the least is 2.5
+    assert cut_in_clearance(*args[:5], *args[5:], -4.0) == pytest.approx(2.5)
+    assert cut_in_clearance([], [], [], [], [], -2.25, 4.5, 20.0, 0.0) == math.inf

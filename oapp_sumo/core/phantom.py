@@ -84,7 +84,56 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
    deceleration limit) is raised to it, and never above what the ego would do without
    phantoms: rear phantoms can only undo a slow-down by phantoms ahead, never make the ego
    faster than PF-OAPP, so where PF-OAPP itself is slower than the floor (a leader in the
-   ego's lane) no proper response is left to the ego.
+   ego's lane) no proper response is left to the ego (but see rule 11).
+10. **No harder braking than the collision asks for** (``graded_response``). Where a
+   perceived leader is RSS-unsafe (a car cutting in, an emergence), the RSS floor of PF-OAPP
+   sets the speed reference to its safe speed at once, and the field's Eq. 9 brakes hard
+   for a car close ahead (even one pulling away); the speed loop turns a step of the
+   reference into braking at the vehicle's limit. RSS's proper response asks the rear car
+   for at least ``b_min``; more is needed only where ``b_min`` would not stop the ego behind
+   the leader braking at ``b_max``. The deceleration that does, the ego braking from now
+   (no response time: the planner is already responding) and the leader at ``b_max`` from
+   now, is ::
+
+       a_need = v^2 / (2 (g + v_f^2 / (2 b_max)))
+
+   (with ``a <= b_max`` the gap is smallest when the ego stops, so this is exact), and the
+   speed reference asks for no more than ``a = clip(max_k a_need,k, b_min, b_max)``:
+   ``v_ref >= v - a T`` (:func:`response_decel`), over the laterally unsafe leaders ahead
+   and the end of a lane the ego must leave (a standing leader). An RSS-safe leader gives
+   ``a_need <= b_min``, and the floor's braking with ``b_min`` while a leader violates RSS
+   is kept: the RSS floor's speed is still the target, approached at ``a``.
+11. **Escape forward from a cut-in in progress** (``escape_cut_ins``). A perceived car
+   behind or beside the ego (front bumper at or behind the ego's, at most ``behind_m``
+   behind its rear bumper, within ``lanes_each_side`` lanes, the ego's own included: a car
+   half into it still cuts in) that moves towards it faster than RSS's lateral tolerance
+   ``a_lat,max rho``, and is not yet a follower (behind the ego and overlapping it
+   sideways), is cutting in now (:func:`cut_in_mask`). At its *measured* lateral speed
+   ``v_lat`` it reaches the ego's side after ``t = s_y / v_lat``; it lands behind the ego
+   with room to stop, braking with ``b_min`` as RSS expects of a rear car, ``c`` =
+   ``clearance_m`` behind its rear bumper, iff its closing speed ``u = v_c - v`` satisfies
+   ``g_b - c - u t >= u^2 / (2 b_min)``, i.e. iff ::
+
+       v >= v_esc = v_c - b_min (sqrt(t^2 + 2 (g_b - c) / b_min) - t)
+
+   (``inf`` where the root is imaginary: it cannot land behind; :func:`escape_floor`).
+   Below ``v_esc`` braking only brings it alongside, or onto the ego's rear, sooner, and the
+   RSS floor (or its proper response to a leader) keeps the ego from going faster. RSS's
+   "avoid a crash if you can without causing another" allows the ego to exceed the RSS
+   distance ahead as long as no collision can follow: while ``v_esc`` is above the speed
+   reference, the reference is raised to it, by at most the acceleration limit per planner
+   step, capped by the desired speed, the speed limit and the speed from which the ego,
+   braking with ``b_max`` after one planner step ``T``, still stops behind each laterally
+   unsafe leader braking with ``b_max``::
+
+       v T + v^2 / (2 b_max) <= g + v_f^2 / (2 b_max)
+       =>  v <= b_max (sqrt(T^2 + (2 g + v_f^2 / b_max) / b_max) - T)
+
+   (:func:`escape_speed_limit`). A car much faster than the ego may instead pass it before
+   it reaches the ego's side: the ego then lets it pass, braking with ``b_min``, when that
+   leaves the larger longitudinal clearance between the boxes at the moment each car
+   reaches the ego's side (both at constant acceleration from now, the car at constant
+   speed: :func:`cut_in_clearance`), the least over the cars cutting in.
 """
 
 from __future__ import annotations
@@ -104,11 +153,16 @@ __all__ = [
     "Phantoms",
     "behind_mask",
     "brake_min_speed_bound",
+    "cut_in_clearance",
     "cut_in_floor",
+    "cut_in_mask",
+    "escape_floor",
+    "escape_speed_limit",
     "hidden_interval",
     "phantom_speed_bound",
     "place_phantoms",
     "rear_speed_floor",
+    "response_decel",
 ]
 
 
@@ -138,6 +192,10 @@ class PhantomParams:
             0 places none (the phantoms ahead only, as before rules 8-9).
         lateral_speed_mps: lateral speed of a phantom's lane change towards the ego in rule
             9 [m/s] (slower: a higher floor, since the car has longer to close the gap).
+        graded_response: rule 10: the RSS floor is approached at the deceleration that avoids
+            the collision (at least ``b_min``, at most ``b_max``) instead of at once.
+        escape_cut_ins: rule 11: a perceived car cutting in from behind or beside may make
+            the ego accelerate past the RSS floor, as far as no collision ahead can follow.
     """
 
     length_m: float = 4.5
@@ -151,6 +209,8 @@ class PhantomParams:
     sensor_ahead_m: float = 2.2
     behind_m: float = 50.0
     lateral_speed_mps: float = 3.5
+    graded_response: bool = True
+    escape_cut_ins: bool = True
 
     def __post_init__(self) -> None:
         for name in ("length_m", "width_m", "range_m", "decel_mps2", "lateral_speed_mps"):
@@ -399,6 +459,96 @@ def behind_mask(
     return side & (fx <= ego_front_x_m) & (fx >= ego_rear_x_m - params.behind_m)
 
 
+def escape_floor(
+    front_x_m: np.ndarray,
+    side_gap_m: np.ndarray,
+    speed_mps: np.ndarray,
+    towards_mps: np.ndarray,
+    ego_rear_x_m: float,
+    clearance_m: float,
+    params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS,
+) -> float | None:
+    """Rule 11: the largest ``v_esc`` [m/s] over cars cutting in (arrays (K,): front bumper
+    along the road [m], side gap to the ego [m], speed along the road and lateral speed
+    towards the ego [m/s]): the ego speed at which each lands behind it with room to stop
+    (braking ``b_min``) ``clearance_m`` [m] behind its rear bumper; ``inf`` where it cannot,
+    None for K = 0."""
+    fx = np.asarray(front_x_m, float)
+    if not len(fx):
+        return None
+    b = params.brake_min_mps2
+    t = np.maximum(np.asarray(side_gap_m, float), 0.0) / np.maximum(
+        np.asarray(towards_mps, float), 1e-9
+    )
+    room = ego_rear_x_m - fx - clearance_m
+    disc = t * t + 2.0 * room / b
+    ok = disc >= 0.0
+    u = b * (np.sqrt(np.where(ok, disc, 0.0)) - t)
+    v = np.where(ok, np.asarray(speed_mps, float) - u, math.inf)
+    return float(np.max(v))
+
+
+def cut_in_clearance(
+    front_x_m: np.ndarray,
+    length_m: np.ndarray,
+    side_gap_m: np.ndarray,
+    speed_mps: np.ndarray,
+    towards_mps: np.ndarray,
+    ego_rear_x_m: float,
+    ego_length_m: float,
+    ego_speed_mps: float,
+    ego_accel_mps2: float,
+) -> float:
+    """Rule 11: the least longitudinal clearance [m] between the ego's box and each car
+    cutting in (arrays (K,): front bumper, length [m], side gap [m], speed along the road
+    and towards the ego [m/s]) when the car reaches the ego's side (``t = s_y / v_y``), the
+    car at constant speed and the ego accelerating with ``ego_accel_mps2`` [m/s^2] from
+    ``ego_speed_mps``: ``max(-p, p - L_c - L_e)`` with ``p`` the car's front minus the ego's
+    rear then (negative: the boxes overlap along the road); ``inf`` for K = 0."""
+    fx = np.asarray(front_x_m, float)
+    if not len(fx):
+        return math.inf
+    t = np.maximum(np.asarray(side_gap_m, float), 0.0) / np.maximum(
+        np.asarray(towards_mps, float), 1e-9
+    )
+    dv = np.asarray(speed_mps, float) - ego_speed_mps
+    p = fx - ego_rear_x_m + dv * t - 0.5 * ego_accel_mps2 * t * t
+    clear = np.maximum(-p, p - np.asarray(length_m, float) - ego_length_m)
+    return float(np.min(clear))
+
+
+def cut_in_mask(
+    front_x_m: np.ndarray,
+    side_gap_m: np.ndarray,
+    lane: np.ndarray,
+    towards_mps: np.ndarray,
+    ego_front_x_m: float,
+    ego_rear_x_m: float,
+    ego_lane: int,
+    params: PhantomParams,
+    tolerance_mps: float,
+) -> np.ndarray:
+    """Rule 11: (N,) bool, the perceived vehicles (front bumpers [m], side gaps to the ego
+    [m], lane indices, lateral speed towards the ego [m/s]) cutting in from behind or
+    beside: front bumper at or behind the ego's front and at most ``behind_m`` behind its
+    rear bumper, within ``lanes_each_side`` lanes of the ego's (its own included), moving
+    towards it faster than ``tolerance_mps``, and not yet a follower (a car behind the ego's
+    rear bumper that overlaps it sideways, side gap <= 0, keeps its own distance under RSS);
+    none for ``behind_m = 0``."""
+    fx = np.asarray(front_x_m, float)
+    if params.behind_m <= 0.0:
+        return np.zeros(len(fx), bool)
+    near = np.abs(np.asarray(lane, int) - ego_lane) <= params.lanes_each_side
+    follower = (np.asarray(side_gap_m, float) <= 0.0) & (fx <= ego_rear_x_m)
+    return (
+        near
+        & ~follower
+        & (fx <= ego_front_x_m)
+        & (fx >= ego_rear_x_m - params.behind_m)
+        & (np.asarray(towards_mps, float) > tolerance_mps)
+    )
+
+
 def brake_min_speed_bound(gap_m, v_phantom_mps, params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS):
     """Rule 6, "brake_min": ``v_p + b_min (sqrt(rho^2 + 2 g / b_min) - rho)`` [m/s].
 
@@ -427,3 +577,44 @@ def phantom_speed_bound(
             v = v + params.brake_min_mps2 * positive("step_s", step_s)
         return v
     return brake_min_speed_bound(gap_m, v_phantom_mps, params)
+
+
+def response_decel(
+    v_mps: float,
+    gap_m: np.ndarray,
+    v_front_mps: np.ndarray,
+    params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS,
+) -> float:
+    """Rule 10: the deceleration [m/s^2] with which the ego approaches the RSS floor,
+    ``clip(max_k v^2 / (2 (g_k + v_f,k^2 / (2 b_max))), b_min, b_max)`` over the leaders
+    (bumper gaps ``gap_m`` [m], floored at 0, speeds ``v_front_mps`` [m/s]); ``b_min`` for
+    none."""
+    g = np.maximum(np.asarray(gap_m, float), 0.0)
+    vf = np.maximum(np.asarray(v_front_mps, float), 0.0)
+    b_min, b_max = params.brake_min_mps2, params.brake_max_mps2
+    if not len(g):
+        return b_min
+    v = max(float(v_mps), 0.0)
+    room = float(np.min(g + vf * vf / (2.0 * b_max)))  # the largest need has the least room
+    if v == 0.0:
+        return b_min
+    need = v * v / (2.0 * room) if room > 0.0 else math.inf
+    return min(max(need, b_min), b_max)
+
+
+def escape_speed_limit(
+    gap_m,
+    v_front_mps,
+    step_s: float,
+    params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS,
+):
+    """Rule 11: the largest ego speed [m/s] from which, braking with ``b_max`` after
+    ``step_s`` [s], it stops behind a leader ``gap_m`` [m] ahead (floored at 0) at
+    ``v_front_mps`` [m/s] that brakes with ``b_max``:
+    ``b_max (sqrt(T^2 + (2 g + v_f^2 / b_max) / b_max) - T)``. Scalars give a float."""
+    g = np.maximum(finite("gap_m", gap_m, array=True), 0.0)
+    vf = nonnegative("v_front_mps", v_front_mps, array=True)
+    t = nonnegative("step_s", step_s)
+    b = params.brake_max_mps2
+    v = b * (np.sqrt(t * t + (2.0 * g + vf * vf / b) / b) - t)
+    return float(v) if np.ndim(v) == 0 else v

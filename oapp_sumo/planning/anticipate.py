@@ -33,6 +33,7 @@ import math
 import numpy as np
 
 from oapp_sumo.core import phantom, potential, rss
+from oapp_sumo.core.blame import lateral_tolerance_mps
 from oapp_sumo.core.phantom import PhantomParams, Phantoms
 from oapp_sumo.planning.planner import (
     PFPlanner,
@@ -53,12 +54,14 @@ class AnticipatingPlanner(PFPlanner):
         self._phantoms = Phantoms.empty()
         self._bound_mps: float | None = None
         self._rear_floor_mps: float | None = None
+        self._escape_mps: float | None = None
 
     def reset(self) -> None:
         super().reset()
         self._phantoms = Phantoms.empty()
         self._bound_mps = None
         self._rear_floor_mps = None
+        self._escape_mps = None
 
     def phantoms(self, inp: PlannerInput) -> Phantoms:
         """The phantoms of this input (road frame), rules 1-5 of :mod:`oapp_sumo.core.phantom`."""
@@ -85,6 +88,11 @@ class AnticipatingPlanner(PFPlanner):
         self, f: potential.NetForce, inp: PlannerInput, state: rss.RSSState | None
     ) -> tuple[float, float]:
         v_ref, a_des = super()._speed_ref(f, inp, state)
+        if self.phantom_params.graded_response:  # rule 10: no harder braking than needed
+            graded = self._graded(v_ref, inp, state)
+            if graded > v_ref:
+                v_ref = graded
+                a_des = max(a_des, (graded - inp.ego.speed_mps) / self.config.speed.sample_time_s)
         ph = self.phantoms(inp)
         self._phantoms = ph
         self._bound_mps = None
@@ -112,7 +120,7 @@ class AnticipatingPlanner(PFPlanner):
                 self._rear_floor_mps = max(seen, self._rear_floor_mps or -math.inf)
         ahead = ~ph.behind
         if not ahead.any():
-            return v_ref, a_des
+            return self._escaped(v_ref, a_des, inp, state)
         gaps = ph.rear_x_m[ahead] - front_x
         t_s = cfg.speed.sample_time_s
         bounds = phantom.phantom_speed_bound(gaps, ph.speed_mps[ahead], pp.criterion, cfg.rss, t_s)
@@ -124,7 +132,114 @@ class AnticipatingPlanner(PFPlanner):
         if floor < v_ref:
             v_ref = floor
             a_des = min(a_des, (floor - ego.speed_mps) / t_s)
+        return self._escaped(v_ref, a_des, inp, state)
+
+    def _escaped(
+        self,
+        v_ref: float,
+        a_des: float,
+        inp: PlannerInput,
+        state: rss.RSSState | None,
+    ) -> tuple[float, float]:
+        """(v_ref, a_des) after rule 11 (:meth:`_escape`)."""
+        v = self._escape(v_ref, inp, state)
+        a = (v - inp.ego.speed_mps) / self.config.speed.sample_time_s
+        if v > v_ref:
+            return v, max(a_des, a)
+        if v < v_ref:
+            return v, min(a_des, a)
         return v_ref, a_des
+
+    def _graded(self, v_ref: float, inp: PlannerInput, state: rss.RSSState | None) -> float:
+        """Rule 10 of :mod:`oapp_sumo.core.phantom` (``graded_response``): the speed
+        reference [m/s] never asks for more braking than
+        :func:`~oapp_sumo.core.phantom.response_decel` over the laterally unsafe leaders
+        ahead (and the end of a lane the ego must leave, a standing leader)."""
+        ego, ob, cfg = inp.ego, inp.obstacles, self.config
+        gaps: list[np.ndarray] = []
+        speeds: list[np.ndarray] = []
+        if state is not None and len(ob):
+            leaders = (np.asarray(ob.x_m) > ego.x_m) & np.asarray(state.lat_unsafe, bool)
+            gaps.append(np.asarray(state.gap_x_m, float)[leaders])
+            speeds.append(np.maximum(np.asarray(ob.vx_mps, float)[leaders], 0.0))
+        if inp.lane_end_m is not None:
+            gaps.append(np.array([inp.lane_end_m - 0.5 * ego.length_m]))
+            speeds.append(np.zeros(1))
+        g = np.concatenate(gaps) if gaps else np.zeros(0)
+        vf = np.concatenate(speeds) if speeds else np.zeros(0)
+        a = phantom.response_decel(ego.speed_mps, g, vf, cfg.rss)
+        return max(v_ref, ego.speed_mps - a * cfg.speed.sample_time_s)
+
+    def _escape(self, v_ref: float, inp: PlannerInput, state: rss.RSSState | None) -> float:
+        """Rule 11 (``escape_cut_ins``): the speed reference [m/s] raised towards the floor
+        of the perceived cars that cut in from behind or beside now."""
+        ego, ob, cfg, pp = inp.ego, inp.obstacles, self.config, self.phantom_params
+        self._escape_mps = None
+        if not pp.escape_cut_ins or not len(ob):
+            return v_ref
+        rear_x, front_x = ego.x_m - 0.5 * ego.length_m, ego.x_m + 0.5 * ego.length_m
+        ob_front = ob.x_m + 0.5 * ob.length_m
+        towards = -np.sign(np.asarray(ob.y_m) - ego.y_m) * np.asarray(ob.vy_mps)
+        side_gap = np.abs(np.asarray(ob.y_m) - ego.y_m) - 0.5 * (ob.width_m + ego.width_m)
+        moving = phantom.cut_in_mask(
+            ob_front,
+            side_gap,
+            inp.road.lane_indices(ob.y_m),
+            towards,
+            front_x,
+            rear_x,
+            inp.road.lane_index(ego.y_m),
+            pp,
+            lateral_tolerance_mps(cfg.rss),
+        )
+        if not moving.any():
+            return v_ref
+        floor = phantom.escape_floor(
+            ob_front[moving],
+            side_gap[moving],
+            np.maximum(ob.vx_mps[moving], 0.0),
+            towards[moving],
+            rear_x,
+            pp.clearance_m,
+            cfg.rss,
+        )
+        if floor is None or floor <= v_ref:
+            return v_ref
+        t_s = cfg.speed.sample_time_s
+        limit = min(
+            floor,
+            inp.desired_speed_mps if inp.desired_speed_mps is not None else math.inf,
+            inp.road.speed_limit_mps,
+            ego.speed_mps + cfg.speed.accel_max_mps2 * t_s,
+        )
+        if state is not None and len(ob):
+            leaders = (np.asarray(ob.x_m) > ego.x_m) & np.asarray(state.lat_unsafe, bool)
+            if leaders.any():
+                lim = phantom.escape_speed_limit(
+                    np.asarray(state.gap_x_m)[leaders],
+                    np.maximum(np.asarray(ob.vx_mps)[leaders], 0.0),
+                    t_s,
+                    cfg.rss,
+                )
+                limit = min(limit, float(np.min(lim)))
+        # escape forward, or let it pass: whichever leaves the larger clearance
+        args = (
+            ob_front[moving],
+            ob.length_m[moving],
+            side_gap[moving],
+            np.maximum(ob.vx_mps[moving], 0.0),
+            towards[moving],
+            rear_x,
+            ego.length_m,
+            ego.speed_mps,
+        )
+        forward = phantom.cut_in_clearance(*args, (limit - ego.speed_mps) / t_s)
+        let_pass = phantom.cut_in_clearance(*args, -cfg.rss.brake_min_mps2)
+        if let_pass > forward:
+            self._escape_mps = min(v_ref, ego.speed_mps - cfg.rss.brake_min_mps2 * t_s)
+            return self._escape_mps
+        self._escape_mps = limit
+        return max(v_ref, limit)
 
     def plan(self, inp: PlannerInput) -> PlannerOutput:
         out = super().plan(inp)
@@ -134,6 +249,7 @@ class AnticipatingPlanner(PFPlanner):
             "phantom_speed_bound_mps": self._bound_mps,
             "phantoms_behind": int(np.count_nonzero(self._phantoms.behind)),
             "phantom_rear_floor_mps": self._rear_floor_mps,
+            "escape_speed_mps": self._escape_mps,
         }
         return dataclasses.replace(
             out, diagnostics=dataclasses.replace(out.diagnostics, extra=extra)

@@ -7,6 +7,9 @@
 # rss.brake_min_mps2 for one planner step to become so (the RSS floor's response).
 # Phantoms in the shadows behind and beside the ego keep those ahead from slowing it so much
 # that such a car, cutting in, would land beside it (which braking cannot avoid).
+# A real car that becomes RSS-unsafe ahead is answered with the braking that avoids the
+# collision (at least b_min), not at once with the vehicle's limit; one seen cutting in
+# from behind or beside may make the ego accelerate out of its way.
 # Formulas and reasons: docs/equations.md, "pf-oapp-anticipate"; oapp_sumo/core/phantom.py.
 extends: pf-oapp.yaml
 planner:
@@ -24,3 +27,8 @@ phantoms:
   behind_m: 50.0               # [m] reach of the phantoms behind/beside the ego (0: none)
   lateral_speed_mps: 3.5       # [m/s] their lane change towards the ego: the phantoms ahead may
                                #     not slow the ego below v_p - gap * v_lat / side gap
+  graded_response: true        # [-] approach the RSS floor braking with what avoids the collision,
+                               #     clip(v^2 / (2 (g + v_f^2 / 2 b_max)), b_min, b_max), not at once
+  escape_cut_ins: true         # [-] a car seen cutting in from behind/beside may make the ego
+                               #     speed up past the RSS floor (never past the speed from which
+                               #     braking with b_max still stops it behind its leader)
