@@ -627,9 +627,9 @@ def test_the_ego_escapes_forward_from_a_car_cutting_in_from_behind():
     # 18.46). Rule 11 raises the reference by at most the acceleration limit per step, to
     # 21.75, well below the limit 8 (sqrt(0.25 + (111 + 50) / 8) - 0.5) = 32.0 m/s from
     # which it still stops behind the leader. At t the car's front is then 4.5 - 4 * 2 +
-    # 3.5 * 2^2 / 2 = 3.5 m behind the ego's rear; letting it pass (braking with 4 m/s^2) it
-    # would be 4.5 - 8 - 8 = -11.5 m, its rear 11.5 - 9 = 2.5 m ahead of the ego's front:
-    # escaping leaves more room
+    # 3.5 * 2^2 / 2 = 3.5 m behind the ego's rear; letting it pass (the ego braking with
+    # b_min, the car too, its worst case) its front would be 4.5 - 8 = -3.5 m, 3.5 m past
+    # the ego's rear bumper (the boxes overlap): escaping leaves more room
     car = (-9.0, 7.0, 24.0, -2.6)
     a, b, c = (pl.plan(cut_in(car, True)) for pl in (oapp, ant, off))
     v_safe = rss.max_safe_speed(55.5, 20.0, ant.config.rss)
@@ -645,8 +645,8 @@ def test_the_ego_escapes_forward_from_a_car_cutting_in_from_behind():
     assert d.diagnostics.extra["escape_speed_mps"] is None
     # A car at 30 m/s, front 10.5 m behind (v_esc 26.17, the test above), with nothing
     # ahead: PF-OAPP accelerates to 21.75. Escaping, the car's front is 10.5 - 20 + 7 =
-    # -2.5 m past the ego's rear when it arrives (the boxes overlap); braking with b_min it
-    # is 10.5 - 20 - 8 = -17.5 m, its rear 8.5 m ahead of the ego's front: the ego lets it
+    # -2.5 m past the ego's rear when it arrives (the boxes overlap); both braking with b_min
+    # it is 10.5 - 20 = -9.5 m, its rear 0.5 m ahead of the ego's front: the ego lets it
     # pass, braking with b_min: 20 - 4 * 0.5
     fast = (-15.0, 7.0, 30.0, -2.6)
     a2, b2 = oapp.plan(cut_in(fast, False)), ant.plan(cut_in(fast, False))
@@ -666,4 +666,6 @@ def test_cut_in_clearance_by_hand():
     assert cut_in_clearance(*args[:5], *args[5:], 3.5) == pytest.approx(-2.5)
     # braking with 4: p = 11.5 (clear 2.5) and 17.5 (clear 8.5): the least is 2.5
     assert cut_in_clearance(*args[:5], *args[5:], -4.0) == pytest.approx(2.5)
+    # the cars braking with 4 as well: p = 3.5 (overlap 3.5) and 9.5 (clear 0.5)
+    assert cut_in_clearance(*args[:5], *args[5:], -4.0, -4.0) == pytest.approx(-3.5)
     assert cut_in_clearance([], [], [], [], [], -2.25, 4.5, 20.0, 0.0) == math.inf

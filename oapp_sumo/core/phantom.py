@@ -132,8 +132,10 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
    (:func:`escape_speed_limit`). A car much faster than the ego may instead pass it before
    it reaches the ego's side: the ego then lets it pass, braking with ``b_min``, when that
    leaves the larger longitudinal clearance between the boxes at the moment each car
-   reaches the ego's side (both at constant acceleration from now, the car at constant
-   speed: :func:`cut_in_clearance`), the least over the cars cutting in.
+   reaches the ego's side (:func:`cut_in_clearance`, the least over the cars cutting in),
+   each answer judged under the car's reaction that is worst for it: escaping, the car
+   keeps its speed (it closes fastest); letting it pass, it brakes with ``b_min`` as the
+   ego does (a car entering ahead of a braking ego brakes too, and passes slowest).
 """
 
 from __future__ import annotations
@@ -498,13 +500,14 @@ def cut_in_clearance(
     ego_length_m: float,
     ego_speed_mps: float,
     ego_accel_mps2: float,
+    car_accel_mps2: float = 0.0,
 ) -> float:
     """Rule 11: the least longitudinal clearance [m] between the ego's box and each car
     cutting in (arrays (K,): front bumper, length [m], side gap [m], speed along the road
     and towards the ego [m/s]) when the car reaches the ego's side (``t = s_y / v_y``), the
-    car at constant speed and the ego accelerating with ``ego_accel_mps2`` [m/s^2] from
-    ``ego_speed_mps``: ``max(-p, p - L_c - L_e)`` with ``p`` the car's front minus the ego's
-    rear then (negative: the boxes overlap along the road); ``inf`` for K = 0."""
+    car accelerating with ``car_accel_mps2`` and the ego with ``ego_accel_mps2`` [m/s^2]
+    from ``ego_speed_mps``: ``max(-p, p - L_c - L_e)`` with ``p`` the car's front minus the
+    ego's rear then (negative: the boxes overlap along the road); ``inf`` for K = 0."""
     fx = np.asarray(front_x_m, float)
     if not len(fx):
         return math.inf
@@ -512,7 +515,7 @@ def cut_in_clearance(
         np.asarray(towards_mps, float), 1e-9
     )
     dv = np.asarray(speed_mps, float) - ego_speed_mps
-    p = fx - ego_rear_x_m + dv * t - 0.5 * ego_accel_mps2 * t * t
+    p = fx - ego_rear_x_m + dv * t - 0.5 * (ego_accel_mps2 - car_accel_mps2) * t * t
     clear = np.maximum(-p, p - np.asarray(length_m, float) - ego_length_m)
     return float(np.min(clear))
 

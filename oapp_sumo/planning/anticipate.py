@@ -234,7 +234,8 @@ class AnticipatingPlanner(PFPlanner):
             ego.speed_mps,
         )
         forward = phantom.cut_in_clearance(*args, (limit - ego.speed_mps) / t_s)
-        let_pass = phantom.cut_in_clearance(*args, -cfg.rss.brake_min_mps2)
+        b_min = cfg.rss.brake_min_mps2  # letting it pass: the car may brake as the ego does
+        let_pass = phantom.cut_in_clearance(*args, -b_min, -b_min)
         if let_pass > forward:
             self._escape_mps = min(v_ref, ego.speed_mps - cfg.rss.brake_min_mps2 * t_s)
             return self._escape_mps
