@@ -22,7 +22,13 @@ ahead may not slow the ego into the path of a car that may cut in from beside it
 braking cannot avoid); as the ``min`` keeps ``v_ref_PF-OAPP``, they never make the ego faster
 than PF-OAPP. Phantoms vanish
 as soon as the area is seen (they are recomputed at every step from the perceived vehicles).
-Everything else (field, weights, RSS floor, path) is PF-OAPP's, with the same parameters.
+Two answers to real cars (rules 10-11 of the core module): the reference never asks for more
+braking than ``clip(max_k v^2 / (2 (g_k + v_f,k^2 / (2 b_max))), b_min, b_max)`` over the
+laterally unsafe leaders (``phantoms.graded_response``), and a car seen cutting in from
+behind or beside is escaped forward, past PF-OAPP's reference up to the speed from which
+``b_max`` still stops the ego behind its leader, or let pass with ``b_min``, whichever leaves
+more room (``phantoms.escape_cut_ins``). Everything else (field, weights, RSS floor's target,
+path) is PF-OAPP's, with the same parameters.
 """
 
 from __future__ import annotations
