@@ -80,6 +80,7 @@ GOOD = {
         ({}, -8.0, "brake_ok"),
         ({"min_speed_mps": 14.0}, -3.0, "plausible"),
         ({"end_reason": "left_road"}, -3.0, "plausible"),
+        ({"left_road_at_s": 12.3}, -3.0, "plausible"),
     ],
 )
 def test_run_properties_and_score(change: dict, accel: float, lost: str | None) -> None:

@@ -335,7 +335,7 @@ def reproduce(
         out, sweep=sweep, workers=workers, progress=not quiet, sensitivity_variants=n_sens
     )
     if not quiet:
-        click.echo(f"claims: {done.passed}/{len(done.verdicts)} PASS -> {done.report}")
+        click.echo(f"claims: {done.passed}/{done.claims} PASS -> {done.report}")
 
 
 from oapp_sumo.cli.study import study_cmd  # noqa: E402  (its own module; registered here)

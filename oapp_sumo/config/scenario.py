@@ -35,6 +35,13 @@ MAX_SENSOR_RANGE_M = 2000.0
 MAX_EVENT_SPEED_MPS = 150.0
 #: [m] the largest lateral offset of a lane change's end from its lane's centre
 MAX_LATERAL_OFFSET_M = 10.0
+#: [m] how far the ego's centre may be beyond the outer edge of the drivable lanes before the
+#: run ends with ``end_reason: left_road`` (half a car width: the car is then mostly off the
+#: road); also the distance at which ``summary.json`` records ``left_road_at_s``
+DEFAULT_OFF_ROAD_END_M = 0.9
+#: [m] the largest ``ego.off_road_end_m`` (a kilometre off the road is a typing slip; null
+#: says "never")
+MAX_OFF_ROAD_END_M = 1000.0
 
 
 def check_step_length(name: str, step_s: float) -> None:
@@ -153,10 +160,18 @@ class EgoConfig:
         id: SUMO vehicle id; control is taken when it departs.
         planner: a name in ``controllers/`` (pf-cs, pf-sp, pf-oapp), a path to such a YAML
             file, or ``module:Class`` for a user's planner.
+        off_road_end_m: how far the ego's centre may go beyond the outer edge of the drivable
+            lanes before the run ends with ``end_reason: left_road`` [m], [0, 1000]; None:
+            leaving the road never ends the run (the ego is placed off the network).
     """
 
     id: str = "ego"
     planner: str = "pf-oapp"
+    off_road_end_m: float | None = DEFAULT_OFF_ROAD_END_M
+
+    def __post_init__(self) -> None:
+        if self.off_road_end_m is not None:
+            check_fields(self, in_range, ("off_road_end_m",), lo=0.0, hi=MAX_OFF_ROAD_END_M)
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ import yaml
 
 from oapp_sumo.config.loader import UserError, to_plain
 from oapp_sumo.config.parameter_sets import PlannerSet
-from oapp_sumo.config.scenario import SUMO_MAX_SEED, Scenario
+from oapp_sumo.config.scenario import DEFAULT_OFF_ROAD_END_M, SUMO_MAX_SEED, Scenario
 from oapp_sumo.core import dynamics, frames
 from oapp_sumo.core.control import TrackingController
 from oapp_sumo.core.occlusion import SensorParams
@@ -52,8 +52,10 @@ from oapp_sumo.sim.sumo_files import network_file
 from oapp_sumo.sim.timing import StepTimer
 
 #: [m] how far the ego's centre may be beyond an outer edge line before the run ends
-#: with ``end_reason = "left_road"`` (half a car width: the car is then mostly off the road).
-OFF_ROAD_MARGIN_M = 0.9
+#: with ``end_reason = "left_road"`` by default (``ego.off_road_end_m``; half a car width: the
+#: car is then mostly off the road). Whatever the scenario says, the first step at which the
+#: ego is this far off is ``left_road_at_s`` in ``summary.json``.
+OFF_ROAD_MARGIN_M = DEFAULT_OFF_ROAD_END_M
 #: [m] the run ends with ``end_of_route`` this close to the end of the route
 END_OF_ROAD_M = 5.0
 #: [m] an ego that SUMO lets arrive this close to the end of its route finished it
@@ -80,13 +82,19 @@ class Run:
     start_d_m: float | None = None
 
 
-def _end_reason(record: StepRecord, run: Run) -> str | None:
-    """Why the run ends after this step, or None."""
+def _off_road(record: StepRecord, margin_m: float) -> bool:
+    """The ego's centre is more than ``margin_m`` [m] beyond the carriageway's outer edges."""
+    road = record.road
+    return not (road.y_lower_m - margin_m <= record.d_m <= road.y_upper_m + margin_m)
+
+
+def _end_reason(record: StepRecord, run: Run, margin_m: float) -> str | None:
+    """Why the run ends after this step, or None (``margin_m``: ``ego.off_road_end_m``, inf
+    for null)."""
     assert run.centerline is not None
     if record.s_m > run.centerline.length_m - END_OF_ROAD_M:
         return "end_of_route"
-    road = record.road
-    if not (road.y_lower_m - OFF_ROAD_MARGIN_M <= record.d_m <= road.y_upper_m + OFF_ROAD_MARGIN_M):
+    if _off_road(record, margin_m):
         return "left_road"  # the ego's centre is off the carriageway
     return None
 
@@ -176,6 +184,12 @@ class Simulation:
         collisions = CollisionMonitor(sc.ego.id, ps.rss)
         summary: dict[str, Any] = {"planner": ps.name, "scenario": sc.name, "seed": self.seed}
         wall0, sim_time, end_reason, last_s_m = time.perf_counter(), 0.0, "end_time", 0.0
+        off_road_m = math.inf if sc.ego.off_road_end_m is None else sc.ego.off_road_end_m
+        #: [s] the first step at which the ego is (or its next pose would be) more than
+        #: OFF_ROAD_MARGIN_M beyond the road's edge, whether or not that ends the run
+        left_road_at_s: float | None = None
+        #: [m] the largest lateral deviation up to and including that step (None: not yet)
+        on_road_dev_m: float | None = None
         state: dynamics.BicycleState | None = None
         road_model: RouteRoad | None = None
         run.sumo = sumo = SumoAdapter(self.backend, gui_delay_ms=self.gui_delay_ms)
@@ -236,8 +250,18 @@ class Simulation:
                 )
                 last_s_m = record.s_m
                 s_next, d_next = road_model.locate(state.x_m, state.y_m)
-                problem = lane_problem(road_model, s_next, d_next, OFF_ROAD_MARGIN_M)
-                if problem is None:  # SUMO can crash on a disallowed or no lane: never go there
+                problem = lane_problem(road_model, s_next, d_next, off_road_m)
+                if left_road_at_s is None:
+                    near = (
+                        problem
+                        if off_road_m == OFF_ROAD_MARGIN_M
+                        else lane_problem(road_model, s_next, d_next, OFF_ROAD_MARGIN_M)
+                    )
+                    if near == "left_road" or _off_road(record, OFF_ROAD_MARGIN_M):
+                        left_road_at_s = record.time_s
+                # SUMO can crash on a disallowed lane: never go there; off the road, moveToXY
+                # (keepRoute 2) places the ego off the network as far as off_road_end_m allows
+                if problem is None:
                     sumo.place_ego(sc.ego.id, state, ps.vehicle.dist_cog_to_front_bumper_m)
                 if timer is not None:
                     timer.lap("move")
@@ -248,10 +272,12 @@ class Simulation:
                 collisions.update(record, sumo_collisions)
                 for cb in callbacks:  # record
                     cb.on_step(record)
+                if left_road_at_s is not None and on_road_dev_m is None:
+                    on_road_dev_m = metrics.max_lat_dev_m  # where a 0.9 m end would stop
                 if timer is not None:
                     timer.lap("record")
                     timer.commit()
-                reason = problem or _end_reason(record, run)
+                reason = problem or _end_reason(record, run, off_road_m)
                 if reason is not None:
                     end_reason = reason
                     break
@@ -300,6 +326,12 @@ class Simulation:
                         "emergence_times_s": [round(e.time_s, 6) for e in perception.events],
                         "emergence_vehicles": [e.vehicle_id for e in perception.events],
                         "emergence_events": emergences.values(),
+                        "max_lateral_deviation_on_road_m": metrics.max_lat_dev_m
+                        if on_road_dev_m is None
+                        else on_road_dev_m,
+                        "left_road_at_s": None
+                        if left_road_at_s is None
+                        else round(left_road_at_s, 6),
                         "local_minimum": metrics.local_minimum,
                         "local_minimum_first_s": metrics.local_minimum_first_s,
                         "rss_violation_s": round(metrics.rss_violation_s, 9),

@@ -170,8 +170,11 @@ def run_style(run: RunFolder) -> dict[str, Any]:
     """Line style of a run; the label says when the run ended early (e.g. left the road)."""
     st = line_style(run.name)
     reason = str(run.summary.get("end_reason", "end_time"))
+    off_s = run.summary.get("left_road_at_s")
     if reason not in ("end_time", "end_of_route") and len(run.time_s):
         st["label"] = f"{st['label']} ({reason.replace('_', ' ')} at {run.time_s[-1]:.1f} s)"
+    elif off_s is not None:  # the run went on off the road (ego.off_road_end_m)
+        st["label"] = f"{st['label']} (off the road from {float(off_s):.1f} s)"
     return st
 
 

@@ -11,6 +11,11 @@ seed: 42
 ego:
   id: ego
   planner: paper-pf-oapp       # the paper's exact set (controllers/paper/pf-oapp.yaml)
+  # Leaving the road does not end the run, as in the paper: its PF-CS and PF-SP deviate by
+  # 11.46 m and 11.07 m, more than the 8.75 m from lane 0's centre to the far edge of this
+  # three-lane road (3.5 m lanes), so its cars drove on off the carriageway. summary.json
+  # still records when the ego left the road (left_road_at_s).
+  off_road_end_m: null
 sensor:
   range_m: 200.0             # [m]
   fov_deg: 360.0             # [deg]

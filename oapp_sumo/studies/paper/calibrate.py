@@ -130,7 +130,8 @@ def run_properties(
     |yaw| <= 0.5°, |sideslip| <= 0.2°, |steering| <= 1°; ``no_collision``; ``brake_ok``: the
     desired deceleration of Eqs. 9-10 never reaches ``brake_max`` (it is clipped there, so
     reaching it means the field asked for more than the car may brake); ``plausible``: the
-    ego stays on the road to the end, never saturates its steering and keeps at least
+    ego stays on the road to the end (runs to ``end_time`` and never leaves the road,
+    ``left_road_at_s`` None), never saturates its steering and keeps at least
     :data:`MIN_SPEED_SHARE` of its start speed (a car that stops on a motorway for a cut-in
     is not the paper's behaviour, however safe).
     """
@@ -142,6 +143,7 @@ def run_properties(
         "no_collision": int(summary["collisions"]) == 0,
         "brake_ok": min_accel_des_mps2 > -brake_max_mps2 + 1e-6,
         "plausible": summary["end_reason"] == "end_time"
+        and summary.get("left_road_at_s") is None
         and float(summary["steer_saturated_s"]) == 0.0
         and float(summary["min_speed_mps"]) >= MIN_SPEED_SHARE * start_speed_mps,
     }

@@ -88,22 +88,78 @@ PAPER: dict[str, dict[str, Any]] = {
 # --- claims --------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Claim:
-    """A qualitative claim of the paper that our reproduction must show."""
+    """A qualitative claim of the paper that our reproduction must show; ``reported``: a
+    statement we report next to the claims (e.g. "PF-CS leaves the road"), not the paper's,
+    shown as yes/no instead of PASS/FAIL."""
 
     key: str
     text: str
     planners: tuple[str, ...]
     check: Callable[[Mapping[str, RunFolder]], tuple[bool, str]]
+    reported: bool = False
 
 
 def _dev(r: RunFolder) -> float:
     return float(r.summary["max_lateral_deviation_m"])
 
 
+def left_road_at_s(r: RunFolder) -> float | None:
+    """[s] when the run's ego first was more than 0.9 m beyond the road's edge, or None.
+
+    Summaries from before ``left_road_at_s`` existed: the last time of a ``left_road`` run.
+    """
+    s = r.summary
+    if "left_road_at_s" in s:
+        return None if s["left_road_at_s"] is None else float(s["left_road_at_s"])
+    if s.get("end_reason") == "left_road" and len(r.time_s):
+        return float(r.time_s[-1])
+    return None
+
+
+def _off_road_note(r: RunFolder) -> str:
+    t = left_road_at_s(r)
+    return "on the road throughout" if t is None else f"off the road from {t:.2f} s"
+
+
 def _claim_swerve(planner: str) -> Callable[[Mapping[str, RunFolder]], tuple[bool, str]]:
+    """The largest lateral deviation of the whole run, off the road included (the paper's
+    11.46 m and 11.07 m lie beyond its road's far edge, 8.75 m from lane 0's centre)."""
+
     def check(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
-        d = _dev(runs[planner])
-        return d >= LANE_WIDTH_M, f"max lateral deviation {d:.2f} m (needs ≥ {LANE_WIDTH_M})"
+        r = runs[planner]
+        d = _dev(r)
+        return d >= LANE_WIDTH_M, (
+            f"max lateral deviation {d:.2f} m (needs ≥ {LANE_WIDTH_M}); {_off_road_note(r)}"
+        )
+
+    return check
+
+
+def _claim_swerve_on_road(planner: str) -> Callable[[Mapping[str, RunFolder]], tuple[bool, str]]:
+    """The earlier measure: the largest lateral deviation up to the step at which the ego was
+    first 0.9 m beyond the edge (where a run with ``ego.off_road_end_m: 0.9`` ends)."""
+
+    def check(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
+        s = runs[planner].summary
+        d = float(s.get("max_lateral_deviation_on_road_m", s["max_lateral_deviation_m"]))
+        return d >= LANE_WIDTH_M, (
+            f"max lateral deviation until it leaves the road {d:.2f} m (needs ≥ {LANE_WIDTH_M})"
+        )
+
+    return check
+
+
+def _claim_leaves_road(planner: str) -> Callable[[Mapping[str, RunFolder]], tuple[bool, str]]:
+    def check(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
+        r = runs[planner]
+        t = left_road_at_s(r)
+        if t is None:
+            return False, f"stays on the road (max lateral deviation {_dev(r):.2f} m)"
+        side = "right" if r.at("d_m", t) < 0.0 else "left"
+        return True, (
+            f"leaves the road on the {side} at {t:.2f} s (end `{r.summary['end_reason']}`, "
+            f"max lateral deviation {_dev(r):.2f} m)"
+        )
 
     return check
 
@@ -155,10 +211,16 @@ def _alphas(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
 
 CLAIMS: tuple[Claim, ...] = (
     Claim(
-        "cs_swerves", "PF-CS swerves by at least one lane width", ("pf-cs",), _claim_swerve("pf-cs")
+        "cs_swerves",
+        "PF-CS deviates laterally by a lane or more (off the road included, as in the paper)",
+        ("pf-cs",),
+        _claim_swerve("pf-cs"),
     ),
     Claim(
-        "sp_swerves", "PF-SP swerves by at least one lane width", ("pf-sp",), _claim_swerve("pf-sp")
+        "sp_swerves",
+        "PF-SP deviates laterally by a lane or more (off the road included, as in the paper)",
+        ("pf-sp",),
+        _claim_swerve("pf-sp"),
     ),
     Claim("oapp_in_lane", "PF-OAPP stays in its lane (≤ 0.5 m)", ("pf-oapp",), _oapp_in_lane),
     Claim(
@@ -171,7 +233,59 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("oapp_slower", "PF-OAPP slows down more than PF-SP", ("pf-oapp", "pf-sp"), _oapp_slower),
     Claim("oapp_no_collision", "PF-OAPP collides with nothing", ("pf-oapp",), _oapp_no_collision),
     Claim("alphas", "At emergence alpha1 > 1 and alpha2 < 0.5", ("pf-oapp",), _alphas),
+    *(
+        Claim(
+            f"{k}_leaves_road",
+            f"{name} leaves the road (centre > 0.9 m beyond the edge line; reported)",
+            (p,),
+            _claim_leaves_road(p),
+            reported=True,
+        )
+        for k, p, name in (
+            ("cs", "pf-cs", "PF-CS"),
+            ("sp", "pf-sp", "PF-SP"),
+            ("oapp", "pf-oapp", "PF-OAPP"),
+        )
+    ),
+    *(
+        Claim(
+            f"{k}_swerves_on_road",
+            f"{name} deviates by a lane or more before it leaves the road (the earlier "
+            "measure; reported)",
+            (p,),
+            _claim_swerve_on_road(p),
+            reported=True,
+        )
+        for k, p, name in (("cs", "pf-cs", "PF-CS"), ("sp", "pf-sp", "PF-SP"))
+    ),
 )
+
+
+#: the report's note under the claims table (``{end}``: the scenario's road-departure end)
+OFF_ROAD_NOTE = (
+    'The two "deviates laterally" claims take the largest lateral deviation of the whole '
+    "run, off the road included, as the paper does (its 11.46 m and 11.07 m lie beyond its "
+    "road's far edge). The \"leaves the road\" lines say whether and when each planner's "
+    "centre was first more than 0.9 m beyond the road's edge line, and the \"before it "
+    'leaves the road" lines give the earlier measure (the run ending there), so an '
+    "excursion off the road is never taken for a lane change. Road-departure end of these "
+    "runs: {end}."
+)
+
+
+def _off_road_setting(scenario: Scenario) -> str:
+    """The scenario's ``ego.off_road_end_m`` in words."""
+    m = scenario.ego.off_road_end_m
+    if m is None:
+        return "none (`ego.off_road_end_m: null`)"
+    return f"{m:g} m beyond the edge (`ego.off_road_end_m: {m:g}`)"
+
+
+def verdict_word(claim: Claim, ok: bool) -> str:
+    """PASS/FAIL for a claim of the paper, yes/no for a reported statement."""
+    if claim.reported:
+        return "yes" if ok else "no"
+    return "PASS" if ok else "FAIL"
 
 
 def check_claims(runs: Mapping[str, RunFolder]) -> dict[str, tuple[bool, str]]:
@@ -233,8 +347,13 @@ class Reproduction:
 
     @property
     def passed(self) -> int:
-        """How many claims hold."""
-        return sum(1 for ok, _ in self.verdicts.values() if ok)
+        """How many of the paper's claims hold (the reported statements not counted)."""
+        return sum(1 for c in CLAIMS if not c.reported and self.verdicts[c.key][0])
+
+    @property
+    def claims(self) -> int:
+        """How many of the paper's claims there are (the reported statements not counted)."""
+        return sum(1 for c in CLAIMS if not c.reported)
 
 
 def _read_set(folder: Path) -> dict[str, RunFolder]:
@@ -615,8 +734,12 @@ def render_report(
     verdicts = check_claims(runs)
     for c in CLAIMS:
         ok, why = verdicts[c.key]
-        lines.append(f"| {c.text} | {'PASS' if ok else 'FAIL'} | {why} |")
-    lines.append("")
+        lines.append(f"| {c.text} | {verdict_word(c, ok)} | {why} |")
+    lines += [
+        "",
+        OFF_ROAD_NOTE.format(end=_off_road_setting(scenario)),
+        "",
+    ]
     if timing_runs is not None:
         lines += _render_timing(runs, timing_runs)
     if sweep_rows is not None:
@@ -639,10 +762,13 @@ def render_report(
         "lane 2 at the hidden car's distance), so it emerges shortly after its lane change "
         "starts. The paper-timing variant above tests the one hypothesis that gives 13.96 s. "
         "See docs/reproduction.md.",
-        "- The paper's lateral deviations (11.46 m, 11.07 m) exceed the width of the "
-        "three-lane road (10.5 m); the paper does not say from which reference they are "
-        "measured. Ours is the largest distance of the ego's centre from the centre of the "
-        "lane it started in.",
+        "- The paper's lateral deviations (11.46 m, 11.07 m) exceed the 8.75 m from the "
+        "centre of the first lane to the far edge of its three-lane road (3.5 m lanes; "
+        "9.38 m with 3.75 m lanes): its cars drove on off the road. The paper scenario "
+        "therefore sets `ego.off_road_end_m: null` (leaving the road does not end the run), "
+        "and the report says per planner whether and when it left the road. Our deviation "
+        "is the largest distance of the ego's centre from the centre of the lane it "
+        "started in.",
         "",
     ]
     return "\n".join(lines)
@@ -699,8 +825,8 @@ def _render_timing(runs: Mapping[str, RunFolder], timing: Mapping[str, RunFolder
     vn, vt = check_claims(runs), check_claims(timing)
     for c in CLAIMS:
         lines.append(
-            f"| {c.text} | {'PASS' if vn[c.key][0] else 'FAIL'} | "
-            f"{'PASS' if vt[c.key][0] else 'FAIL'}: {vt[c.key][1]} |"
+            f"| {c.text} | {verdict_word(c, vn[c.key][0])} | "
+            f"{verdict_word(c, vt[c.key][0])}: {vt[c.key][1]} |"
         )
     lines.append("")
     return lines
