@@ -113,6 +113,12 @@ CASES = [
          s__yaml=scenario("sensor: {mount_y_m: -1.0e+6}\n")),
     case("sensor-range-1e9", RUN, "s.yaml | 'sensor.range_m' | 1000000000.0",
          s__yaml=scenario("sensor: {range_m: 1.0e+9}\n")),
+    case("ego-off-road-end-negative", RUN,
+         "s.yaml | 'ego.off_road_end_m' | -1 | [0, 1000]",
+         s__yaml=scenario("ego: {off_road_end_m: -1}\n")),
+    case("ego-off-road-end-string", RUN,
+         "s.yaml | 'ego.off_road_end_m' | 'never' | float or null",
+         s__yaml=scenario("ego: {off_road_end_m: never}\n")),
     case("event-speed-1e9", RUN, "s.yaml | 'events[0].speed_mps' | 1000000000.0 | 150",
          s__yaml=scenario("events: [{vehicle: hidden, action: set_speed, speed_mps: 1.0e+9, "
                           "when: {at_s: 1}}]\n")),

@@ -69,12 +69,18 @@ def _run(scenario_path: Path, planner: str, out: Path, **kw) -> tuple[dict, Watc
 @pytest.mark.parametrize("planner", ["pf-cs", "pf-sp", "pf-oapp"])
 def test_paper_scenario_runs_with_each_planner(paper_scenario, tmp_path, planner) -> None:
     summary, watch = _run(paper_scenario, f"paper-{planner}", tmp_path)
-    # PF-CS cannot brake: it swerves left across lanes 1 and 2 and leaves the road on the left
-    # (docs/reproduction.md), which ends its run; the others run to the end.
-    expected_end = "left_road" if planner == "pf-cs" else "end_time"
-    assert summary["end_reason"] == expected_end
+    # PF-CS cannot brake: pushed right by the cut-in car it leaves the road (docs/
+    # reproduction.md); the paper scenario lets it drive on (ego.off_road_end_m: null), so
+    # every run reaches the end and the summary says when PF-CS left the road.
+    assert summary["end_reason"] == "end_time"
     n_steps = summary["steps"]
-    assert n_steps == 500 if expected_end == "end_time" else 200 < n_steps < 500
+    assert n_steps == 500
+    if planner == "pf-cs":
+        assert 10.0 < summary["left_road_at_s"] < 25.0
+        assert summary["max_lateral_deviation_m"] > summary["max_lateral_deviation_on_road_m"]
+    else:
+        assert summary["left_road_at_s"] is None
+        assert summary["max_lateral_deviation_m"] == summary["max_lateral_deviation_on_road_m"]
     assert summary["planner"] == planner
     # The hidden car is occluded at first, then emerges exactly once.
     # (PF-CS and PF-SP swerve into lane 1, where the occluder can hide the hidden car once
@@ -153,6 +159,46 @@ def test_paper_scenario_runs_with_each_planner(paper_scenario, tmp_path, planner
         "end_reason",
     }
     assert required <= set(json.loads((tmp_path / "summary.json").read_text()))
+
+
+def _trace_rows(folder: Path) -> list[dict[str, str]]:
+    with (folder / "trace.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+def test_off_road_end_decides_only_where_the_run_ends(paper_scenario, tmp_path) -> None:
+    """PF-CS leaves the paper road on the right. With ``ego.off_road_end_m`` 0.9 (the
+    default) the run ends there, ``left_road``, with the very trace the run without an end
+    (null, the paper scenario's) has up to then; with 5 m it ends 5 m beyond the edge. Off
+    the network the other cars are still read and perceived (SUMO's moveToXY keeps the ego;
+    our box check of collisions needs them), and every run records ``left_road_at_s``."""
+    base = load_scenario(paper_scenario)
+    assert base.ego.off_road_end_m is None
+    free, _ = _run(paper_scenario, "paper-pf-cs", tmp_path / "null", scenario=base)
+    runs = {}
+    for margin in (0.9, 5.0):
+        sc = replace(base, ego=replace(base.ego, off_road_end_m=margin))
+        runs[margin], _ = _run(paper_scenario, "paper-pf-cs", tmp_path / f"m{margin}", scenario=sc)
+    t_off = free["left_road_at_s"]
+    assert free["end_reason"] == "end_time" and t_off is not None
+    default, five = runs[0.9], runs[5.0]
+    assert default["end_reason"] == five["end_reason"] == "left_road"
+    assert default["left_road_at_s"] == five["left_road_at_s"] == t_off
+    rows_free = _trace_rows(tmp_path / "null")
+    rows_default = _trace_rows(tmp_path / "m0.9")
+    assert float(rows_default[-1]["time_s"]) == pytest.approx(t_off)
+    assert rows_default == rows_free[: len(rows_default)]  # bit for bit up to the end
+    for key in ("max_lateral_deviation_m", "max_lateral_deviation_on_road_m"):
+        assert default[key] == free["max_lateral_deviation_on_road_m"]
+    assert five["max_lateral_deviation_on_road_m"] == free["max_lateral_deviation_on_road_m"]
+    # the ego's centre, 1.75 m from lane 0's centre to the right edge, ends 5 m beyond it
+    d_five = [abs(float(r["d_m"])) for r in _trace_rows(tmp_path / "m5.0")]
+    assert 1.75 + 5.0 - 1.5 < d_five[-1] <= 1.75 + 5.0 + 1e-9
+    assert free["max_lateral_deviation_m"] > 1.75 + 5.0
+    # off the road the other two cars are still seen (context subscription around the ego)
+    off = [r for r in rows_free if float(r["d_m"]) < -1.75 - 0.9]
+    assert len(off) > 40
+    assert min(int(r["perceived_count"]) for r in off) >= 1
 
 
 def test_straight_ego_stays_in_its_lane_in_sumos_view(paper_scenario, tmp_path) -> None:

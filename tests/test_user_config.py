@@ -12,7 +12,12 @@ from pathlib import Path
 import pytest
 from helpers import assert_user_error, run_cli
 
-from oapp_sumo.config.scenario import scenario_from_sumocfg
+from oapp_sumo.config.scenario import (
+    DEFAULT_OFF_ROAD_END_M,
+    EgoConfig,
+    load_scenario,
+    scenario_from_sumocfg,
+)
 from oapp_sumo.sim.sumo_cli import sumo_arguments
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -102,7 +107,12 @@ CONFIGS = sorted(
 _DELTA_T = """
 import sys
 from pathlib import Path
-from oapp_sumo.config.scenario import scenario_from_sumocfg
+from oapp_sumo.config.scenario import (
+    DEFAULT_OFF_ROAD_END_M,
+    EgoConfig,
+    load_scenario,
+    scenario_from_sumocfg,
+)
 from oapp_sumo.sim.sumo_adapter import SumoAdapter
 from oapp_sumo.sim.sumo_cli import sumo_arguments
 sc = scenario_from_sumocfg(Path(sys.argv[1]), "ego", "pf-oapp")
@@ -290,3 +300,26 @@ def test_a_sumocfg_with_an_odd_file_name_gets_an_allowed_scenario_name(tmp_path:
     cfg = tmp_path / "-my run.sumocfg"
     cfg.write_text("<configuration/>")
     assert scenario_from_sumocfg(cfg, "ego", "pf-oapp").name == "my_run"
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [("", DEFAULT_OFF_ROAD_END_M), ("off_road_end_m: null", None), ("off_road_end_m: 30", 30.0)],
+)
+def test_ego_off_road_end_is_read(tmp_path: Path, text: str, expected: float | None) -> None:
+    path = tmp_path / "s.yaml"
+    path.write_text(
+        f"network: {ROOT / 'networks/straight/straight.net.xml'}\n"
+        f"routes: [{ROOT / 'routes/paper-occlusion.rou.xml'}]\n"
+        f"ego: {{{text}}}\n"
+    )
+    assert load_scenario(path).ego.off_road_end_m == expected
+
+
+def test_the_road_departure_end_defaults_to_today_and_the_paper_scenario_has_none() -> None:
+    assert EgoConfig().off_road_end_m == DEFAULT_OFF_ROAD_END_M == 0.9
+    assert scenario_from_sumocfg(TWO_LANE, "ego", "pf-oapp").ego.off_road_end_m == 0.9
+    paper = load_scenario(ROOT / "scenarios/paper-occlusion.yaml")
+    assert paper.ego.off_road_end_m is None  # as in the paper: its cars drove on off the road
+    with pytest.raises(ValueError, match=r"off_road_end_m must be in \[0, 1000\]"):
+        EgoConfig(off_road_end_m=1001.0)

@@ -48,6 +48,8 @@ SUMMARY_COLUMNS = (
     "collisions_at_fault",
     "collision_blame",
     "max_lateral_deviation_m",
+    "max_lateral_deviation_on_road_m",
+    "left_road_at_s",
     "max_abs_yaw_deg",
     "max_abs_sideslip_deg",
     "max_abs_steer_deg",
