@@ -234,3 +234,17 @@ def test_points_in_polygon_on_a_square() -> None:
     square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     pts = np.array([[0.5, 0.5], [1.5, 0.5], [-0.1, 0.9], [0.9, 0.1]])
     assert points_in_polygon(pts, square).tolist() == [True, False, False, True]
+
+
+def test_a_run_that_went_on_off_the_road_says_so_in_its_label() -> None:
+    from oapp_sumo.config.run_folder import RunFolder
+    from oapp_sumo.viz.style import run_style
+
+    t = {"time_s": np.arange(0.0, 25.0, 0.05)}
+    base = {"end_reason": "end_time", "left_road_at_s": None}
+    on = RunFolder("pf-cs", Path("pf-cs"), base, t)
+    off = RunFolder("pf-cs", Path("pf-cs"), {**base, "left_road_at_s": 15.2}, t)
+    ended = RunFolder("pf-cs", Path("pf-cs"), {"end_reason": "left_road"}, t)
+    assert "road" not in run_style(on)["label"]
+    assert run_style(off)["label"].endswith("(off the road from 15.2 s)")
+    assert run_style(ended)["label"].endswith("(left road at 25.0 s)")

@@ -28,6 +28,7 @@ from oapp_sumo.studies.paper.reproduce import (
     check_claims,
     paper_timing_range_m,
     render_report,
+    verdict_word,
     wilson_interval,
 )
 from oapp_sumo.studies.paper.variants import (
@@ -113,7 +114,8 @@ def test_report_has_the_table_and_every_claim(repro: Path) -> None:
 
 
 def _report_verdicts(text: str) -> dict[str, str]:
-    """claim text -> "PASS" / "FAIL", read from the report's claims table."""
+    """claim text -> "PASS" / "FAIL" (a reported statement: "yes" / "no"), read from the
+    report's claims table."""
     table = text.split("## Claims", 1)[1].split("\n## ", 1)[0]
     out = {}
     for c in CLAIMS:
@@ -126,7 +128,7 @@ def _report_verdicts(text: str) -> dict[str, str]:
 def test_report_verdicts_agree_with_check_claims(repro: Path) -> None:
     verdicts = check_claims(_read_set(repro / "runs"))
     got = _report_verdicts((repro / "report.md").read_text())
-    assert got == {c.text: "PASS" if verdicts[c.key][0] else "FAIL" for c in CLAIMS}
+    assert got == {c.text: verdict_word(c, verdicts[c.key][0]) for c in CLAIMS}
     # and a known one, checked here on the run's own summary: PF-OAPP stays in its lane
     in_lane = next(c for c in CLAIMS if c.key == "oapp_in_lane")
     assert _summary(repro, "pf-oapp")["max_lateral_deviation_m"] <= 0.5
@@ -134,7 +136,9 @@ def test_report_verdicts_agree_with_check_claims(repro: Path) -> None:
 
 
 def _hand_made_run(name: str, **summary) -> RunFolder:
-    """A run folder in memory whose summary holds every claim (overridden by ``summary``)."""
+    """A run folder in memory whose summary holds every claim (overridden by ``summary``;
+    a key ``trace:COLUMN`` sets that trace column to a constant instead)."""
+    columns = {k.split(":", 1)[1]: summary.pop(k) for k in list(summary) if k.startswith("trace:")}
     t = np.arange(0.0, 20.0, 0.1)
     em = 10.0
     trace = {
@@ -144,9 +148,12 @@ def _hand_made_run(name: str, **summary) -> RunFolder:
         "fy": 0.1 * np.cos(t),
         "alpha1": np.where(t >= em, 1.3, 1.0),
         "alpha2": np.where(t >= em, 0.4, 1.0),
+        "d_m": np.where(t >= 12.0, -3.0, 0.0),
     }
     base = {
         "max_lateral_deviation_m": 4.0 if name != "pf-oapp" else 0.2,
+        "max_lateral_deviation_on_road_m": 4.0 if name != "pf-oapp" else 0.2,
+        "left_road_at_s": 12.0 if name != "pf-oapp" else None,
         "min_speed_mps": {"pf-cs": 25.0, "pf-sp": 24.0, "pf-oapp": 20.0}[name],
         "max_abs_sideslip_deg": 0.1,
         "max_abs_yaw_deg": 0.3,
@@ -161,36 +168,54 @@ def _hand_made_run(name: str, **summary) -> RunFolder:
         "emergence_vehicles": ["hidden"],
     }
     base.update(summary)
+    trace["speed_mps"] = np.full(t.shape, float(base["min_speed_mps"]))
+    trace.update({k: np.full(t.shape, float(v)) for k, v in columns.items()})
     return RunFolder(name, Path(name), base, trace)
 
 
-#: claim key -> (planner, summary change) that makes that claim, and only it, fail
+#: claim key -> (planner, summary change) that flips that claim, and only it: a claim of the
+#: paper then fails, a reported statement changes its answer
 BREAK_ONE = {
     "cs_swerves": ("pf-cs", {"max_lateral_deviation_m": 1.0}),
     "sp_swerves": ("pf-sp", {"max_lateral_deviation_m": 3.4}),
     "oapp_in_lane": ("pf-oapp", {"max_lateral_deviation_m": 0.6}),
     "oapp_smooth": ("pf-oapp", {"max_abs_yaw_deg": 0.7}),
     "cs_saturates": ("pf-cs", {"steer_saturated_s": 0.0}),
-    "oapp_slower": ("pf-oapp", {"min_speed_mps": 24.5}),
+    # PF-SP slows to 19 m/s only after it left the road at 12 s (24 m/s on it)
+    "oapp_slower": ("pf-sp", {"min_speed_mps": 19.0, "trace:speed_mps": 24.0}),
     "oapp_no_collision": ("pf-oapp", {"collisions": 1}),
     "alphas": ("pf-oapp", {"emergence_times_s": [], "emergence_vehicles": []}),
+    "cs_leaves_road": ("pf-cs", {"left_road_at_s": None}),
+    "sp_leaves_road": ("pf-sp", {"left_road_at_s": None}),
+    "oapp_leaves_road": ("pf-oapp", {"left_road_at_s": 12.0}),
+    "cs_swerves_on_road": ("pf-cs", {"max_lateral_deviation_on_road_m": 2.6}),
+    "sp_swerves_on_road": ("pf-sp", {"max_lateral_deviation_on_road_m": 2.6}),
+    "oapp_slower_on_road": ("pf-sp", {"trace:speed_mps": 19.0}),  # on the road, until 12 s
 }
+#: the statements that do not hold on the hand-made runs (PF-OAPP stays on the road)
+FALSE_BY_DEFAULT = {"oapp_leaves_road"}
 
 
 @pytest.mark.parametrize("broken", [None, *BREAK_ONE])
 def test_report_verdicts_on_hand_made_runs(broken: str | None, tmp_path: Path) -> None:
-    """Runs whose verdicts are known by construction: all PASS, or exactly one FAIL."""
+    """Runs whose verdicts are known by construction: every claim PASS (every reported
+    statement as set up), or exactly one flipped."""
     assert set(BREAK_ONE) == {c.key for c in CLAIMS}
+    assert all(c.reported for c in CLAIMS if c.key in FALSE_BY_DEFAULT)
     runs = {p: _hand_made_run(p) for p in PLANNERS}
     if broken is not None:
         planner, change = BREAK_ONE[broken]
         runs[planner] = _hand_made_run(planner, **change)
     text = render_report(load_scenario(PAPER_SCENARIO), runs, {}, tmp_path, {}, None)
-    expected = {c.text: "FAIL" if c.key == broken else "PASS" for c in CLAIMS}
+    holds = {c.key: (c.key not in FALSE_BY_DEFAULT) != (c.key == broken) for c in CLAIMS}
+    expected = {c.text: verdict_word(c, holds[c.key]) for c in CLAIMS}
     assert _report_verdicts(text) == expected
-    assert {c.text: "PASS" if check_claims(runs)[c.key][0] else "FAIL" for c in CLAIMS} == (
-        expected
-    )
+    assert {c.text: verdict_word(c, check_claims(runs)[c.key][0]) for c in CLAIMS} == expected
+    if broken is None:  # PF-CS left the road at 12 s, 3 m right of lane 0's centre
+        why = check_claims(runs)["cs_leaves_road"][1]
+        assert "on the right at 12.00 s" in why
+        assert "off the road from 12.00 s" in check_claims(runs)["cs_swerves"][1]
+        assert "`ego.off_road_end_m: null`" in text
 
 
 def test_emergence_from_the_blind_area(repro: Path) -> None:
@@ -203,14 +228,34 @@ def test_emergence_from_the_blind_area(repro: Path) -> None:
 # Known deviations of our reproduction (docs/reproduction.md): strict xfail, so that the
 # test fails loudly the day the claim starts to hold and the marker must go. The held-out
 # shares of every claim are in the report; the targets are asserted further down.
+def test_pf_cs_swerves_by_a_lane(repro: Path) -> None:
+    """On the whole run, off the road included, as in the paper (its 11.46 m lie beyond its
+    road's far edge): the paper scenario sets ``ego.off_road_end_m: null``."""
+    s = _summary(repro, "pf-cs")
+    assert s["end_reason"] == "end_time"
+    assert s["max_lateral_deviation_m"] >= 3.5
+
+
+def test_pf_cs_leaves_the_road_and_the_report_says_so(repro: Path) -> None:
+    s = _summary(repro, "pf-cs")
+    assert s["left_road_at_s"] is not None
+    tr = _trace(repro, "pf-cs")
+    i = int(np.searchsorted(tr["time_s"], s["left_road_at_s"] - 1e-9))
+    off = (tr["d_m"] < -1.75 - 0.9) | (tr["d_m"] > 8.75 + 0.9)  # lane 0's centre at d = 0
+    assert not off[:i].any() and off[i : i + 2].any()  # that step, or the pose it led to
+    verdicts = _report_verdicts((repro / "report.md").read_text())
+    leaves = next(c for c in CLAIMS if c.key == "cs_leaves_road")
+    assert verdicts[leaves.text] == "yes"
+
+
 @pytest.mark.xfail(
     strict=True,
     raises=AssertionError,
-    reason="with the calibrated paper set PF-CS weaves to 2.66 m (into lane 1), spins and "
-    "leaves the road on the right, where the run ends (docs/reproduction.md)",
+    reason="on the road PF-CS weaves to 2.66 m (into lane 1), spins and leaves the road on "
+    "the right at 15.2 s; only off the road does it deviate by more (docs/reproduction.md)",
 )
-def test_pf_cs_swerves_by_a_lane(repro: Path) -> None:
-    assert _summary(repro, "pf-cs")["max_lateral_deviation_m"] >= 3.5
+def test_pf_cs_swerves_by_a_lane_before_it_leaves_the_road(repro: Path) -> None:
+    assert _summary(repro, "pf-cs")["max_lateral_deviation_on_road_m"] >= 3.5
 
 
 @pytest.mark.xfail(
@@ -398,17 +443,31 @@ def test_held_out_pf_oapp_stays_in_lane_without_collision(repro: Path) -> None:
     assert share >= 0.9, share
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="target missed: with the calibrated paper set PF-CS swerves by a lane in 7 of the 24 "
-    "held-out variants; 17 leave the road short of 3.5 m, 13 of them off the right edge with "
-    "the field pointing away from it (the paper set's path and the tracking controller, not "
-    "U_RE: docs/reproduction.md)",
-)
 def test_held_out_pf_cs_swerves_by_a_lane(repro: Path) -> None:
+    """Target of the calibration, >= 80 %, on the whole run's deviation, off the road
+    included, as in the paper (docs/reproduction.md: 24 of 24 on 2026-12-24; before it
+    leaves the road, the earlier measure, 7 of 24)."""
     share = _heldout_share(repro, "pf-cs", lambda s: s["max_lateral_deviation_m"] >= 3.5)
     assert share >= 0.8, share
+
+
+def test_sweep_runs_follow_the_paper_protocol_and_record_road_departure(repro: Path) -> None:
+    """Every run of the paper protocol goes on off the road (``ego.off_road_end_m: null``)
+    and says when it left the road; a deviation measured before that never exceeds the
+    whole run's."""
+    import yaml
+
+    for v in training_variants() + heldout_variants():
+        for p in PLANNERS:
+            folder = repro / "sweep" / v.name / p
+            cfg = yaml.safe_load((folder / "config.yaml").read_text())
+            assert cfg["scenario"]["ego"]["off_road_end_m"] is None
+            s = _summary_at(folder)
+            assert s["end_reason"] == "end_time", (v.name, p)
+            assert "left_road_at_s" in s
+            assert s["max_lateral_deviation_on_road_m"] <= s["max_lateral_deviation_m"]
+            if s["left_road_at_s"] is None:
+                assert s["max_lateral_deviation_on_road_m"] == s["max_lateral_deviation_m"]
 
 
 def test_report_gives_the_shares_per_split_with_intervals(repro: Path) -> None:

@@ -192,6 +192,21 @@ def _oapp_slower(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
     return a < b, f"min speed PF-OAPP {a:.2f} m/s vs PF-SP {b:.2f} m/s"
 
 
+def _min_speed_on_road_mps(r: RunFolder) -> float:
+    """[m/s] the lowest speed up to the step the ego left the road (the whole run if never)."""
+    t_off = left_road_at_s(r)
+    if t_off is None:
+        return float(r.summary["min_speed_mps"])
+    return float(r.trace["speed_mps"][r.time_s <= t_off + 1e-9].min())
+
+
+def _oapp_slower_on_road(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
+    """The earlier measure of "PF-OAPP slows down more than PF-SP": each run's lowest speed
+    until it leaves the road (off it, a spinning PF-SP slows for reasons of its own)."""
+    a, b = _min_speed_on_road_mps(runs["pf-oapp"]), _min_speed_on_road_mps(runs["pf-sp"])
+    return a < b, f"min speed on the road PF-OAPP {a:.2f} m/s vs PF-SP {b:.2f} m/s"
+
+
 def _oapp_no_collision(runs: Mapping[str, RunFolder]) -> tuple[bool, str]:
     n = int(runs["pf-oapp"].summary["collisions"])
     return n == 0, f"{n} collision(s)"
@@ -257,6 +272,14 @@ CLAIMS: tuple[Claim, ...] = (
             reported=True,
         )
         for k, p, name in (("cs", "pf-cs", "PF-CS"), ("sp", "pf-sp", "PF-SP"))
+    ),
+    Claim(
+        "oapp_slower_on_road",
+        "PF-OAPP slows down more than PF-SP, each until it leaves the road (the earlier "
+        "measure; reported)",
+        ("pf-oapp", "pf-sp"),
+        _oapp_slower_on_road,
+        reported=True,
     ),
 )
 
