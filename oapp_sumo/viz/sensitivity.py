@@ -3,7 +3,7 @@ parameter of the paper set, the parameter at 0.5x-2x its chosen value (log axis)
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -17,12 +17,17 @@ def sensitivity_figure(
     path: Path,
     variant_names: Sequence[str],
     claim_texts: Mapping[str, str] | None = None,
+    dashed: Collection[str] = (),
 ) -> Path:
     """One panel per free parameter: every claim's share [0, 1] against the factor.
 
     ``rows`` are :func:`oapp_sumo.studies.paper.calibrate.sensitivity` rows (``parameter``,
-    ``factor``, ``value`` and one share per claim key); ``claim_texts`` labels the claims.
+    ``factor``, ``value`` and one share per claim key); ``claim_texts`` labels the claims;
+    the keys in ``dashed`` (statements reported next to the claims) are drawn dashed.
     """
+    from matplotlib import colormaps
+
+    colours = colormaps["tab20"]
     params = list(dict.fromkeys(r["parameter"] for r in rows))
     claims = [k for k in rows[0] if k not in ("parameter", "factor", "value")]
     labels = dict(claim_texts or {})
@@ -35,7 +40,16 @@ def sensitivity_figure(
         for i, c in enumerate(claims):
             # a small vertical offset per claim keeps coinciding lines apart
             y = [r[c] + 0.012 * (i - len(claims) / 2) for r in sel]
-            ax.plot(x, y, marker=markers[i % len(markers)], ms=4, lw=1.2, label=labels.get(c, c))
+            ax.plot(
+                x,
+                y,
+                marker=markers[i % len(markers)],
+                ms=4,
+                lw=1.2,
+                ls="--" if c in dashed else "-",
+                color=colours(i % 20),
+                label=labels.get(c, c),
+            )
         centre = next((r["value"] for r in sel if r["factor"] == 1.0), None)
         ax.set_xscale("log")
         ax.set_xticks(x, [f"{f:g}" for f in x])

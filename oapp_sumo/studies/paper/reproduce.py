@@ -568,7 +568,11 @@ def _write_sensitivity(
         from oapp_sumo.viz.sensitivity import sensitivity_figure
 
         png = sensitivity_figure(
-            rows, out_dir / "sensitivity.png", names, {c.key: c.text for c in CLAIMS}
+            rows,
+            out_dir / "sensitivity.png",
+            names,
+            {c.key: c.text for c in CLAIMS},
+            dashed={c.key for c in CLAIMS if c.reported},
         )
     except Exception as exc:  # the report still gets written
         return Sensitivity(rows, names, None, f"{type(exc).__name__}: {exc}")
