@@ -644,15 +644,24 @@ def test_the_ego_escapes_forward_from_a_car_cutting_in_from_behind():
     assert d.speed_ref_mps == pytest.approx(a.speed_ref_mps)
     assert d.diagnostics.extra["escape_speed_mps"] is None
     # A car at 30 m/s, front 10.5 m behind (v_esc 26.17, the test above), with nothing
-    # ahead: PF-OAPP accelerates to 21.75. Escaping, the car's front is 10.5 - 20 + 7 =
-    # -2.5 m past the ego's rear when it arrives (the boxes overlap); both braking with b_min
-    # it is 10.5 - 20 = -9.5 m, its rear 0.5 m ahead of the ego's front: the ego lets it
-    # pass, braking with b_min: 20 - 4 * 0.5
+    # ahead: PF-OAPP accelerates to 21.75. Escaping (3.5 m/s^2), the car's front is 10.5 -
+    # 20 + 7 = -2.5 m past the ego's rear when it arrives if it keeps its speed (the boxes
+    # overlap by 2.5 m); letting it pass (the ego braking with b_min), it passes if it keeps
+    # its speed but, braking with up to b_max, ends fully alongside (-4.5): neither is safe
+    # under both reactions, letting it pass is not the better, the ego escapes: 21.75
     fast = (-15.0, 7.0, 30.0, -2.6)
     a2, b2 = oapp.plan(cut_in(fast, False)), ant.plan(cut_in(fast, False))
     assert a2.speed_ref_mps == pytest.approx(21.75)
-    assert b2.speed_ref_mps == pytest.approx(18.0)
-    assert b2.diagnostics.extra["escape_speed_mps"] == pytest.approx(18.0)
+    assert b2.speed_ref_mps == pytest.approx(21.75)
+    assert b2.diagnostics.extra["escape_speed_mps"] == pytest.approx(21.75)
+    # At 35 m/s, front 12 m behind: escaping, p = -12 + 30 - 7 = 11 if it keeps its speed,
+    # 11 - 16 = -5 braking with 8, a range through 4.5 (alongside: -4.5); letting it pass,
+    # p = -12 + 30 + 8 = 26 or 26 - 16 = 10, its rear at least 1 m ahead of the ego's front
+    # whatever it does: the ego lets it pass, braking with b_min: 20 - 4 * 0.5
+    faster = (-16.5, 7.0, 35.0, -2.6)
+    b3 = ant.plan(cut_in(faster, False))
+    assert b3.speed_ref_mps == pytest.approx(18.0)
+    assert b3.diagnostics.extra["escape_speed_mps"] == pytest.approx(18.0)
 
 
 def test_cut_in_clearance_by_hand():
@@ -660,12 +669,23 @@ def test_cut_in_clearance_by_hand():
 
     # the two cars of the test above, the ego's rear bumper at -2.25, both 4.5 m long
     args = ([-6.75, -12.75], [4.5, 4.5], [5.2, 5.2], [24.0, 30.0], [2.6, 2.6], -2.25, 4.5, 20.0)
-    # ahead of the ego's rear by p = front - rear + dv t - a t^2 / 2 at t = 2 s:
-    # accelerating with 3.5: p = -4.5 + 8 - 7 = -3.5 (clear 3.5) and -10.5 + 20 - 7 = 2.5
-    # (overlap: max(-2.5, 2.5 - 9) = -2.5): the least is -2.5
-    assert cut_in_clearance(*args[:5], *args[5:], 3.5) == pytest.approx(-2.5)
+    # ahead of the ego's rear by p = front - rear + dv t - a t^2 / 2 at t = 2 s, the cars
+    # keeping their speed: accelerating with 3.5: p = -4.5 + 8 - 7 = -3.5 (clear 3.5) and
+    # -10.5 + 20 - 7 = 2.5 (overlap: max(-2.5, 2.5 - 9) = -2.5): the least is -2.5
+    assert cut_in_clearance(*args, 3.5) == pytest.approx(-2.5)
     # braking with 4: p = 11.5 (clear 2.5) and 17.5 (clear 8.5): the least is 2.5
-    assert cut_in_clearance(*args[:5], *args[5:], -4.0) == pytest.approx(2.5)
-    # the cars braking with 4 as well: p = 3.5 (overlap 3.5) and 9.5 (clear 0.5)
-    assert cut_in_clearance(*args[:5], *args[5:], -4.0, -4.0) == pytest.approx(-3.5)
+    assert cut_in_clearance(*args, -4.0) == pytest.approx(2.5)
+    # the cars braking with up to 4 as well: p in [3.5, 11.5] passes 4.5 (fully alongside,
+    # -4.5) and p in [9.5, 17.5] (clear at least 0.5): the least is -4.5
+    assert cut_in_clearance(*args, -4.0, 4.0) == pytest.approx(-4.5)
+    # escaping with 3.5 while they may brake with up to 8: p in [-19.5, -3.5] (clear 3.5)
+    # and [-13.5, 2.5] (the worst end overlaps by 2.5): braking only helps an escape
+    assert cut_in_clearance(*args, 3.5, 8.0) == pytest.approx(-2.5)
+    # both stop rather than reverse (t = 1 / 0.5 = 2 s): the ego at 2 m/s braking with 4
+    # stops after 0.5 m (not 2 * 2 - 8 = -4 m); a car 15.5 m behind its rear bumper at
+    # 3 m/s stops after 9 / 16 m braking with 8 (p = -15.5 + 0.5625 - 0.5) and drives 6 m
+    # keeping its speed (p = -15.5 + 6 - 0.5 = -10): the least clearance is 10 m
+    one = ([-17.75], [4.5], [1.0], [3.0], [0.5], -2.25, 4.5, 2.0)
+    assert cut_in_clearance(*one, -4.0, 8.0) == pytest.approx(10.0)
+    assert cut_in_clearance(*one, -4.0, 0.0) == pytest.approx(10.0)
     assert cut_in_clearance([], [], [], [], [], -2.25, 4.5, 20.0, 0.0) == math.inf

@@ -130,12 +130,16 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
        =>  v <= b_max (sqrt(T^2 + (2 g + v_f^2 / b_max) / b_max) - T)
 
    (:func:`escape_speed_limit`). A car much faster than the ego may instead pass it before
-   it reaches the ego's side: the ego then lets it pass, braking with ``b_min``, when that
-   leaves the larger longitudinal clearance between the boxes at the moment each car
+   it reaches the ego's side, and accelerating then brings the ego under it. Each answer is
+   judged by the least longitudinal clearance between the boxes at the moment each car
    reaches the ego's side (:func:`cut_in_clearance`, the least over the cars cutting in),
-   each answer judged under the car's reaction that is worst for it: escaping, the car
-   keeps its speed (it closes fastest); letting it pass, it brakes with ``b_min`` as the
-   ego does (a car entering ahead of a braking ego brakes too, and passes slowest).
+   under the car's reaction that is worst for that answer among keeping its speed and
+   braking with any deceleration up to ``b_max`` (a car entering ahead of a braking ego may
+   brake alongside it: SUMO's cars did, by up to 8 m/s^2): the ego escapes forward unless
+   that may leave the boxes overlapping and letting the car pass, braking with ``b_min``,
+   leaves more room under its worst reaction. A car that, braking, could end fully
+   alongside the braking ego is thus never let pass (that is the least clearance there
+   is); the rule does not guess which reaction the car will choose.
 """
 
 from __future__ import annotations
@@ -490,6 +494,16 @@ def escape_floor(
     return float(np.max(v))
 
 
+def _travel_m(v_mps: np.ndarray | float, a_mps2: float, t_s: np.ndarray) -> np.ndarray:
+    """Distance [m] driven in ``t_s`` [s] from ``v_mps`` [m/s] at constant ``a_mps2``
+    [m/s^2], stopping (not reversing) where braking reaches 0."""
+    v = np.asarray(v_mps, float)
+    if a_mps2 < 0.0:
+        stop = v / -a_mps2
+        return np.where(t_s < stop, v * t_s + 0.5 * a_mps2 * t_s * t_s, v * stop * 0.5)
+    return v * t_s + 0.5 * a_mps2 * t_s * t_s
+
+
 def cut_in_clearance(
     front_x_m: np.ndarray,
     length_m: np.ndarray,
@@ -500,24 +514,32 @@ def cut_in_clearance(
     ego_length_m: float,
     ego_speed_mps: float,
     ego_accel_mps2: float,
-    car_accel_mps2: float = 0.0,
+    car_decel_max_mps2: float = 0.0,
 ) -> float:
-    """Rule 11: the least longitudinal clearance [m] between the ego's box and each car
+    """Rule 12: the least longitudinal clearance [m] between the ego's box and each car
     cutting in (arrays (K,): front bumper, length [m], side gap [m], speed along the road
     and towards the ego [m/s]) when the car reaches the ego's side (``t = s_y / v_y``), the
-    car accelerating with ``car_accel_mps2`` and the ego with ``ego_accel_mps2`` [m/s^2]
-    from ``ego_speed_mps``: ``max(-p, p - L_c - L_e)`` with ``p`` the car's front minus the
-    ego's rear then (negative: the boxes overlap along the road); ``inf`` for K = 0."""
+    ego at constant ``ego_accel_mps2`` [m/s^2] from ``ego_speed_mps``, the car keeping its
+    speed or braking with any deceleration up to ``car_decel_max_mps2`` [m/s^2] (the worst
+    of them; both stop rather than reverse). With ``p`` the car's front minus the ego's
+    rear then, the clearance is ``max(-p, p - L_c - L_e)`` (negative: the boxes overlap
+    along the road); ``p`` grows with the car's acceleration, so over the range of its
+    braking the least is at an end, or ``-(L_c + L_e) / 2`` (fully alongside) where the
+    range passes ``p = (L_c + L_e) / 2``. ``inf`` for K = 0."""
     fx = np.asarray(front_x_m, float)
     if not len(fx):
         return math.inf
     t = np.maximum(np.asarray(side_gap_m, float), 0.0) / np.maximum(
         np.asarray(towards_mps, float), 1e-9
     )
-    dv = np.asarray(speed_mps, float) - ego_speed_mps
-    p = fx - ego_rear_x_m + dv * t - 0.5 * (ego_accel_mps2 - car_accel_mps2) * t * t
-    clear = np.maximum(-p, p - np.asarray(length_m, float) - ego_length_m)
-    return float(np.min(clear))
+    v_c = np.maximum(np.asarray(speed_mps, float), 0.0)
+    base = fx - ego_rear_x_m - _travel_m(max(ego_speed_mps, 0.0), ego_accel_mps2, t)
+    p_hi = base + _travel_m(v_c, 0.0, t)  # the car keeps its speed
+    p_lo = base + _travel_m(v_c, -abs(car_decel_max_mps2), t)  # it brakes hardest
+    both = np.asarray(length_m, float) + ego_length_m
+    alongside = (p_lo <= 0.5 * both) & (p_hi >= 0.5 * both)
+    ends = np.minimum(np.maximum(-p_lo, p_lo - both), np.maximum(-p_hi, p_hi - both))
+    return float(np.min(np.where(alongside, -0.5 * both, ends)))
 
 
 def cut_in_mask(

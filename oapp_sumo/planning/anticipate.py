@@ -228,7 +228,9 @@ class AnticipatingPlanner(PFPlanner):
                     cfg.rss,
                 )
                 limit = min(limit, float(np.min(lim)))
-        # escape forward, or let it pass: whichever leaves the larger clearance
+        # rule 12: escape forward, or let it pass, each judged under the car's worst
+        # reaction, keeping its speed or braking with up to b_max (alongside the ego):
+        # forward unless that can end alongside and letting it pass leaves more room
         args = (
             ob_front[moving],
             ob.length_m[moving],
@@ -239,11 +241,11 @@ class AnticipatingPlanner(PFPlanner):
             ego.length_m,
             ego.speed_mps,
         )
-        forward = phantom.cut_in_clearance(*args, (limit - ego.speed_mps) / t_s)
-        b_min = cfg.rss.brake_min_mps2  # letting it pass: the car may brake as the ego does
-        let_pass = phantom.cut_in_clearance(*args, -b_min, -b_min)
-        if let_pass > forward:
-            self._escape_mps = min(v_ref, ego.speed_mps - cfg.rss.brake_min_mps2 * t_s)
+        b_min, b_max = cfg.rss.brake_min_mps2, cfg.rss.brake_max_mps2
+        forward = phantom.cut_in_clearance(*args, (limit - ego.speed_mps) / t_s, b_max)
+        let_pass = phantom.cut_in_clearance(*args, -b_min, b_max)
+        if forward < 0.0 and let_pass > forward:
+            self._escape_mps = min(v_ref, ego.speed_mps - b_min * t_s)
             return self._escape_mps
         self._escape_mps = limit
         return max(v_ref, limit)
