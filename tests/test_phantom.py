@@ -264,7 +264,7 @@ def test_default_set_uses_rss_response():
     assert b.speed_ref_mps == pytest.approx(max(expected, 30.0 - 3.0 * 0.5))
 
 
-# --- rules 8-9: phantoms behind and beside the ego -------------------------------------
+# --- rules 9-10: phantoms behind and beside the ego -------------------------------------
 # A truck 12 m x 2.5 m beside the ego, centred at (-2, 3.5): box x -8..4, y 2.25..4.75;
 # sensor at the origin, the ego's front bumper at 0 and its rear at -4.5.
 
@@ -380,7 +380,7 @@ def test_phantoms_ahead_may_not_slow_the_ego_into_the_path_of_a_phantom_beside()
     assert bound < 18.5 < a.speed_ref_mps == pytest.approx(21.75)
     assert c.speed_ref_mps == pytest.approx(18.5)  # ahead only: slows down beside the truck
     assert c.diagnostics.extra["phantoms_behind"] == 0
-    # rule 9: not below 22 - 3.197 = 18.80, where a cut-in from behind the truck lands behind
+    # rule 10: not below 22 - 3.197 = 18.80, where a cut-in from behind the truck lands behind
     floor = 22.0 - 4.75 * 3.5 / 5.2
     assert b.diagnostics.extra["phantoms_behind"] == 1
     assert b.diagnostics.extra["phantom_rear_floor_mps"] == pytest.approx(floor)
@@ -402,7 +402,7 @@ def test_phantoms_ahead_may_not_slow_the_ego_into_the_path_of_a_phantom_beside()
 def test_cut_in_floor_by_hand():
     from oapp_sumo.core.phantom import behind_mask, cut_in_floor
 
-    # the study's side collision (k25 seed 0, without rule 9): a car seen in lane 2 (y 7),
+    # the study's side collision (k25 seed 0, without rule 10): a car seen in lane 2 (y 7),
     # 1.8 m wide, front 9.35 m behind the ego's rear bumper (-2.25), at 28.6 m/s: side gap
     # 7 - 1.8 = 5.2 m, so it lands behind the ego only if the ego drives at least
     # 28.6 - 9.35 * 3.5 / 5.2 = 22.31 m/s (the ego was braking from 20.3 m/s)
@@ -465,7 +465,7 @@ def test_ahead_only_set_is_the_planner_without_rules_9_10():
     assert out.diagnostics.extra["phantom_rear_floor_mps"] is None
 
 
-# --- rules 10-11: the RSS floor approached, and the escape from a cut-in ------------------
+# --- rules 11-12: the RSS floor approached, and the escape from a cut-in ------------------
 
 
 def test_response_decel_by_hand():
@@ -517,13 +517,13 @@ def test_graded_response_approaches_the_rss_floor_instead_of_jumping_to_it():
     )
     # a car cutting in from lane 1 (vy -2.5 m/s) 3.5 m ahead of the ego's bumper at 20 m/s,
     # the ego at 20: PF-OAPP's floor v_safe(3.5, 20) = 8.6 m/s, a step of 11.4 m/s that the
-    # speed loop turns into braking at its limit; rule 10 brakes with a_need =
+    # speed loop turns into braking at its limit; rule 11 brakes with a_need =
     # 400 / (2 (3.5 + 25)) = 7.02 m/s^2: v_ref = 20 - 7.02 * T (0.5 s)
     inp = _cut_in_input(20.0, (8.0, 3.5, 20.0, -2.5))
     a, b, c = oapp.plan(inp), ant.plan(inp), off.plan(inp)
     v_safe = rss.max_safe_speed(3.5, 20.0, ant.config.rss)
     assert a.speed_ref_mps == pytest.approx(v_safe) == pytest.approx(8.56, abs=0.01)
-    assert c.speed_ref_mps == a.speed_ref_mps  # rule 10 off: PF-OAPP's floor
+    assert c.speed_ref_mps == a.speed_ref_mps  # rule 11 off: PF-OAPP's floor
     assert b.speed_ref_mps == pytest.approx(20.0 - 400 / 57 * 0.5)
     # 25 m ahead (gap 20.5) at 25 m/s: a_need 2.26 < b_min, so RSS's proper response (b_min
     # while it violates RSS) sets the pace: 20 - 4 * 0.5, above the floor of 14.8
@@ -624,7 +624,7 @@ def test_the_ego_escapes_forward_from_a_car_cutting_in_from_behind():
     # the ego's rear bumper, moving in at 2.6 m/s (t = 2 s): v_esc = 24 - 4 (sqrt(4 + 2 *
     # 3.5 / 4) - 2) = 22.41 m/s. The leader: the ego violates RSS with it (d_lon 65.8 m >
     # 55.5), so PF-OAPP brakes with b_min, 20 - 4 * 0.5 (its floor v_safe(55.5, 20) is
-    # 18.46). Rule 11 raises the reference by at most the acceleration limit per step, to
+    # 18.46). Rule 12 raises the reference by at most the acceleration limit per step, to
     # 21.75, well below the limit 8 (sqrt(0.25 + (111 + 50) / 8) - 0.5) = 32.0 m/s from
     # which it still stops behind the leader. At t the car's front is then 4.5 - 4 * 2 +
     # 3.5 * 2^2 / 2 = 3.5 m behind the ego's rear; letting it pass (the ego braking with
@@ -637,7 +637,7 @@ def test_the_ego_escapes_forward_from_a_car_cutting_in_from_behind():
     assert a.speed_ref_mps == pytest.approx(18.0)
     assert b.speed_ref_mps == pytest.approx(21.75)
     assert b.diagnostics.extra["escape_speed_mps"] == pytest.approx(21.75)
-    assert c.speed_ref_mps == pytest.approx(a.speed_ref_mps)  # rule 11 off
+    assert c.speed_ref_mps == pytest.approx(a.speed_ref_mps)  # rule 12 off
     assert b.diagnostics.fy == a.diagnostics.fy
     # the same car holding its lane: nothing cuts in, PF-OAPP's reference
     d = ant.plan(cut_in((-9.0, 7.0, 24.0, 0.0), True))

@@ -27,7 +27,7 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
 3. **Lanes.** Phantoms ahead are placed in every lane other than the ego's within
    ``lanes_each_side`` lanes of it, one per occluder and lane, with its rear bumper at the
    nearest point of the hidden interval that is ahead of the ego's front bumper, and within
-   ``range_m`` of the sensor (behind and beside the ego: rules 8-9).
+   ``range_m`` of the sensor (behind and beside the ego: rules 9-10).
 4. **Nothing known is in its place or its way.** A phantom may not overlap a perceived
    vehicle, and its lane change towards the ego must not pass through one: where a perceived
    vehicle occupies the phantom's lane or a lane between it and the ego's within
@@ -52,17 +52,20 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
    ``b_min`` to become so within one planner step ``T`` (the RSS floor's response):
    ``v <= max_safe_speed(g, v_p) + b_min T``.
    Phantoms never exert a lateral force: they only bound the speed.
-7. **They vanish when the area is seen**: phantoms are recomputed from the perceived
+7. **Speed reference** (in :class:`oapp_sumo.planning.anticipate.AnticipatingPlanner`):
+   ``v_ref <- min(v_ref_PF-OAPP, max(min_k v_ph,k, v - a_ph T))`` with ``a_ph`` =
+   ``decel_mps2``: a phantom alone never asks for more than ``a_ph``.
+8. **They vanish when the area is seen**: phantoms are recomputed from the perceived
    vehicles at every call and keep no memory (an area seen empty and hidden again is
    treated as if it had never been seen: conservative).
-8. **Behind and beside the ego** (``behind_m > 0``). In the same lanes as rule 3, one
+9. **Behind and beside the ego** (``behind_m > 0``). In the same lanes as rule 3, one
    phantom per occluder whose shadow (rule 2) holds a whole car with its front bumper at or
    behind the ego's front bumper: the most forward such car, front bumper at
    ``min(hi, ego front)``, moved *back* past a perceived vehicle in its place or way (rule
    4 mirrored: to ``clearance_m`` behind that vehicle's rear), dropped if it no longer fits
    the shadow or if its front is more than ``behind_m`` behind the ego's rear bumper. Its
    speed is rule 5's. Marked ``behind``.
-9. **What the ego does about them.** A car that cuts in from behind or beside is, under RSS,
+10. **What the ego does about them.** A car that cuts in from behind or beside is, under RSS,
    the one at fault (the rear car must keep its distance; the car moving sideways into the
    other is to blame, :mod:`oapp_sumo.core.blame`), and the ego cannot answer it by braking
    (that only brings it alongside sooner, and a follower in the ego's lane is there too) or,
@@ -84,8 +87,8 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
    deceleration limit) is raised to it, and never above what the ego would do without
    phantoms: rear phantoms can only undo a slow-down by phantoms ahead, never make the ego
    faster than PF-OAPP, so where PF-OAPP itself is slower than the floor (a leader in the
-   ego's lane) no proper response is left to the ego (but see rule 11).
-10. **No harder braking than the collision asks for** (``graded_response``). Where a
+   ego's lane) no proper response is left to the ego (but see rule 12).
+11. **No harder braking than the collision asks for** (``graded_response``). Where a
    perceived leader is RSS-unsafe (a car cutting in, an emergence), the RSS floor of PF-OAPP
    sets the speed reference to its safe speed at once, and the field's Eq. 9 brakes hard
    for a car close ahead (even one pulling away); the speed loop turns a step of the
@@ -103,7 +106,7 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
    and the end of a lane the ego must leave (a standing leader). An RSS-safe leader gives
    ``a_need <= b_min``, and the floor's braking with ``b_min`` while a leader violates RSS
    is kept: the RSS floor's speed is still the target, approached at ``a``.
-11. **Escape forward from a cut-in in progress** (``escape_cut_ins``). A perceived car
+12. **Escape forward from a cut-in in progress** (``escape_cut_ins``). A perceived car
    behind or beside the ego (front bumper at or behind the ego's, at most ``behind_m``
    behind its rear bumper, within ``lanes_each_side`` lanes, the ego's own included: a car
    half into it still cuts in) that moves towards it faster than RSS's lateral tolerance
@@ -193,14 +196,14 @@ class PhantomParams:
             emergence is answered by the RSS floor and the field).
         sensor_ahead_m: the sensor's mounting point ahead of the ego's centre of gravity [m]
             (the scenario's ``sensor.mount_x_m``; the planner is not told it).
-        behind_m: reach of the phantoms behind and beside the ego (rules 8-9): the largest
+        behind_m: reach of the phantoms behind and beside the ego (rules 9-10): the largest
             distance of such a phantom's front bumper behind the ego's rear bumper [m];
-            0 places none (the phantoms ahead only, as before rules 8-9).
+            0 places none (the phantoms ahead only, as before rules 9-10).
         lateral_speed_mps: lateral speed of a phantom's lane change towards the ego in rule
             9 [m/s] (slower: a higher floor, since the car has longer to close the gap).
-        graded_response: rule 10: the RSS floor is approached at the deceleration that avoids
+        graded_response: rule 11: the RSS floor is approached at the deceleration that avoids
             the collision (at least ``b_min``, at most ``b_max``) instead of at once.
-        escape_cut_ins: rule 11: a perceived car cutting in from behind or beside may make
+        escape_cut_ins: rule 12: a perceived car cutting in from behind or beside may make
             the ego accelerate past the RSS floor, as far as no collision ahead can follow.
     """
 
@@ -249,7 +252,7 @@ class Phantoms(NamedTuple):
     speed_mps: np.ndarray  # [m/s] along the road
     lane: np.ndarray  # lane index (0 rightmost)
     occluder: np.ndarray  # index of the occluding perceived vehicle
-    behind: np.ndarray  # bool: behind or beside the ego (rule 8), else ahead (rule 3)
+    behind: np.ndarray  # bool: behind or beside the ego (rule 9), else ahead (rule 3)
 
     @staticmethod
     def empty() -> Phantoms:
@@ -320,7 +323,7 @@ def place_phantoms(
 
     ``lane_centers_y_m`` are the lane centres right to left [m], ``ego_lane`` the ego's lane
     index, ``ego_front_x_m`` and ``ego_rear_x_m`` its bumpers along the road [m]; without
-    ``ego_rear_x_m`` no phantoms behind the ego are placed (rule 8).
+    ``ego_rear_x_m`` no phantoms behind the ego are placed (rule 9).
     """
     lanes = np.asarray(lane_centers_y_m, float)
     ox, oy = np.asarray(ob_x_m, float), np.asarray(ob_y_m, float)
@@ -329,7 +332,7 @@ def place_phantoms(
     bx0, bx1 = ox - 0.5 * ol, ox + 0.5 * ol
     by0, by1 = oy - 0.5 * ow, oy + 0.5 * ow
     length, half_w, c = params.length_m, 0.5 * params.width_m, params.clearance_m
-    behind = ego_rear_x_m is not None and params.behind_m > 0.0  # rule 8
+    behind = ego_rear_x_m is not None and params.behind_m > 0.0  # rule 9
     rear_limit = (ego_rear_x_m - params.behind_m) if ego_rear_x_m is not None else math.inf
     out: list[tuple[float, float, float, int, int, bool]] = []
     for lane in range(len(lanes)):
@@ -353,7 +356,7 @@ def place_phantoms(
             hi = min(sides[0][1], sides[1][1])
             v = ovx[k] if params.speed_source == "occluder" else speed_limit_mps  # rule 5
             v = max(float(v), 0.0)
-            if behind:  # rule 8: the most forward car of the shadow not ahead of the ego
+            if behind:  # rule 9: the most forward car of the shadow not ahead of the ego
                 xf = min(hi, ego_front_x_m)
                 for _ in range(len(ox) + 1):  # rule 4 mirrored: move back past them
                     hit = in_way & (bx0 - c < xf) & (bx1 + c > xf - length)
@@ -399,7 +402,7 @@ def cut_in_floor(
     ego_width_m: float,
     lateral_speed_mps: float,
 ) -> float | None:
-    """Rule 9: the speed [m/s] below which the phantoms ahead may not slow the ego, the
+    """Rule 10: the speed [m/s] below which the phantoms ahead may not slow the ego, the
     largest ``v - g_b v_lat / s_y`` over cars behind or beside it (arrays (K,): front bumper
     along the road, centre across it, width [m], speed along it [m/s]; ``g_b`` [m] the
     ego's rear bumper minus the car's front, ``s_y`` [m] the side gap, ``v_lat`` [m/s]);
@@ -429,7 +432,7 @@ def rear_speed_floor(
     ego_width_m: float,
     params: PhantomParams,
 ) -> float | None:
-    """Rule 9 over the phantoms behind or beside the ego (:func:`cut_in_floor`, phantoms of
+    """Rule 10 over the phantoms behind or beside the ego (:func:`cut_in_floor`, phantoms of
     ``params.length_m`` x ``params.width_m``, ``v_lat = params.lateral_speed_mps``) [m/s];
     None without such a phantom."""
     k = phantoms.behind
@@ -453,7 +456,7 @@ def behind_mask(
     ego_lane: int,
     params: PhantomParams,
 ) -> np.ndarray:
-    """Rule 9: (N,) bool, the perceived vehicles (front bumpers [m], lane indices) behind or
+    """Rule 10: (N,) bool, the perceived vehicles (front bumpers [m], lane indices) behind or
     beside the ego in the lanes of rule 3 (not the ego's, within ``lanes_each_side``): front
     bumper at or behind the ego's front and at most ``behind_m`` behind its rear bumper;
     none for ``behind_m = 0``."""
@@ -474,7 +477,7 @@ def escape_floor(
     clearance_m: float,
     params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS,
 ) -> float | None:
-    """Rule 11: the largest ``v_esc`` [m/s] over cars cutting in (arrays (K,): front bumper
+    """Rule 12: the largest ``v_esc`` [m/s] over cars cutting in (arrays (K,): front bumper
     along the road [m], side gap to the ego [m], speed along the road and lateral speed
     towards the ego [m/s]): the ego speed at which each lands behind it with room to stop
     (braking ``b_min``) ``clearance_m`` [m] behind its rear bumper; ``inf`` where it cannot,
@@ -553,7 +556,7 @@ def cut_in_mask(
     params: PhantomParams,
     tolerance_mps: float,
 ) -> np.ndarray:
-    """Rule 11: (N,) bool, the perceived vehicles (front bumpers [m], side gaps to the ego
+    """Rule 12: (N,) bool, the perceived vehicles (front bumpers [m], side gaps to the ego
     [m], lane indices, lateral speed towards the ego [m/s]) cutting in from behind or
     beside: front bumper at or behind the ego's front and at most ``behind_m`` behind its
     rear bumper, within ``lanes_each_side`` lanes of the ego's (its own included), moving
@@ -610,7 +613,7 @@ def response_decel(
     v_front_mps: np.ndarray,
     params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS,
 ) -> float:
-    """Rule 10: the deceleration [m/s^2] with which the ego approaches the RSS floor,
+    """Rule 11: the deceleration [m/s^2] with which the ego approaches the RSS floor,
     ``clip(max_k v^2 / (2 (g_k + v_f,k^2 / (2 b_max))), b_min, b_max)`` over the leaders
     (bumper gaps ``gap_m`` [m], floored at 0, speeds ``v_front_mps`` [m/s]); ``b_min`` for
     none."""
@@ -633,7 +636,7 @@ def escape_speed_limit(
     step_s: float,
     params: rss.RSSParams = rss.DEFAULT_RSS_PARAMS,
 ):
-    """Rule 11: the largest ego speed [m/s] from which, braking with ``b_max`` after
+    """Rule 12: the largest ego speed [m/s] from which, braking with ``b_max`` after
     ``step_s`` [s], it stops behind a leader ``gap_m`` [m] ahead (floored at 0) at
     ``v_front_mps`` [m/s] that brakes with ``b_max``:
     ``b_max (sqrt(T^2 + (2 g + v_f^2 / b_max) / b_max) - T)``. Scalars give a float."""

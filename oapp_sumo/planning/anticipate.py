@@ -15,19 +15,21 @@ step of braking at ``brake_min`` (``rss_response``)::
 with ``v_phantom`` the smallest bound over the phantoms ahead (rule 6 of the core module),
 ``v`` the ego's speed, ``T`` the planner step (``speed.sample_time_s``) and ``a_ph``
 (``phantoms.decel_mps2``) the largest deceleration a phantom alone asks for. Phantoms in the
-shadows behind and beside the ego (rules 8-9), and the perceived cars there, raise that
+shadows behind and beside the ego (rules 9-10), and the perceived cars there, raise that
 floor to ``v_behind = max_k (v_k - g_b,k v_lat / s_y,k)``, the speed at which such a car that
 cuts in now lands behind the ego (``max(v_phantom, v - a_ph T, v_behind)``): the phantoms
 ahead may not slow the ego into the path of a car that may cut in from beside it (which
 braking cannot avoid); as the ``min`` keeps ``v_ref_PF-OAPP``, they never make the ego faster
 than PF-OAPP. Phantoms vanish
 as soon as the area is seen (they are recomputed at every step from the perceived vehicles).
-Two answers to real cars (rules 10-11 of the core module): the reference never asks for more
+Two answers to real cars (rules 11-12 of the core module): the reference never asks for more
 braking than ``clip(max_k v^2 / (2 (g_k + v_f,k^2 / (2 b_max))), b_min, b_max)`` over the
 laterally unsafe leaders (``phantoms.graded_response``), and a car seen cutting in from
 behind or beside is escaped forward, past PF-OAPP's reference up to the speed from which
-``b_max`` still stops the ego behind its leader, or let pass with ``b_min``, whichever leaves
-more room (``phantoms.escape_cut_ins``). Everything else (field, weights, RSS floor's target,
+``b_max`` still stops the ego behind its leader, or, where escaping may end overlapping it
+and letting it pass leaves more room, let pass with ``b_min``; each answer judged under the
+car's worst reaction, keeping its speed or braking with up to ``b_max``
+(``phantoms.escape_cut_ins``). Everything else (field, weights, RSS floor's target,
 path) is PF-OAPP's, with the same parameters.
 """
 
@@ -94,7 +96,7 @@ class AnticipatingPlanner(PFPlanner):
         self, f: potential.NetForce, inp: PlannerInput, state: rss.RSSState | None
     ) -> tuple[float, float]:
         v_ref, a_des = super()._speed_ref(f, inp, state)
-        if self.phantom_params.graded_response:  # rule 10: no harder braking than needed
+        if self.phantom_params.graded_response:  # rule 11: no harder braking than needed
             graded = self._graded(v_ref, inp, state)
             if graded > v_ref:
                 v_ref = graded
@@ -104,7 +106,7 @@ class AnticipatingPlanner(PFPlanner):
         self._bound_mps = None
         ego, cfg, pp, ob = inp.ego, self.config, self.phantom_params, inp.obstacles
         rear_x, front_x = ego.x_m - 0.5 * ego.length_m, ego.x_m + 0.5 * ego.length_m
-        # rule 9: the phantoms behind, and the perceived cars behind or beside the ego
+        # rule 10: the phantoms behind, and the perceived cars behind or beside the ego
         self._rear_floor_mps = phantom.rear_speed_floor(ph, rear_x, ego.y_m, ego.width_m, pp)
         if len(ob):
             ob_front = ob.x_m + 0.5 * ob.length_m
@@ -132,8 +134,8 @@ class AnticipatingPlanner(PFPlanner):
         bounds = phantom.phantom_speed_bound(gaps, ph.speed_mps[ahead], pp.criterion, cfg.rss, t_s)
         bound = float(np.min(bounds))
         self._bound_mps = bound
-        floor = max(bound, ego.speed_mps - pp.decel_mps2 * t_s)
-        if self._rear_floor_mps is not None:  # rule 9: not slower than what may hide beside
+        floor = max(bound, ego.speed_mps - pp.decel_mps2 * t_s)  # rule 7
+        if self._rear_floor_mps is not None:  # rule 10: not slower than what may hide beside
             floor = max(floor, self._rear_floor_mps)
         if floor < v_ref:
             v_ref = floor
@@ -147,7 +149,7 @@ class AnticipatingPlanner(PFPlanner):
         inp: PlannerInput,
         state: rss.RSSState | None,
     ) -> tuple[float, float]:
-        """(v_ref, a_des) after rule 11 (:meth:`_escape`)."""
+        """(v_ref, a_des) after rule 12 (:meth:`_escape`)."""
         v = self._escape(v_ref, inp, state)
         a = (v - inp.ego.speed_mps) / self.config.speed.sample_time_s
         if v > v_ref:
@@ -157,7 +159,7 @@ class AnticipatingPlanner(PFPlanner):
         return v_ref, a_des
 
     def _graded(self, v_ref: float, inp: PlannerInput, state: rss.RSSState | None) -> float:
-        """Rule 10 of :mod:`oapp_sumo.core.phantom` (``graded_response``): the speed
+        """Rule 11 of :mod:`oapp_sumo.core.phantom` (``graded_response``): the speed
         reference [m/s] never asks for more braking than
         :func:`~oapp_sumo.core.phantom.response_decel` over the laterally unsafe leaders
         ahead (and the end of a lane the ego must leave, a standing leader)."""
@@ -177,7 +179,7 @@ class AnticipatingPlanner(PFPlanner):
         return max(v_ref, ego.speed_mps - a * cfg.speed.sample_time_s)
 
     def _escape(self, v_ref: float, inp: PlannerInput, state: rss.RSSState | None) -> float:
-        """Rule 11 (``escape_cut_ins``): the speed reference [m/s] raised towards the floor
+        """Rule 12 (``escape_cut_ins``): the speed reference [m/s] raised towards the floor
         of the perceived cars that cut in from behind or beside now."""
         ego, ob, cfg, pp = inp.ego, inp.obstacles, self.config, self.phantom_params
         self._escape_mps = None

@@ -31,4 +31,6 @@ phantoms:
                                #     clip(v^2 / (2 (g + v_f^2 / 2 b_max)), b_min, b_max), not at once
   escape_cut_ins: true         # [-] a car seen cutting in from behind/beside may make the ego
                                #     speed up past the RSS floor (never past the speed from which
-                               #     braking with b_max still stops it behind its leader)
+                               #     braking with b_max still stops it behind its leader), or brake
+                               #     with b_min to let it pass where that leaves more room whether
+                               #     the car keeps its speed or brakes with up to b_max
