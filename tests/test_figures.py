@@ -7,6 +7,7 @@ figure; the tests look at the files. The blind-area tests are pure geometry.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import shutil
@@ -248,3 +249,28 @@ def test_a_run_that_went_on_off_the_road_says_so_in_its_label() -> None:
     assert "road" not in run_style(on)["label"]
     assert run_style(off)["label"].endswith("(off the road from 15.2 s)")
     assert run_style(ended)["label"].endswith("(left road at 25.0 s)")
+
+
+def test_fig5_keeps_the_lanes_in_view_when_a_run_drives_far_off_the_road(
+    paper_runs, tmp_path, monkeypatch
+) -> None:
+    """The paper protocol lets PF-CS drive on tens of metres off the road: Fig. 5's view ends
+    FIG5_OFF_ROAD_VIEW_M beyond the edges, and the run's farthest point is written there."""
+    from oapp_sumo.viz import figures as figs
+
+    runs = {p: read_run_folder(folder, p) for p, (folder, _, _) in paper_runs.items()}
+    road = figs._road(runs)
+    cs = runs["pf-cs"]  # the drivable set stays on the road: give it the paper set's excursion
+    d_cs = np.array(cs.trace["d_m"], float)
+    half = len(d_cs) // 2
+    d_cs[half:] -= np.linspace(0.0, 40.0, len(d_cs) - half)  # 40 m off the right edge
+    runs["pf-cs"] = dataclasses.replace(cs, trace={**cs.trace, "d_m": d_cs})
+    drawn = {}
+    monkeypatch.setattr(figs, "save_figure", lambda fig, path: drawn.setdefault("fig", fig))
+    figs.fig5_trajectories(runs, tmp_path / "fig5.png")
+    ax = drawn["fig"].axes[0]
+    lo, hi = ax.get_ylim()
+    assert lo == pytest.approx(road.y_lower_m - figs.FIG5_OFF_ROAD_VIEW_M)
+    assert road.y_upper_m < hi <= road.y_upper_m + figs.FIG5_OFF_ROAD_VIEW_M
+    notes = [t.get_text() for t in ax.texts if "beyond the view" in t.get_text()]
+    assert notes == [f"PF-CS beyond the view: to d = {d_cs[np.argmax(np.abs(d_cs))]:.1f} m"]

@@ -82,6 +82,9 @@ FIG2_MIN_CLEARANCE_M = 0.1
 OTHER_LINE = {"color": "#8c8c8c", "linewidth": 1.0, "linestyle": "--"}
 """Style of the other vehicles' tracks in Fig. 5."""
 
+FIG5_OFF_ROAD_VIEW_M = 4.0
+"""[m] how far beyond the road's edges Fig. 5 shows the ego's tracks."""
+
 
 # ------------------------------------------------------------------------------- data
 def _field_params(runs: Mapping[str, RunFolder]) -> tuple[FieldParams, rss.RSSParams, float]:
@@ -503,6 +506,26 @@ def fig5_trajectories(runs: Mapping[str, RunFolder], path: Path) -> Path:
     d_cat = np.concatenate(d_all) if d_all else np.zeros(0)
     lo = min(road.y_lower_m - 0.5, float(d_cat.min()) - 0.3) if d_cat.size else road.y_lower_m
     hi = max(road.y_upper_m + 0.5, float(d_cat.max()) + 0.3) if d_cat.size else road.y_upper_m
+    # A run that drives on far off the road (the paper protocol, ego.off_road_end_m: null)
+    # would squeeze the lanes to a line: the view ends FIG5_OFF_ROAD_VIEW_M beyond the edges,
+    # and the run's farthest point beyond it is written where it leaves the view.
+    lo = max(lo, road.y_lower_m - FIG5_OFF_ROAD_VIEW_M)
+    hi = min(hi, road.y_upper_m + FIG5_OFF_ROAD_VIEW_M)
+    for name in present(runs):
+        s, d = runs[name].trace["s_m"], runs[name].trace["d_m"]
+        out = np.flatnonzero((d < lo) | (d > hi))
+        if not out.size:
+            continue
+        i = int(out[0])
+        far = float(d[np.argmax(np.abs(d))])
+        ax.annotate(
+            f"{line_style(name).get('label', name)} beyond the view: to d = {far:.1f} m",
+            (float(s[i]), float(np.clip(d[i], lo, hi))),
+            xytext=(6, -12 if d[i] > hi else 6),  # inside the axes
+            textcoords="offset points",
+            fontsize=8,
+            color=line_style(name)["color"],
+        )
     ax.set_ylim(lo, hi)
     ax.set_xlabel("s, along the road [m]")
     ax.set_ylabel("d, across the road [m]")
