@@ -7,6 +7,7 @@ centres 0, 3.5, 7 (lane 0 the ego's), a truck 12 m x 2.5 m centred at (30, 3.5),
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -23,10 +24,17 @@ from oapp_sumo.core.phantom import (
 )
 from oapp_sumo.core.potential import RoadGeometry
 from oapp_sumo.planning.anticipate import AnticipatingPlanner
-from oapp_sumo.planning.planner import EgoState, PerceivedObstacles, PlannerInput
+from oapp_sumo.planning.planner import EgoState, PerceivedObstacles, PFPlanner, PlannerInput
 
 LANES = np.array([0.0, 3.5, 7.0])
 PARAMS = PhantomParams(clearance_m=1.0)
+
+
+def _planners(**off: object) -> tuple[PFPlanner, AnticipatingPlanner, AnticipatingPlanner]:
+    """PF-OAPP, pf-oapp-anticipate, and pf-oapp-anticipate with the phantom keys ``off``."""
+    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    changed = AnticipatingPlanner(ant.config, dataclasses.replace(ant.phantom_params, **off))
+    return resolve_planner("pf-oapp").make_planner(), ant, changed
 
 
 def test_hidden_interval_of_a_box_ahead_on_a_farther_line():
@@ -206,8 +214,6 @@ def test_anticipate_only_bounds_the_speed_never_the_force():
 
 
 def dataclasses_replace_x(ob: PerceivedObstacles, x_m: float) -> PerceivedObstacles:
-    import dataclasses
-
     return dataclasses.replace(ob, x_m=np.array([x_m]))
 
 
@@ -358,14 +364,8 @@ def _beside_input(v_truck_mps: float) -> PlannerInput:
 
 
 def test_phantoms_ahead_may_not_slow_the_ego_into_the_path_of_a_phantom_beside():
-    import dataclasses
-
-    oapp = resolve_planner("pf-oapp").make_planner()
-    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    oapp, ant, ahead_only = _planners(behind_m=0.0)
     assert (ant.phantom_params.behind_m, ant.phantom_params.lateral_speed_mps) == (50.0, 3.5)
-    ahead_only = AnticipatingPlanner(
-        ant.config, dataclasses.replace(ant.phantom_params, behind_m=0.0)
-    )
     # ego CoG at 0 (bumpers +-2.25) at 20 m/s, sensor at 2.2, a truck x -6..6 in lane 1.
     # Lane 2's shadow (line 6.1): [2.2 - 8.2 * 6.1/2.25, 2.2 + 3.8 * 6.1/2.25] =
     # [-20.03, 12.50]. Ahead: moved past the truck to 7, gap 7 - 2.25 = 4.75 m; the bound
@@ -507,14 +507,8 @@ def _cut_in_input(ego_v: float, car: tuple[float, float, float, float]) -> Plann
 
 
 def test_graded_response_approaches_the_rss_floor_instead_of_jumping_to_it():
-    import dataclasses
-
-    oapp = resolve_planner("pf-oapp").make_planner()
-    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    oapp, ant, off = _planners(graded_response=False)
     assert ant.phantom_params.graded_response
-    off = AnticipatingPlanner(
-        ant.config, dataclasses.replace(ant.phantom_params, graded_response=False)
-    )
     # a car cutting in from lane 1 (vy -2.5 m/s) 3.5 m ahead of the ego's bumper at 20 m/s,
     # the ego at 20: PF-OAPP's floor v_safe(3.5, 20) = 8.6 m/s, a step of 11.4 m/s that the
     # speed loop turns into braking at its limit; rule 11 brakes with a_need =
@@ -548,8 +542,6 @@ def test_graded_response_also_caps_the_fields_braking():
     # the end of a lane the ego must leave, 20 m ahead of its CoG, is a standing leader
     # 17.75 m from its bumper: a_need = 400 / 35.5 > b_max, so the ego may brake with b_max
     # (the ego at 20 m/s: 20 - 8 * 0.5 = 16, above PF-OAPP's floor v_safe(17.75, 0))
-    import dataclasses
-
     end = dataclasses.replace(_cut_in_input(20.0, (60.0, 7.0, 20.0, 0.0)), lane_end_m=20.0)
     v_end = rss.max_safe_speed(17.75, 0.0, ant.config.rss)
     assert v_end < 16.0
@@ -594,14 +586,8 @@ def test_escape_floor_and_limits_by_hand():
 
 
 def test_the_ego_escapes_forward_from_a_car_cutting_in_from_behind():
-    import dataclasses
-
-    oapp = resolve_planner("pf-oapp").make_planner()
-    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    oapp, ant, off = _planners(escape_cut_ins=False)
     assert ant.phantom_params.escape_cut_ins
-    off = AnticipatingPlanner(
-        ant.config, dataclasses.replace(ant.phantom_params, escape_cut_ins=False)
-    )
 
     def cut_in(car: tuple[float, float, float, float], lead: bool) -> PlannerInput:
         inp = _cut_in_input(20.0, car)
