@@ -612,10 +612,13 @@ def test_the_ego_escapes_forward_from_a_car_cutting_in_from_behind():
     # 55.5), so PF-OAPP brakes with b_min, 20 - 4 * 0.5 (its floor v_safe(55.5, 20) is
     # 18.46). Rule 12 raises the reference by at most the acceleration limit per step, to
     # 21.75, well below the limit 8 (sqrt(0.25 + (111 + 50) / 8) - 0.5) = 32.0 m/s from
-    # which it still stops behind the leader. At t the car's front is then 4.5 - 4 * 2 +
-    # 3.5 * 2^2 / 2 = 3.5 m behind the ego's rear; letting it pass (the ego braking with
-    # b_min, the car too, its worst case) its front would be 4.5 - 8 = -3.5 m, 3.5 m past
-    # the ego's rear bumper (the boxes overlap): escaping leaves more room
+    # which it still stops behind the leader. The answers are judged at the car's earliest
+    # arrival, at 3.5 m/s: t_min = 5.2 / 3.5 = 1.486 s (t_min^2 = 2.207; at 3.5 m/s v_esc
+    # would be 21.99, less than 22.41). Escaping, the car's front is then 4.5 - 4 * 1.486 +
+    # 1.75 * 2.207 = 2.42 m behind the ego's rear, or more if it brakes; letting it pass
+    # (the ego braking with b_min) its front would be -4.5 + 4 * 1.486 + 2 * 2.207 = 5.86 m
+    # past the ego's rear bumper, or 5.86 - 4 * 2.207 = -2.97 braking with 8: a range
+    # through fully alongside (-4.5): escaping leaves more room
     car = (-9.0, 7.0, 24.0, -2.6)
     a, b, c = (pl.plan(cut_in(car, True)) for pl in (oapp, ant, off))
     v_safe = rss.max_safe_speed(55.5, 20.0, ant.config.rss)
@@ -630,20 +633,22 @@ def test_the_ego_escapes_forward_from_a_car_cutting_in_from_behind():
     assert d.speed_ref_mps == pytest.approx(a.speed_ref_mps)
     assert d.diagnostics.extra["escape_speed_mps"] is None
     # A car at 30 m/s, front 10.5 m behind (v_esc 26.17, the test above), with nothing
-    # ahead: PF-OAPP accelerates to 21.75. Escaping (3.5 m/s^2), the car's front is 10.5 -
-    # 20 + 7 = -2.5 m past the ego's rear when it arrives if it keeps its speed (the boxes
-    # overlap by 2.5 m); letting it pass (the ego braking with b_min), it passes if it keeps
-    # its speed but, braking with up to b_max, ends fully alongside (-4.5): neither is safe
-    # under both reactions, letting it pass is not the better, the ego escapes: 21.75
+    # ahead: PF-OAPP accelerates to 21.75. Escaping (3.5 m/s^2), the car's front is -10.5 +
+    # 10 * 1.486 - 3.86 = 0.49 m past the ego's rear at t_min if it keeps its speed (the
+    # boxes overlap by 0.49 m); letting it pass (the ego braking with b_min), p = -10.5 +
+    # 14.86 + 4.41 = 8.77 m if it keeps its speed but, braking with up to b_max, down to
+    # -0.06, through fully alongside (-4.5): neither is safe under both reactions, letting
+    # it pass is not the better, the ego escapes: 21.75
     fast = (-15.0, 7.0, 30.0, -2.6)
     a2, b2 = oapp.plan(cut_in(fast, False)), ant.plan(cut_in(fast, False))
     assert a2.speed_ref_mps == pytest.approx(21.75)
     assert b2.speed_ref_mps == pytest.approx(21.75)
     assert b2.diagnostics.extra["escape_speed_mps"] == pytest.approx(21.75)
-    # At 35 m/s, front 12 m behind: escaping, p = -12 + 30 - 7 = 11 if it keeps its speed,
-    # 11 - 16 = -5 braking with 8, a range through 4.5 (alongside: -4.5); letting it pass,
-    # p = -12 + 30 + 8 = 26 or 26 - 16 = 10, its rear at least 1 m ahead of the ego's front
-    # whatever it does: the ego lets it pass, braking with b_min: 20 - 4 * 0.5
+    # At 35 m/s, front 12 m behind: escaping, p = -12 + 15 * 1.486 - 3.86 = 6.42 if it
+    # keeps its speed, 6.42 - 8.83 = -2.41 braking with 8, a range through 4.5 (alongside:
+    # -4.5); letting it pass, p = -12 + 22.29 + 4.41 = 14.70 or 14.70 - 8.83 = 5.87, past
+    # 4.5 (the boxes overlap by at most 9 - 5.87 = 3.13 m): the ego lets it pass, braking
+    # with b_min: 20 - 4 * 0.5
     faster = (-16.5, 7.0, 35.0, -2.6)
     b3 = ant.plan(cut_in(faster, False))
     assert b3.speed_ref_mps == pytest.approx(18.0)
@@ -675,3 +680,35 @@ def test_cut_in_clearance_by_hand():
     assert cut_in_clearance(*one, -4.0, 8.0) == pytest.approx(10.0)
     assert cut_in_clearance(*one, -4.0, 0.0) == pytest.approx(10.0)
     assert cut_in_clearance([], [], [], [], [], -2.25, 4.5, 20.0, 0.0) == math.inf
+
+
+def test_a_car_starting_its_cut_in_is_judged_at_the_fastest_lateral_speed():
+    from oapp_sumo.core.phantom import cut_in_clearance
+
+    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    assert ant.phantom_params.lateral_speed_mps == 3.5
+    # k15 s005 in miniature: the ego at 20 m/s (rear bumper -2.25, nothing ahead: PF-OAPP
+    # accelerates to 21.75); a car 16 m/s faster in lane 2 (side gap 5.2 m), its front 21 m
+    # behind the ego's rear bumper, starting its change at a measured 1.3 m/s (t = 4 s).
+    car = (-25.5, 7.0, 36.0, -1.3)
+    args = ([-23.25], [4.5], [5.2], [36.0], [1.3], -2.25, 4.5, 20.0)
+    # At t = 4 s: letting it pass (the ego braking with 4 drives 48 m; the car 144 m, or 80
+    # braking with 8) p in [-21 + 80 - 48, -21 + 144 - 48] = [11, 75], its rear at least 2 m
+    # ahead of the ego's front; escaping (3.5 m/s^2: 108 m) p in [-49, 15] passes 4.5 (fully
+    # alongside): judged so, the ego would let it pass, braking with b_min
+    assert cut_in_clearance(*args, -4.0, 8.0) == pytest.approx(2.0)
+    assert cut_in_clearance(*args, 3.5, 8.0) == pytest.approx(-4.5)
+    # The same car at 3.5 m/s (t = 5.2 / 3.5 = 1.486 s, where it was 2.2-2.8 m/s steps
+    # later): escaping (the ego drives 29.71 + 3.86 m, the car 53.49, or 8.83 less braking)
+    # p in [-9.92, -1.09], it lands at least 1.09 m behind whatever it does; letting it pass
+    # (the ego drives 25.30 m) p in [-1.64, 7.19] passes 4.5: fully alongside
+    fast = (*args[:4], [3.5], *args[5:])
+    t = 5.2 / 3.5
+    p_hi = -21.0 + 36.0 * t - (20.0 * t + 1.75 * t * t)
+    assert -p_hi == pytest.approx(1.09, abs=0.01)
+    assert cut_in_clearance(*fast, 3.5, 8.0) == pytest.approx(-p_hi)
+    assert cut_in_clearance(*fast, -4.0, 8.0) == pytest.approx(-4.5)
+    # rule 12 judges the arrival at max(measured, phantoms.lateral_speed_mps): it escapes
+    out = ant.plan(_cut_in_input(20.0, car))
+    assert out.speed_ref_mps == pytest.approx(21.75)
+    assert out.diagnostics.extra["escape_speed_mps"] == pytest.approx(21.75)

@@ -112,14 +112,17 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
    half into it still cuts in) that moves towards it faster than RSS's lateral tolerance
    ``a_lat,max rho``, and is not yet a follower (behind the ego and overlapping it
    sideways), is cutting in now (:func:`cut_in_mask`). At its *measured* lateral speed
-   ``v_lat`` it reaches the ego's side after ``t = s_y / v_lat``; it lands behind the ego
-   with room to stop, braking with ``b_min`` as RSS expects of a rear car, ``c`` =
-   ``clearance_m`` behind its rear bumper, iff its closing speed ``u = v_c - v`` satisfies
-   ``g_b - c - u t >= u^2 / (2 b_min)``, i.e. iff ::
+   ``v_y`` it reaches the ego's side after ``t = s_y / v_y``; at the start of its change it
+   moves in slower than it soon will, so it may arrive as early as ``t_min = s_y /
+   max(v_y, lateral_speed_mps)`` (the fastest plausible change, rule 10's ``v_lat``). It
+   lands behind the ego with room to stop, braking with ``b_min`` as RSS expects of a rear
+   car, ``c`` = ``clearance_m`` behind its rear bumper, iff its closing speed ``u = v_c -
+   v`` satisfies ``g_b - c - u t >= u^2 / (2 b_min)``, i.e. iff ::
 
        v >= v_esc = v_c - b_min (sqrt(t^2 + 2 (g_b - c) / b_min) - t)
 
-   (``inf`` where the root is imaginary: it cannot land behind; :func:`escape_floor`).
+   (``inf`` where the root is imaginary: it cannot land behind; :func:`escape_floor`),
+   taken as the larger for ``t`` and ``t_min`` (either arrival may ask more).
    Below ``v_esc`` braking only brings it alongside, or onto the ego's rear, sooner, and the
    RSS floor (or its proper response to a leader) keeps the ego from going faster. RSS's
    "avoid a crash if you can without causing another" allows the ego to exceed the RSS
@@ -135,7 +138,10 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
    (:func:`escape_speed_limit`). A car much faster than the ego may instead pass it before
    it reaches the ego's side, and accelerating then brings the ego under it. Each answer is
    judged by the least longitudinal clearance between the boxes at the moment each car
-   reaches the ego's side (:func:`cut_in_clearance`, the least over the cars cutting in),
+   reaches the ego's side at the fastest plausible lateral speed, ``t_min``
+   (:func:`cut_in_clearance`, the least over the cars cutting in; judged at the measured
+   ``t``, a car starting its change looks far off and letting it pass safe until, steps
+   later, neither answer is),
    under the car's reaction that is worst for that answer among keeping its speed and
    braking with any deceleration up to ``b_max`` (a car entering ahead of a braking ego may
    brake alongside it: SUMO's cars did, by up to 8 m/s^2): the ego escapes forward unless
@@ -200,7 +206,8 @@ class PhantomParams:
             distance of such a phantom's front bumper behind the ego's rear bumper [m];
             0 places none (the phantoms ahead only, as before rules 9-10).
         lateral_speed_mps: lateral speed of a phantom's lane change towards the ego in rule
-            9 [m/s] (slower: a higher floor, since the car has longer to close the gap).
+            10 [m/s] (slower: a higher floor, since the car has longer to close the gap);
+            rule 12 judges a car cutting in at no less than it (its earliest arrival).
         graded_response: rule 11: the RSS floor is approached at the deceleration that avoids
             the collision (at least ``b_min``, at most ``b_max``) instead of at once.
         escape_cut_ins: rule 12: a perceived car cutting in from behind or beside may make

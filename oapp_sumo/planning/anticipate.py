@@ -28,9 +28,10 @@ laterally unsafe leaders (``phantoms.graded_response``), and a car seen cutting 
 behind or beside is escaped forward, past PF-OAPP's reference up to the speed from which
 ``b_max`` still stops the ego behind its leader, or, where escaping may end overlapping it
 and letting it pass leaves more room, let pass with ``b_min``; each answer judged under the
-car's worst reaction, keeping its speed or braking with up to ``b_max``
-(``phantoms.escape_cut_ins``). Everything else (field, weights, RSS floor's target,
-path) is PF-OAPP's, with the same parameters.
+car's worst reaction, keeping its speed or braking with up to ``b_max``, when the car
+reaches the ego's side at no less than ``phantoms.lateral_speed_mps`` (a car starting its
+change moves in slower than it soon will; ``phantoms.escape_cut_ins``). Everything else
+(field, weights, RSS floor's target, path) is PF-OAPP's, with the same parameters.
 """
 
 from __future__ import annotations
@@ -202,15 +203,23 @@ class AnticipatingPlanner(PFPlanner):
         )
         if not moving.any():
             return v_ref
-        floor = phantom.escape_floor(
-            ob_front[moving],
-            side_gap[moving],
-            np.maximum(ob.vx_mps[moving], 0.0),
-            towards[moving],
-            rear_x,
-            pp.clearance_m,
-            cfg.rss,
-        )
+        # a car starting its change moves in slower than it soon will: its earliest
+        # arrival is at the fastest plausible lateral speed (rule 10's v_lat); v_esc is the
+        # larger for either arrival, the two answers are judged at the earliest
+        fast = np.maximum(towards[moving], pp.lateral_speed_mps)
+        floors = [
+            phantom.escape_floor(
+                ob_front[moving],
+                side_gap[moving],
+                np.maximum(ob.vx_mps[moving], 0.0),
+                v_y,
+                rear_x,
+                pp.clearance_m,
+                cfg.rss,
+            )
+            for v_y in (towards[moving], fast)
+        ]
+        floor = None if floors[0] is None else max(floors[0], floors[1])
         if floor is None or floor <= v_ref:
             return v_ref
         t_s = cfg.speed.sample_time_s
@@ -238,7 +247,7 @@ class AnticipatingPlanner(PFPlanner):
             ob.length_m[moving],
             side_gap[moving],
             np.maximum(ob.vx_mps[moving], 0.0),
-            towards[moving],
+            fast,
             rear_x,
             ego.length_m,
             ego.speed_mps,

@@ -26,11 +26,14 @@ phantoms:
   sensor_ahead_m: 2.2          # [m] the sensor ahead of the CoG (the scenario's sensor.mount_x_m)
   behind_m: 50.0               # [m] reach of the phantoms behind/beside the ego (0: none)
   lateral_speed_mps: 3.5       # [m/s] their lane change towards the ego: the phantoms ahead may
-                               #     not slow the ego below v_p - gap * v_lat / side gap
+                               #     not slow the ego below v_p - gap * v_lat / side gap; a real
+                               #     car cutting in (escape_cut_ins) is judged at no less than it,
+                               #     since one starting its change moves in slower than it soon will
   graded_response: true        # [-] approach the RSS floor braking with what avoids the collision,
                                #     clip(v^2 / (2 (g + v_f^2 / 2 b_max)), b_min, b_max), not at once
   escape_cut_ins: true         # [-] a car seen cutting in from behind/beside may make the ego
                                #     speed up past the RSS floor (never past the speed from which
                                #     braking with b_max still stops it behind its leader), or brake
                                #     with b_min to let it pass where that leaves more room whether
-                               #     the car keeps its speed or brakes with up to b_max
+                               #     the car keeps its speed or brakes with up to b_max, when it
+                               #     reaches the ego's side at max(measured, lateral_speed_mps)
