@@ -9,7 +9,12 @@ import pytest
 
 from oapp_sumo.core import dynamics, rss
 from oapp_sumo.core.perception import Label
-from oapp_sumo.sim.emergence import CLOSING_FLOOR_MPS, EmergenceAnalysis, time_to_react_s
+from oapp_sumo.sim.emergence import (
+    CLOSING_FLOOR_MPS,
+    EmergenceAnalysis,
+    ahead_of_ego,
+    time_to_react_s,
+)
 
 DT = 0.5
 
@@ -50,6 +55,9 @@ def test_event_at_emergence_and_the_response_window():
     assert ev["hidden_s"] == pytest.approx(1.0)  # occluded from 0.5 on
     assert ev["gap_m"] == 30.0 and ev["lateral_gap_m"] == 1.7
     assert ev["center_distance_m"] == pytest.approx(np.hypot(35.0, 3.5))
+    assert (ev["lon_offset_m"], ev["lat_offset_m"]) == (35.0, 3.5)  # ahead, to the left
+    assert ahead_of_ego(ev) and not ahead_of_ego({**ev, "lon_offset_m": -1.0})
+    assert not ahead_of_ego({"gap_m": 1.0})  # an event of an older run
     assert (ev["rel_lon_mps"], ev["rel_lat_mps"]) == (-2.0, -0.5)
     assert ev["rss_lon_unsafe"] and not ev["rss_lat_unsafe"] and not ev["rss_violation"]
     assert ev["time_to_react_s"] == pytest.approx(max(30.0 / 2.0, 1.7 / 0.5))

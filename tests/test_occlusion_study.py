@@ -88,10 +88,21 @@ def test_quick_occlusion_study_report(quick: Path) -> None:
     n, differ, same = occlusion.pairs_differ(rows, events)
     assert n >= 1, "the quick seed has no RSS-unsafe emergence near the ego"
     assert differ == n, f"identical PF-SP and PF-OAPP rows: {same}"
-    assert (
-        f"in {differ} of them the PF-SP and PF-OAPP rows differ"
-        in (quick / "emergences.md").read_text()
-    )
+    emergences_md = (quick / "emergences.md").read_text()
+    assert f"in {differ} of them the PF-SP and PF-OAPP rows differ" in emergences_md
+    # where the RSS-unsafe emergences happened: the rows' counts, the events' places
+    places = occlusion.place_table(rows, events)
+    for r in rows:
+        mine = [e for e in events if e["run_id"] == r["run_id"] and e["rss_violation"]]
+        assert r["emergences_rss_unsafe"] == len(mine)
+        ahead = [e for e in mine if e["lon_offset_m"] > 0]
+        assert r["emergences_rss_unsafe_ahead"] == len(ahead)
+    for p in PLANNERS:
+        total = sum(r["emergences_rss_unsafe"] for r in rows if r["planner"] == p)
+        assert sum(places[p].values()) == total and places[p]["unknown"] == 0
+        assert f"| {p} | " + " | ".join(str(places[p][c]) for c in occlusion.PLACES[:4]) in (
+            emergences_md
+        )
 
 
 def test_pairs_differ_on_made_up_rows() -> None:
@@ -117,6 +128,39 @@ def test_pairs_differ_on_made_up_rows() -> None:
     events.append({"run_id": "k10-pf-sp-s001", **near})
     assert occlusion.pairs_differ(rows, events) == (2, 1, ["k10-pf-sp-s001"])
     assert occlusion.pairs_differ(rows, [{"run_id": "k10-pf-sp-s000", **safe}]) == (0, 0, [])
+
+
+def test_place_of_an_emergence() -> None:
+    """Ahead or behind by the centres along the road, in line or beside by the side gap."""
+    place = occlusion.place_of
+    assert place({"lon_offset_m": 30.0, "lateral_gap_m": 0.0}) == "ahead, in line"
+    assert place({"lon_offset_m": 30.0, "lateral_gap_m": 1.7}) == "ahead, beside"
+    assert place({"lon_offset_m": -60.0, "lateral_gap_m": 0.0}) == "behind, in line"
+    assert place({"lon_offset_m": 0.0, "lateral_gap_m": 1.7}) == "behind, beside"  # level
+    assert place({"lateral_gap_m": 0.0}) == "unknown"  # an older run's event
+    rows = [
+        {"run_id": "a0", "planner": "a", "status": "ok"},
+        {"run_id": "b0", "planner": "b", "status": "ok"},
+        {"run_id": "b1", "planner": "b", "status": "error"},
+    ]
+    unsafe = {"rss_violation": True, "lateral_gap_m": 0.0}
+    events = [
+        {"run_id": "a0", "lon_offset_m": 10.0, **unsafe},
+        {"run_id": "a0", "lon_offset_m": -10.0, **unsafe},
+        {"run_id": "a0", "lon_offset_m": 10.0, "rss_violation": False, "lateral_gap_m": 0.0},
+        {"run_id": "b0", "lon_offset_m": 5.0, "rss_violation": True, "lateral_gap_m": 2.0},
+        {"run_id": "b1", "lon_offset_m": 5.0, **unsafe},  # a failed run's: not counted
+    ]
+    t = occlusion.place_table(rows, events)
+    assert t["a"] == {
+        **dict.fromkeys(occlusion.PLACES, 0),
+        "ahead, in line": 1,
+        "behind, in line": 1,
+    }
+    assert t["b"] == {**dict.fromkeys(occlusion.PLACES, 0), "ahead, beside": 1}
+    md = occlusion.emergences_markdown("t", None, {}, [], t)
+    assert "| a | 1 | 0 | 1 | 0 | 2 |" in md and "| b | 0 | 1 | 0 | 0 | 1 |" in md
+    assert "unknown" not in md  # no column for it when no event lacks the offset
 
 
 def test_occlusion_table_groups_and_intervals() -> None:

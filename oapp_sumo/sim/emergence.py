@@ -12,6 +12,11 @@ of the step (``s`` along, ``d`` left; the ego at its CoG, as in the RSS check):
 ``gap_m``, ``lateral_gap_m``, ``center_distance_m``
     the RSS bumper gap along the road, the side gap across it, and the distance of the
     centres [m].
+``lon_offset_m``, ``lat_offset_m``
+    where its centre is relative to the ego's, along the road (positive: ahead) and across
+    it (positive: left) [m]. With ``lon_offset_m > 0`` the ego is the rear car, which RSS
+    asks to keep the longitudinal distance: only then can the ego's speed make the
+    emergence RSS-safe (:func:`ahead_of_ego`).
 ``rel_lon_mps``, ``rel_lat_mps``
     its velocity relative to the ego's, along and across the road [m/s] (left positive).
 ``rss_lon_unsafe``, ``rss_lat_unsafe``, ``rss_violation``
@@ -45,6 +50,13 @@ RESPONSE_WINDOW_S = 5.0
 #: [m/s] an open gap closing more slowly than this is "not closing" for ``time_to_react_s``:
 #: the closing test of perception's rule 5 (``step.CLOSING_LON_MPS``, 0.1 m/s)
 CLOSING_FLOOR_MPS = CLOSING_LON_MPS
+
+
+def ahead_of_ego(event: dict[str, Any]) -> bool:
+    """Whether the emerged vehicle's centre was ahead of the ego's along the road
+    (``lon_offset_m > 0``; False for an event without the field, from an older run)."""
+    offset = event.get("lon_offset_m")
+    return offset is not None and float(offset) > 0.0
 
 
 def time_to_react_s(
@@ -124,6 +136,8 @@ class EmergenceAnalysis(RunCallback):
             "gap_m": gap_x,
             "lateral_gap_m": gap_y,
             "center_distance_m": math.hypot(ds, dd),
+            "lon_offset_m": ds,
+            "lat_offset_m": dd,
             "rel_lon_mps": rel_s,
             "rel_lat_mps": rel_d,
             "rss_lon_unsafe": bool(g.lon_unsafe[k]),

@@ -6,8 +6,10 @@ blind area while the ego was in RSS violation with it) and those without. Over e
 
 - ``collisions``: the share of runs with an ego collision, Wilson score interval;
 - ``max_lateral_deviation_m``, ``max_abs_yaw_deg``, ``max_decel_mps2``, ``rss_violation_s``,
-  ``emergences_rss_unsafe``, ``mean_speed_mps``: mean and 95 % Student-t interval of the mean
-  (the runs are independent; n - 1 degrees of freedom; none for n < 2).
+  ``emergences_rss_unsafe``, ``emergences_rss_unsafe_ahead`` (those whose vehicle emerged
+  ahead of the ego, the rear car under RSS: the ones the ego's speed can make safe),
+  ``mean_speed_mps``: mean and 95 % Student-t interval of the mean (the runs are
+  independent; n - 1 degrees of freedom; none for n < 2).
 
 ``mean_speed_mps`` is also given over the runs without a cut-in (``cut_ins == 0``): the
 price of caution where nothing cut in.
@@ -53,6 +55,7 @@ OCCLUSION_METRICS: tuple[tuple[str, str, str], ...] = (
     ("max_decel_mps2", "peak deceleration", "m/s²"),
     ("rss_violation_s", "RSS-violation time", "s"),
     ("emergences_rss_unsafe", "RSS-unsafe emergences", "-"),
+    ("emergences_rss_unsafe_ahead", "of them ahead of the ego", "-"),
     ("mean_speed_mps", "mean speed", "m/s"),
 )
 #: the responses compared by the paired check
@@ -183,6 +186,7 @@ PAIRED_COLUMNS = (
     "max_abs_yaw_deg",
     "max_decel_mps2",
     "emergences_rss_unsafe",
+    "emergences_rss_unsafe_ahead",
     "mean_speed_mps",
 )
 """The columns of the paired comparisons."""
@@ -219,6 +223,34 @@ def paired_differences(
             if va is not None and vb is not None:
                 diffs.append(va - vb)
         out[c] = mean_ci(diffs)
+    return out
+
+
+PLACES = ("ahead, in line", "ahead, beside", "behind, in line", "behind, beside", "unknown")
+"""Where an emerged vehicle was (:func:`place_of`)."""
+
+
+def place_of(event: Mapping[str, Any]) -> str:
+    """One of :data:`PLACES`: the emerged vehicle's centre ahead of the ego's or not
+    (``lon_offset_m > 0``), and its box overlapping the ego's sideways (``lateral_gap_m ==
+    0``: in line, as in the ego's own lane) or not; "unknown" for an event of an older run
+    without ``lon_offset_m``."""
+    offset, side = _num(event.get("lon_offset_m")), _num(event.get("lateral_gap_m"))
+    if offset is None or side is None:
+        return "unknown"
+    return ("ahead" if offset > 0 else "behind") + (", in line" if side <= 0 else ", beside")
+
+
+def place_table(
+    rows: Sequence[Mapping[str, Any]], events: Sequence[Mapping[str, Any]]
+) -> dict[str, dict[str, int]]:
+    """planner -> place (:data:`PLACES`) -> how many RSS-unsafe emergences happened there."""
+    planners = {r["run_id"]: r["planner"] for r in rows if r.get("status") == "ok"}
+    out = {p: dict.fromkeys(PLACES, 0) for p in dict.fromkeys(planners.values())}
+    for e in events:
+        p = planners.get(str(e["run_id"]))
+        if p is not None and e.get("rss_violation"):
+            out[p][place_of(e)] += 1
     return out
 
 
@@ -323,9 +355,11 @@ def emergences_markdown(
     pairs: tuple[int, int, list[str]] | None,
     unsafe_events: Mapping[str, Mapping[str, Estimate]],
     plots: Sequence[str],
+    places: Mapping[str, Mapping[str, int]] | None = None,
 ) -> str:
-    """``emergences.md``: the paired near-emergence check, the ego's response to the
-    RSS-unsafe emergences, the per-planner event plots."""
+    """``emergences.md``: the paired near-emergence check, where the RSS-unsafe emergences
+    happened (``places``, :func:`place_table`), the ego's response to them, the
+    per-planner event plots."""
     lines = [f"# Emergences of study {title}", "", "From `events.csv` and `results.csv`.", ""]
     if pairs is not None:
         n, differ, same = pairs
@@ -336,6 +370,23 @@ def emergences_markdown(
             + (f" Identical: {', '.join(same)}." if same else ""),
             "",
         ]
+    if places:
+        used = [c for c in PLACES if c != "unknown" or any(v[c] for v in places.values())]
+        lines += [
+            "## Where the RSS-unsafe emergences happened",
+            "",
+            "The emerged vehicle's centre ahead of the ego's or behind it (along the road), "
+            "its box overlapping the ego's sideways (in line) or beside it. Ahead, the ego is "
+            "the rear car RSS asks to keep the distance, and its speed can make an emergence "
+            "safe; behind, that is the other car's duty.",
+            "",
+            "| planner | " + " | ".join(used) + " | all |",
+            "|---|" + "---|" * (len(used) + 1),
+        ]
+        for p, counts in places.items():
+            cells = [str(counts[c]) for c in used]
+            lines.append(f"| {p} | " + " | ".join(cells) + f" | {sum(counts.values())} |")
+        lines.append("")
     lines += [
         "## The ego's response to each RSS-unsafe emergence (next 5 s)",
         "",
@@ -396,7 +447,9 @@ def write_occlusion_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], tit
         events = read_events(out_dir / "events.csv")
         pairs = pairs_differ(rows, events) if {"pf-sp", "pf-oapp"} <= has else None
         plots = _event_plots(out_dir, rows, events, labels)
-        text = emergences_markdown(title, pairs, unsafe_event_table(rows, events), plots)
+        text = emergences_markdown(
+            title, pairs, unsafe_event_table(rows, events), plots, place_table(rows, events)
+        )
         atomic_write_bytes(out_dir / "emergences.md", text.encode())
     return occlusion_markdown(table, identical, paired)
 

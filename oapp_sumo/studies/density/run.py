@@ -30,6 +30,7 @@ from oapp_sumo.config.loader import (
 from oapp_sumo.exec import dask as exec_dask
 from oapp_sumo.exec.pool import Progress, TaskResult, default_workers, run_tasks
 from oapp_sumo.sim.callbacks import RunCallback
+from oapp_sumo.sim.emergence import ahead_of_ego
 from oapp_sumo.sim.outputs import fcd_problem
 from oapp_sumo.sim.sumo_files import read_road, read_vtype
 from oapp_sumo.sim.timing import StepTimer
@@ -169,6 +170,9 @@ def execute_run(
         if values["distance_km"] > 0
         else None,
         emergences_rss_unsafe=sum(bool(e["rss_violation"]) for e in events),
+        emergences_rss_unsafe_ahead=sum(
+            bool(e["rss_violation"]) and ahead_of_ego(e) for e in events
+        ),
         min_time_to_react_s=min(reacts) if reacts else None,
         forced_lane_changes=len(changes.events),
         cut_ins=sum(e["kind"] == "cut_in" for e in changes.events),
