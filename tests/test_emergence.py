@@ -41,6 +41,19 @@ def record(t, labels, emerged=(), *, vx=20.0, vy=0.0, yaw_rate=0.0, d=0.0, gap=3
     )
 
 
+def test_offsets_of_a_car_behind_to_the_right():
+    """lon_offset_m and lat_offset_m are the car's centre minus the ego's (s along, d left)."""
+    a = EmergenceAnalysis()
+    a.on_step(record(0.0, Label.OCCLUDED))
+    r = record(0.5, Label.EMERGED, ["c"], d=0.2)
+    r.s_m, r.around_s_m, r.around_d_m = 100.0, np.array([60.0]), np.array([-3.3])
+    a.on_step(r)
+    (ev,) = a.values()
+    assert ev["lon_offset_m"] == pytest.approx(-40.0) and ev["lat_offset_m"] == pytest.approx(-3.5)
+    assert ev["center_distance_m"] == pytest.approx(np.hypot(40.0, 3.5))
+    assert not ahead_of_ego(ev)
+
+
 def test_event_at_emergence_and_the_response_window():
     a = EmergenceAnalysis(window_s=1.0)
     a.on_step(record(0.0, Label.VISIBLE))
@@ -57,6 +70,7 @@ def test_event_at_emergence_and_the_response_window():
     assert ev["center_distance_m"] == pytest.approx(np.hypot(35.0, 3.5))
     assert (ev["lon_offset_m"], ev["lat_offset_m"]) == (35.0, 3.5)  # ahead, to the left
     assert ahead_of_ego(ev) and not ahead_of_ego({**ev, "lon_offset_m": -1.0})
+    assert ahead_of_ego({**ev, "lon_offset_m": 0.0})  # level: the RSS check's front car
     assert not ahead_of_ego({"gap_m": 1.0})  # an event of an older run
     assert (ev["rel_lon_mps"], ev["rel_lat_mps"]) == (-2.0, -0.5)
     assert ev["rss_lon_unsafe"] and not ev["rss_lat_unsafe"] and not ev["rss_violation"]

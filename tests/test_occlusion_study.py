@@ -95,7 +95,7 @@ def test_quick_occlusion_study_report(quick: Path) -> None:
     for r in rows:
         mine = [e for e in events if e["run_id"] == r["run_id"] and e["rss_violation"]]
         assert r["emergences_rss_unsafe"] == len(mine)
-        ahead = [e for e in mine if e["lon_offset_m"] > 0]
+        ahead = [e for e in mine if e["lon_offset_m"] >= 0]
         assert r["emergences_rss_unsafe_ahead"] == len(ahead)
     for p in PLANNERS:
         total = sum(r["emergences_rss_unsafe"] for r in rows if r["planner"] == p)
@@ -136,7 +136,11 @@ def test_place_of_an_emergence() -> None:
     assert place({"lon_offset_m": 30.0, "lateral_gap_m": 0.0}) == "ahead, in line"
     assert place({"lon_offset_m": 30.0, "lateral_gap_m": 1.7}) == "ahead, beside"
     assert place({"lon_offset_m": -60.0, "lateral_gap_m": 0.0}) == "behind, in line"
-    assert place({"lon_offset_m": 0.0, "lateral_gap_m": 1.7}) == "behind, beside"  # level
+    assert place({"lon_offset_m": -0.1, "lateral_gap_m": 1.7}) == "behind, beside"
+    assert (
+        place({"lon_offset_m": 0.0, "lateral_gap_m": 1.7}) == "ahead, beside"
+    )  # level: RSS's front car
+    assert place({"lon_offset_m": float("nan"), "lateral_gap_m": 0.0}) == "unknown"
     assert place({"lateral_gap_m": 0.0}) == "unknown"  # an older run's event
     rows = [
         {"run_id": "a0", "planner": "a", "status": "ok"},

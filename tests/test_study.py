@@ -132,7 +132,7 @@ def test_small_study_end_to_end_through_the_cli(two_workers: Path) -> None:
         assert len(mine) == int(r["emergence_events"])
         unsafe = sum(e["rss_violation"] == "true" for e in mine)
         assert int(r["emergences_rss_unsafe"]) == unsafe
-        ahead = sum(e["rss_violation"] == "true" and float(e["lon_offset_m"]) > 0 for e in mine)
+        ahead = sum(e["rss_violation"] == "true" and float(e["lon_offset_m"]) >= 0 for e in mine)
         assert int(r["emergences_rss_unsafe_ahead"]) == ahead
         reacts = [float(e["time_to_react_s"]) for e in mine if e["time_to_react_s"]]
         assert (float(r["min_time_to_react_s"]) if r["min_time_to_react_s"] else None) == (

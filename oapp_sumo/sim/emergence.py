@@ -14,9 +14,10 @@ of the step (``s`` along, ``d`` left; the ego at its CoG, as in the RSS check):
     centres [m].
 ``lon_offset_m``, ``lat_offset_m``
     where its centre is relative to the ego's, along the road (positive: ahead) and across
-    it (positive: left) [m]. With ``lon_offset_m > 0`` the ego is the rear car, which RSS
-    asks to keep the longitudinal distance: only then can the ego's speed make the
-    emergence RSS-safe (:func:`ahead_of_ego`).
+    it (positive: left) [m]. With ``lon_offset_m >= 0`` the ego is the rear car (as the
+    RSS check takes it, :func:`oapp_sumo.core.rss.rss_state`), which RSS asks to keep the
+    longitudinal distance: only then can the ego's speed make the emergence RSS-safe
+    (:func:`ahead_of_ego`).
 ``rel_lon_mps``, ``rel_lat_mps``
     its velocity relative to the ego's, along and across the road [m/s] (left positive).
 ``rss_lon_unsafe``, ``rss_lat_unsafe``, ``rss_violation``
@@ -53,10 +54,11 @@ CLOSING_FLOOR_MPS = CLOSING_LON_MPS
 
 
 def ahead_of_ego(event: dict[str, Any]) -> bool:
-    """Whether the emerged vehicle's centre was ahead of the ego's along the road
-    (``lon_offset_m > 0``; False for an event without the field, from an older run)."""
+    """Whether the emerged vehicle's centre was at or ahead of the ego's along the road
+    (``lon_offset_m >= 0``: the ego the rear car; False for an event without the field,
+    from an older run)."""
     offset = event.get("lon_offset_m")
-    return offset is not None and float(offset) > 0.0
+    return offset is not None and float(offset) >= 0.0
 
 
 def time_to_react_s(

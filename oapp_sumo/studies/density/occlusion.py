@@ -231,14 +231,15 @@ PLACES = ("ahead, in line", "ahead, beside", "behind, in line", "behind, beside"
 
 
 def place_of(event: Mapping[str, Any]) -> str:
-    """One of :data:`PLACES`: the emerged vehicle's centre ahead of the ego's or not
-    (``lon_offset_m > 0``), and its box overlapping the ego's sideways (``lateral_gap_m ==
-    0``: in line, as in the ego's own lane) or not; "unknown" for an event of an older run
-    without ``lon_offset_m``."""
+    """One of :data:`PLACES`: the emerged vehicle's centre at or ahead of the ego's or
+    behind it (``lon_offset_m >= 0``, :func:`~oapp_sumo.sim.emergence.ahead_of_ego`), and
+    its box overlapping the ego's sideways (``lateral_gap_m <= 0``: in line, as in the ego's
+    own lane) or beside it; "unknown" for an event of an older run without
+    ``lon_offset_m``."""
     offset, side = _num(event.get("lon_offset_m")), _num(event.get("lateral_gap_m"))
-    if offset is None or side is None:
+    if offset is None or side is None or math.isnan(offset) or math.isnan(side):
         return "unknown"
-    return ("ahead" if offset > 0 else "behind") + (", in line" if side <= 0 else ", beside")
+    return ("ahead" if offset >= 0 else "behind") + (", in line" if side <= 0 else ", beside")
 
 
 def place_table(
