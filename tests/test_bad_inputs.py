@@ -180,6 +180,12 @@ CASES = [
     case("planner-yaml11-float", RUN + " | --planner | {tmp}/p.yaml",
          "p.yaml | 'field.epsilon' | write it as 1.0e+2", s__yaml=scenario(),
          p__yaml=PLANNER + "field: {epsilon: 1e2}\n"),
+    case("planner-rear-floor-unknown", RUN + " | --planner | {tmp}/p.yaml",
+         "p.yaml | 'phantoms.rear_floor' | 'sometimes' | 'full', 'hold', 'off'",
+         s__yaml=scenario(), p__yaml=PLANNER + "phantoms: {rear_floor: sometimes}\n"),
+    case("planner-rear-floor-unquoted-off", RUN + " | --planner | {tmp}/p.yaml",
+         "p.yaml | 'phantoms.rear_floor' | False | write it quoted, 'off'",
+         s__yaml=scenario(), p__yaml=PLANNER + "phantoms: {rear_floor: off}\n"),
     # -- a planner's fault mid-run: exit 1, the summary kept ----------------------------
     *(
         case(f"planner-{cls}", RUN + f" | --planner | reliability_planners:{cls} | --end | 4",

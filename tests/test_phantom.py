@@ -465,6 +465,83 @@ def test_ahead_only_set_is_the_planner_without_rules_9_10():
     assert out.diagnostics.extra["phantom_rear_floor_mps"] is None
 
 
+def test_rear_floor_full_hold_and_off_by_hand():
+    """``phantoms.rear_floor``: rule 10's floor as stated, held at the ego's speed, or off."""
+    oapp, full, hold = _planners(rear_floor="hold")
+    off = AnticipatingPlanner(
+        full.config, dataclasses.replace(full.phantom_params, rear_floor="off")
+    )
+    assert full.phantom_params.rear_floor == "full"  # the default
+    # the truck beside the ego of the tests above, at 24 m/s: the phantoms ahead alone allow
+    # 20 - 3 x 0.5 = 18.5 m/s (their bound is lower still), the phantom behind asks for
+    # 24 - 4.75 * 3.5 / 5.2 = 20.80 m/s, above the ego's 20 m/s, below PF-OAPP's 21.75
+    inp = _beside_input(24.0)
+    a, f, h, o = oapp.plan(inp), full.plan(inp), hold.plan(inp), off.plan(inp)
+    floor = 24.0 - 4.75 * 3.5 / 5.2
+    assert f.diagnostics.extra["phantom_speed_bound_mps"] < 18.5
+    assert 20.0 < floor < a.speed_ref_mps == pytest.approx(21.75)
+    assert f.speed_ref_mps == pytest.approx(floor)  # full: faster than the ego is now
+    assert h.speed_ref_mps == pytest.approx(20.0)  # hold: keeps its speed, no faster
+    assert o.speed_ref_mps == pytest.approx(18.5)  # off: the phantoms ahead alone
+    for out in (f, h):
+        assert out.diagnostics.extra["phantom_rear_floor_mps"] == pytest.approx(floor)
+    assert o.diagnostics.extra["phantom_rear_floor_mps"] is None
+    assert f.diagnostics.fy == h.diagnostics.fy == o.diagnostics.fy == a.diagnostics.fy
+    # a floor below the ego's speed: hold acts as full (the truck at 22 m/s: 18.80 m/s)
+    slow = _beside_input(22.0)
+    assert hold.plan(slow).speed_ref_mps == pytest.approx(full.plan(slow).speed_ref_mps)
+    assert full.plan(slow).speed_ref_mps == pytest.approx(22.0 - 4.75 * 3.5 / 5.2)
+    with pytest.raises(ValueError, match=r"PhantomParams\.rear_floor"):
+        PhantomParams(rear_floor="sometimes")
+
+
+def test_rear_floor_off_also_drops_the_perceived_cars_floor():
+    """The slow truck (rear phantom's floor 11.80) with a car seen behind in lane 2 whose
+    floor is 26 - 7.5 * 3.5 / 5.2 = 20.95 m/s (test_a_perceived_car_behind_also_raises_the_
+    floor): in full that sets the reference; off leaves the phantoms ahead alone, 18.5 m/s;
+    hold caps it at the ego's 20 m/s."""
+    _oapp, full, off = _planners(rear_floor="off")
+    hold = AnticipatingPlanner(
+        full.config, dataclasses.replace(full.phantom_params, rear_floor="hold")
+    )
+    base = _beside_input(15.0)
+    ob = base.obstacles
+    car = PerceivedObstacles(
+        ids=(*ob.ids, "car"),
+        x_m=np.append(ob.x_m, -12.0),
+        y_m=np.append(ob.y_m, 7.0),
+        vx_mps=np.append(ob.vx_mps, 26.0),
+        vy_mps=np.append(ob.vy_mps, 0.0),
+        length_m=np.append(ob.length_m, 4.5),
+        width_m=np.append(ob.width_m, 1.8),
+        labels=np.append(ob.labels, np.int8(0)),
+    )
+    inp = PlannerInput(0.0, base.ego, car, RoadGeometry(), desired_speed_mps=30.0)
+    f, o, h = full.plan(inp), off.plan(inp), hold.plan(inp)
+    assert f.speed_ref_mps == pytest.approx(26.0 - 7.5 * 3.5 / 5.2)
+    assert o.speed_ref_mps == pytest.approx(18.5)
+    assert o.diagnostics.extra["phantom_rear_floor_mps"] is None
+    assert h.speed_ref_mps == pytest.approx(20.0)
+
+
+def test_rear_floor_sets_are_the_default_with_one_switch():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "oapp_sumo/data/controllers"
+    base = resolve_planner("pf-oapp-anticipate").make_planner()
+    for name, value in (("rear-hold", "hold"), ("rear-off", "off")):
+        for path in (
+            root / f"pf-oapp-anticipate-{name}.yaml",
+            root / f"occlusion-study/pf-oapp-anticipate-{name}.yaml",
+        ):
+            got = resolve_planner(str(path)).make_planner()
+            assert got.phantom_params == dataclasses.replace(base.phantom_params, rear_floor=value)
+            assert got.config.name == f"pf-oapp-anticipate-{name}"
+            # the study's sets differ from the plain ones only as the study's other sets do
+            study = "occlusion-study" in str(path)
+            assert got.config.rss_lateral_response is not study
+
+
 # --- rules 11-12: the RSS floor approached, and the escape from a cut-in ------------------
 
 

@@ -149,6 +149,13 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
     if origin is typing.Literal:
         if value in get_args(tp):
             return value
+        words = [a for a in get_args(tp) if isinstance(a, str) and a.lower() in _YAML11_BOOLS]
+        if isinstance(value, bool) and words:
+            raise UserError(
+                f"{source}: key '{key}': value {_short(value)} is not allowed; expected "
+                f"{_type_name(tp)} (YAML reads an unquoted {words[0]} as a boolean: write it "
+                f"quoted, '{words[0]}')"
+            )
         raise _bad(source, key, value, _type_name(tp))
     if tp is type(None):
         if value is None:
@@ -213,6 +220,10 @@ def _yaml11_float(text: str) -> str:
 def _short(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+#: words YAML 1.1 (PyYAML) reads as booleans when unquoted
+_YAML11_BOOLS = frozenset({"on", "off", "yes", "no", "y", "n", "true", "false"})
 
 
 def _bad(source: str, key: str, value: Any, allowed: str) -> UserError:

@@ -87,7 +87,11 @@ Rules (each numbered rule is matched by a ``# rule N`` comment)
    deceleration limit) is raised to it, and never above what the ego would do without
    phantoms: rear phantoms can only undo a slow-down by phantoms ahead, never make the ego
    faster than PF-OAPP, so where PF-OAPP itself is slower than the floor (a leader in the
-   ego's lane) no proper response is left to the ego (but see rule 12).
+   ego's lane) no proper response is left to the ego (but see rule 12). ``rear_floor``
+   (``"full"``) sets how far the floor reaches: ``"hold"`` takes it as ``min(v_bh, v)`` (it
+   may hold the ego at its present speed against the phantoms ahead, never make it
+   accelerate past their bound), ``"off"`` drops rule 10 (:class:`PhantomParams`). The
+   planner's diagnostic ``phantom_rear_floor_mps`` is ``v_bh`` before that cap.
 11. **No harder braking than the collision asks for** (``graded_response``). Where a
    perceived leader is RSS-unsafe (a car cutting in, an emergence), the RSS floor of PF-OAPP
    sets the speed reference to its safe speed at once, and the field's Eq. 9 brakes hard
@@ -164,6 +168,7 @@ from oapp_sumo.core.checks import finite, nonnegative, positive
 
 __all__ = [
     "CRITERIA",
+    "REAR_FLOORS",
     "PhantomParams",
     "Phantoms",
     "behind_mask",
@@ -183,6 +188,8 @@ __all__ = [
 
 CRITERIA = ("brake_min", "rss", "rss_response")
 """The speed-bound criteria of rule 6."""
+REAR_FLOORS = ("full", "hold", "off")
+"""How rule 10's floor acts on the phantoms' bound (``PhantomParams.rear_floor``)."""
 
 
 @dataclass(frozen=True)
@@ -212,6 +219,13 @@ class PhantomParams:
             the collision (at least ``b_min``, at most ``b_max``) instead of at once.
         escape_cut_ins: rule 12: a perceived car cutting in from behind or beside may make
             the ego accelerate past the RSS floor, as far as no collision ahead can follow.
+        rear_floor: how rule 10's floor acts on the bound of the phantoms ahead: "full"
+            (the floor as rule 10 states it: the ego may go as fast as it asks, up to the
+            speed it would drive without phantoms), "hold" (the floor never above the
+            ego's present speed: it may hold the ego at that speed against the phantoms
+            ahead, never make it accelerate past their bound) or "off" (no rule 10; rules 9
+            and 12 unchanged). A measured trade-off between RSS-unsafe emergences ahead
+            and side swipes from behind (``docs/occlusion.md``).
     """
 
     length_m: float = 4.5
@@ -227,6 +241,7 @@ class PhantomParams:
     lateral_speed_mps: float = 3.5
     graded_response: bool = True
     escape_cut_ins: bool = True
+    rear_floor: Literal["full", "hold", "off"] = "full"
 
     def __post_init__(self) -> None:
         for name in ("length_m", "width_m", "range_m", "decel_mps2", "lateral_speed_mps"):
@@ -248,6 +263,10 @@ class PhantomParams:
             raise ValueError(
                 "PhantomParams.criterion must be 'brake_min', 'rss' or 'rss_response', "
                 f"got {self.criterion!r}"
+            )
+        if self.rear_floor not in REAR_FLOORS:
+            raise ValueError(
+                f"PhantomParams.rear_floor must be 'full', 'hold' or 'off', got {self.rear_floor!r}"
             )
 
 

@@ -108,8 +108,10 @@ class AnticipatingPlanner(PFPlanner):
         ego, cfg, pp, ob = inp.ego, self.config, self.phantom_params, inp.obstacles
         rear_x, front_x = ego.x_m - 0.5 * ego.length_m, ego.x_m + 0.5 * ego.length_m
         # rule 10: the phantoms behind, and the perceived cars behind or beside the ego
-        self._rear_floor_mps = phantom.rear_speed_floor(ph, rear_x, ego.y_m, ego.width_m, pp)
-        if len(ob):
+        self._rear_floor_mps = None
+        if pp.rear_floor != "off":
+            self._rear_floor_mps = phantom.rear_speed_floor(ph, rear_x, ego.y_m, ego.width_m, pp)
+        if len(ob) and pp.rear_floor != "off":
             ob_front = ob.x_m + 0.5 * ob.length_m
             lanes = inp.road.lane_indices(ob.y_m)
             near = phantom.behind_mask(
@@ -137,7 +139,10 @@ class AnticipatingPlanner(PFPlanner):
         self._bound_mps = bound
         floor = max(bound, ego.speed_mps - pp.decel_mps2 * t_s)  # rule 7
         if self._rear_floor_mps is not None:  # rule 10: not slower than what may hide beside
-            floor = max(floor, self._rear_floor_mps)
+            rear = self._rear_floor_mps
+            if pp.rear_floor == "hold":  # keep the ego from slowing, never speed it up
+                rear = min(rear, ego.speed_mps)
+            floor = max(floor, rear)
         if floor < v_ref:
             v_ref = floor
             a_des = min(a_des, (floor - ego.speed_mps) / t_s)

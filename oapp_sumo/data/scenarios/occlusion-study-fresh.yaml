@@ -1,7 +1,9 @@
 # Occlusion study on fresh seeds (docs/occlusion.md, "fresh seeds"): scenarios/occlusion-study.yaml
 # with another study seed (2027 instead of 2026, so every run's traffic, SUMO and lane-change
-# seeds differ) and only PF-OAPP and pf-oapp-anticipate: an independent check of rules 11-12,
-# which were derived from the study's own seeds. 2 densities x 2 planners x 18 seeds = 72 runs.
+# seeds differ) and only PF-OAPP and pf-oapp-anticipate, with its rear-floor variants: an
+# independent check of rules 11-12, which were derived from the study's own seeds, and of
+# rule 10's floor held or off (phantoms.rear_floor, scenarios/occlusion-study-rear-floor.yaml).
+# 2 densities x 4 planners x 18 seeds = 144 runs.
 #   oapp-sumo study scenarios/occlusion-study-fresh.yaml --workers 2
 name: occlusion-study-fresh
 seed: 2027                                  # [-] the study's seed; every run's seeds derive from it
@@ -12,6 +14,8 @@ densities_veh_per_km_lane: [15, 25]         # [veh/km/lane] target densities
 planners:                                   # as in the study: without the RSS lateral response
   - ../controllers/occlusion-study/pf-oapp.yaml
   - ../controllers/occlusion-study/pf-oapp-anticipate.yaml
+  - ../controllers/occlusion-study/pf-oapp-anticipate-rear-hold.yaml    # phantoms.rear_floor: hold
+  - ../controllers/occlusion-study/pf-oapp-anticipate-rear-off.yaml     # phantoms.rear_floor: off
 seeds: 18                                   # [-] runs per density x planner
 warmup_s: 8.0                               # [s] traffic only; then the ego enters
 duration_s: 25.0                            # [s] measured, ego under control
