@@ -422,13 +422,9 @@ def test_cut_in_floor_by_hand():
     assert not behind_mask(fronts, lanes, 2.25, -2.25, 0, off).any()
 
 
-def test_a_perceived_car_behind_also_raises_the_floor():
-    ant = resolve_planner("pf-oapp-anticipate").make_planner()
-    oapp = resolve_planner("pf-oapp").make_planner()
-    # the slow truck of the test above (floor of the phantoms ahead 18.5 m/s, rear phantom
-    # 11.80) and a car seen in lane 2 at x = -12 (front -9.75, g_b = 7.5 m) at 26 m/s:
-    # 26 - 7.5 * 3.5 / 5.2 = 20.95 m/s, below PF-OAPP's reference (the car's own shadow on
-    # lane 2 is just its box, so it adds no phantom)
+def _slow_truck_and_car_behind_input() -> PlannerInput:
+    """The slow truck beside the ego (``_beside_input(15.0)``) and a car seen in lane 2 at
+    x = -12 (front -9.75 m, 7.5 m behind the ego's rear bumper) at 26 m/s."""
     base = _beside_input(15.0)
     ob = base.obstacles
     car = PerceivedObstacles(
@@ -441,7 +437,17 @@ def test_a_perceived_car_behind_also_raises_the_floor():
         width_m=np.append(ob.width_m, 1.8),
         labels=np.append(ob.labels, np.int8(0)),
     )
-    inp = PlannerInput(0.0, base.ego, car, RoadGeometry(), desired_speed_mps=30.0)
+    return PlannerInput(0.0, base.ego, car, RoadGeometry(), desired_speed_mps=30.0)
+
+
+def test_a_perceived_car_behind_also_raises_the_floor():
+    ant = resolve_planner("pf-oapp-anticipate").make_planner()
+    oapp = resolve_planner("pf-oapp").make_planner()
+    # the slow truck of the test above (floor of the phantoms ahead 18.5 m/s, rear phantom
+    # 11.80) and a car seen in lane 2 at x = -12 (front -9.75, g_b = 7.5 m) at 26 m/s:
+    # 26 - 7.5 * 3.5 / 5.2 = 20.95 m/s, below PF-OAPP's reference (the car's own shadow on
+    # lane 2 is just its box, so it adds no phantom)
+    inp = _slow_truck_and_car_behind_input()
     a, b = oapp.plan(inp), ant.plan(inp)
     floor = 26.0 - 7.5 * 3.5 / 5.2
     assert b.diagnostics.extra["phantoms_behind"] == 1
@@ -504,19 +510,7 @@ def test_rear_floor_off_also_drops_the_perceived_cars_floor():
     hold = AnticipatingPlanner(
         full.config, dataclasses.replace(full.phantom_params, rear_floor="hold")
     )
-    base = _beside_input(15.0)
-    ob = base.obstacles
-    car = PerceivedObstacles(
-        ids=(*ob.ids, "car"),
-        x_m=np.append(ob.x_m, -12.0),
-        y_m=np.append(ob.y_m, 7.0),
-        vx_mps=np.append(ob.vx_mps, 26.0),
-        vy_mps=np.append(ob.vy_mps, 0.0),
-        length_m=np.append(ob.length_m, 4.5),
-        width_m=np.append(ob.width_m, 1.8),
-        labels=np.append(ob.labels, np.int8(0)),
-    )
-    inp = PlannerInput(0.0, base.ego, car, RoadGeometry(), desired_speed_mps=30.0)
+    inp = _slow_truck_and_car_behind_input()
     f, o, h = full.plan(inp), off.plan(inp), hold.plan(inp)
     assert f.speed_ref_mps == pytest.approx(26.0 - 7.5 * 3.5 / 5.2)
     assert o.speed_ref_mps == pytest.approx(18.5)
