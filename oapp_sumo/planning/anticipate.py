@@ -105,30 +105,9 @@ class AnticipatingPlanner(PFPlanner):
         ph = self.phantoms(inp)
         self._phantoms = ph
         self._bound_mps = None
-        ego, cfg, pp, ob = inp.ego, self.config, self.phantom_params, inp.obstacles
-        rear_x, front_x = ego.x_m - 0.5 * ego.length_m, ego.x_m + 0.5 * ego.length_m
-        # rule 10: the phantoms behind, and the perceived cars behind or beside the ego
-        self._rear_floor_mps = None
-        if pp.rear_floor != "off":
-            self._rear_floor_mps = phantom.rear_speed_floor(ph, rear_x, ego.y_m, ego.width_m, pp)
-        if len(ob) and pp.rear_floor != "off":
-            ob_front = ob.x_m + 0.5 * ob.length_m
-            lanes = inp.road.lane_indices(ob.y_m)
-            near = phantom.behind_mask(
-                ob_front, lanes, front_x, rear_x, inp.road.lane_index(ego.y_m), pp
-            )
-            seen = phantom.cut_in_floor(
-                ob_front[near],
-                ob.y_m[near],
-                ob.width_m[near],
-                np.maximum(ob.vx_mps[near], 0.0),
-                rear_x,
-                ego.y_m,
-                ego.width_m,
-                pp.lateral_speed_mps,
-            )
-            if seen is not None:
-                self._rear_floor_mps = max(seen, self._rear_floor_mps or -math.inf)
+        ego, cfg, pp = inp.ego, self.config, self.phantom_params
+        front_x = ego.x_m + 0.5 * ego.length_m
+        self._rear_floor_mps = self._rear_floor(ph, inp)  # rule 10
         ahead = ~ph.behind
         if not ahead.any():
             return self._escaped(v_ref, a_des, inp, state)
@@ -147,6 +126,34 @@ class AnticipatingPlanner(PFPlanner):
             v_ref = floor
             a_des = min(a_des, (floor - ego.speed_mps) / t_s)
         return self._escaped(v_ref, a_des, inp, state)
+
+    def _rear_floor(self, ph: Phantoms, inp: PlannerInput) -> float | None:
+        """Rule 10's floor [m/s] over the phantoms behind and the perceived cars behind or
+        beside the ego; None without either, or with ``rear_floor = "off"``."""
+        ego, ob, pp = inp.ego, inp.obstacles, self.phantom_params
+        if pp.rear_floor == "off":
+            return None
+        rear_x, front_x = ego.x_m - 0.5 * ego.length_m, ego.x_m + 0.5 * ego.length_m
+        floor = phantom.rear_speed_floor(ph, rear_x, ego.y_m, ego.width_m, pp)
+        if len(ob):
+            ob_front = ob.x_m + 0.5 * ob.length_m
+            lanes = inp.road.lane_indices(ob.y_m)
+            near = phantom.behind_mask(
+                ob_front, lanes, front_x, rear_x, inp.road.lane_index(ego.y_m), pp
+            )
+            seen = phantom.cut_in_floor(
+                ob_front[near],
+                ob.y_m[near],
+                ob.width_m[near],
+                np.maximum(ob.vx_mps[near], 0.0),
+                rear_x,
+                ego.y_m,
+                ego.width_m,
+                pp.lateral_speed_mps,
+            )
+            if seen is not None:
+                floor = max(seen, floor or -math.inf)
+        return floor
 
     def _escaped(
         self,

@@ -38,6 +38,7 @@ of the step (``s`` along, ``d`` left; the ego at its CoG, as in the RSS check):
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -53,7 +54,7 @@ RESPONSE_WINDOW_S = 5.0
 CLOSING_FLOOR_MPS = CLOSING_LON_MPS
 
 
-def ahead_of_ego(event: dict[str, Any]) -> bool:
+def ahead_of_ego(event: Mapping[str, Any]) -> bool:
     """Whether the emerged vehicle's centre was at or ahead of the ego's along the road
     (``lon_offset_m >= 0``: the ego the rear car; False for an event without the field,
     from an older run)."""

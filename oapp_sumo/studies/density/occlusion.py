@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from oapp_sumo.sim.emergence import ahead_of_ego
 from oapp_sumo.studies.density.aggregate import (
     CONFIDENCE,
     Estimate,
@@ -239,7 +240,9 @@ def place_of(event: Mapping[str, Any]) -> str:
     offset, side = _num(event.get("lon_offset_m")), _num(event.get("lateral_gap_m"))
     if offset is None or side is None or math.isnan(offset) or math.isnan(side):
         return "unknown"
-    return ("ahead" if offset >= 0 else "behind") + (", in line" if side <= 0 else ", beside")
+    return ("ahead" if ahead_of_ego(event) else "behind") + (
+        ", in line" if side <= 0 else ", beside"
+    )
 
 
 def place_table(
