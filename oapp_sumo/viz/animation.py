@@ -52,6 +52,9 @@ def make_gif(
     top = TopDown(ax, enc, animated=True)
     ax.set_xlim(-behind_m, ahead_m)
     name = line_style(run.name)["label"]
+    # Only the left part of the title changes from frame to frame; the right part is drawn
+    # once, with the background (a frame's cost is mostly its text).
+    ax.set_title("vehicles coloured by what the ego perceives", loc="right", fontsize=10)
     title = ax.set_title(f"{name}   t = 00.00 s   (placeholder)", loc="left", fontsize=10)
     title.set_animated(True)
     canvas.draw()  # lays the figure out once and draws everything that does not move
@@ -68,9 +71,7 @@ def make_gif(
             status = f"'{who}' emerges at {t_e:.2f} s"
         else:
             status = f"{t[k] - t_e:+.2f} s after the emergence"
-        title.set_text(
-            f"{name}   t = {t[k]:5.2f} s   ({status}); vehicles coloured by what the ego perceives"
-        )
+        title.set_text(f"{name}   t = {t[k]:5.2f} s   ({status})")
         canvas.restore_region(background)
         for artist in [*artists, *ax.spines.values(), title]:
             ax.draw_artist(artist)
