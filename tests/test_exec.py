@@ -38,6 +38,12 @@ def segfault_on(x: int) -> int:
     return x
 
 
+def probe(_: int) -> tuple[int, bool, str | None]:
+    """The child's pid, whether it has the parent's imports (colorsys: imported by the
+    parent script only) and the environment variable the parent passed."""
+    return os.getpid(), "colorsys" in sys.modules, os.environ.get("OAPP_PROBE")
+
+
 def pid_and_shared(x: int, shared: dict[str, int]) -> tuple[int, int]:
     return os.getpid(), x + shared["add"]
 
@@ -157,6 +163,43 @@ def test_ctrl_c_and_sigterm_kill_every_child(tmp_path: Path) -> None:
         assert proc.returncode == 130 and "interrupted" in out
         time.sleep(0.2)
         assert not [pid for pid in children if _alive(pid)]
+
+
+@pytest.mark.parametrize("fork", ["1", "0"])
+def test_run_foreground_forks_or_starts_a_new_interpreter_alike(tmp_path: Path, fork: str) -> None:
+    """``oapp-sumo run``'s child: forked from a single-threaded parent on Linux (it keeps
+    the parent's imports), a new interpreter with ``OAPP_SUMO_FORK=0``; either way the same
+    value, one-line error, crash, timeout, environment and restored signal handlers."""
+    script = _parent_script(
+        tmp_path,
+        """
+        import colorsys, os, signal
+        from test_exec import fail_on, probe, segfault_on
+        res = pool.run_foreground(probe, 0, env={"OAPP_PROBE": "x"})
+        print("VALUE", res.value[0] != os.getpid(), res.value[1], res.value[2])
+        print("ERROR", pool.run_foreground(fail_on, 2).error)
+        print("CRASH", pool.run_foreground(segfault_on, 1).error)
+        print("TIMEOUT", pool.run_foreground(sleep_then, (60.0, 0), kill_after_s=1.0).error)
+        print("HANDLER", signal.getsignal(signal.SIGINT) is signal.default_int_handler)
+        """,
+    )
+    proc = subprocess.run(
+        [sys.executable, str(script)],
+        env={**os.environ, pool.FORK_ENV: fork},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=_sigint_default,
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines == [
+        f"VALUE True {fork == '1'} x",
+        "ERROR ValueError: bad value 2",
+        "CRASH crashed: signal 11 (SIGSEGV)",
+        "TIMEOUT timed out after 1 s",
+        "HANDLER True",
+    ], proc.stdout + proc.stderr
 
 
 def test_children_end_when_their_parent_is_killed(tmp_path: Path) -> None:

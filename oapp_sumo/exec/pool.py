@@ -15,7 +15,9 @@ task as it finishes:
 
 :func:`run_foreground` runs one task the same way in the foreground: the child shares the
 terminal, the SIGTERM/SIGINT the caller gets are passed on to it, and the call waits for it
-(``oapp-sumo run``, so that a crash of SUMO costs the run but not the command).
+(``oapp-sumo run``, so that a crash of SUMO costs the run but not the command). On Linux, from
+a single-threaded caller, that child is a fork of the caller (it keeps the caller's imports,
+about 0.2 s of a new interpreter's start-up; ``OAPP_SUMO_FORK=0``: a new interpreter).
 
 Protocol with a child: the parent writes a pickle file (its ``sys.path``, its main script if
 the callable lives there, then the callable and argument) into a temporary folder and starts
@@ -190,11 +192,13 @@ def run_foreground(
     forwarded: list[int] = []
     with tempfile.TemporaryDirectory(prefix="oapp-task-") as tmp:
         folder = Path(tmp)
-        try:
-            _write_task(folder / _TASK, fn, arg, _NO_SHARED)
-        except Exception as exc:
-            return _failure(0, (), exc, t0)
-        started: list[subprocess.Popen[bytes]] = []
+        fork = _can_fork()
+        if not fork:  # a forked child needs no task file
+            try:
+                _write_task(folder / _TASK, fn, arg, _NO_SHARED)
+            except Exception as exc:
+                return _failure(0, (), exc, t0)
+        started: list[subprocess.Popen[bytes] | _Forked] = []
 
         def pass_on(signum: int, frame: Any) -> None:
             forwarded.append(signum)
@@ -205,12 +209,16 @@ def run_foreground(
         main = threading.current_thread() is threading.main_thread()
         old = {s: signal.signal(s, pass_on) for s in forward} if main else {}
         try:
-            proc = subprocess.Popen(
-                [sys.executable, "-c", _CHILD_CODE, tmp, str(os.getpid())],
-                stdin=subprocess.DEVNULL,
-                env={**os.environ, **(env or {})},
-                start_new_session=True,
-            )
+            proc: subprocess.Popen[bytes] | _Forked
+            if fork:
+                proc = _fork(folder, fn, arg, env, old)
+            else:
+                proc = subprocess.Popen(
+                    [sys.executable, "-c", _CHILD_CODE, tmp, str(os.getpid())],
+                    stdin=subprocess.DEVNULL,
+                    env={**os.environ, **(env or {})},
+                    start_new_session=True,
+                )
         except BaseException:
             for s, h in old.items():
                 signal.signal(s, h)
@@ -347,6 +355,100 @@ class _Pool:
                     index, arg, error=f"timed out after {self.timeout_s:g} s", wall_s=wall
                 )
             return _read_result(folder, index, arg, proc.returncode, wall)
+
+
+FORK_ENV = "OAPP_SUMO_FORK"
+"""Environment variable: ``0`` makes :func:`run_foreground` start its child as a new
+interpreter (as the pool always does) instead of forking this process."""
+
+
+def _can_fork() -> bool:
+    """Whether :func:`run_foreground` forks: on Linux, from a process with one thread (a fork
+    copies only the calling thread, so another thread's locks could stay held in the child),
+    unless ``OAPP_SUMO_FORK=0``."""
+    return (
+        sys.platform.startswith("linux")
+        and hasattr(os, "fork")
+        and threading.active_count() == 1
+        and os.environ.get(FORK_ENV, "1") != "0"
+    )
+
+
+class _Forked:
+    """A forked child, with the part of :class:`subprocess.Popen`'s interface used here."""
+
+    def __init__(self, pid: int) -> None:
+        self.pid = pid
+        self.returncode: int | None = None
+
+    def poll(self) -> int | None:
+        if self.returncode is None:
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)  # -N: killed by signal N
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        end = math.inf if timeout is None else time.perf_counter() + timeout
+        while (code := self.poll()) is None:
+            if time.perf_counter() >= end:
+                raise subprocess.TimeoutExpired(str(self.pid), timeout or 0.0)
+            time.sleep(0.005)
+        return code
+
+    def send_signal(self, signum: int) -> None:
+        if self.poll() is None:
+            os.kill(self.pid, signum)
+
+    def kill(self) -> None:
+        self.send_signal(signal.SIGKILL)
+
+
+def _fork(
+    folder: Path,
+    fn: Callable[..., Any],
+    arg: Any,
+    env: Mapping[str, str] | None,
+    handlers: Mapping[int, Any],
+) -> _Forked:
+    """Fork a child that runs ``fn(arg)`` in a session of its own and writes its result as
+    :func:`child_main` does. The child inherits what this process has imported (not libsumo:
+    it is imported by the run), so it starts without a new interpreter's imports.
+    ``handlers`` are this process's own handlers of the signals it passes on: the child gets
+    Python's defaults for them, as a new interpreter would (an ignored signal stays ignored)."""
+    for stream in (sys.stdout, sys.stderr):  # else the child would write them out again
+        with contextlib.suppress(Exception):
+            stream.flush()
+    parent = os.getpid()
+    pid = os.fork()
+    if pid:
+        return _Forked(pid)
+    code = 0
+    try:  # the child: never returns
+        os.setsid()
+        for signum, handler in handlers.items():
+            default = signal.default_int_handler if signum == signal.SIGINT else signal.SIG_DFL
+            signal.signal(signum, signal.SIG_IGN if handler == signal.SIG_IGN else default)
+        os.environ.update(env or {})
+        _exit_with_parent(parent)
+        try:
+            value = fn(arg)
+            data = pickle.dumps(("ok", value, None, None), protocol=pickle.HIGHEST_PROTOCOL)
+        except Exception as exc:
+            data = pickle.dumps(("error", None, _one_line(exc), traceback.format_exc()))
+        tmp = folder / f".{_RESULT}.tmp"
+        tmp.write_bytes(data)
+        os.replace(tmp, folder / _RESULT)
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+    except BaseException:
+        traceback.print_exc()
+        code = 1
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(code)
 
 
 def _write_task(path: Path, fn: Callable[..., Any], arg: Any, shared: Any) -> None:
