@@ -986,6 +986,14 @@ def test_project_on_a_window_agrees_with_the_whole_reference() -> None:
             x, y, _ = line.to_world(s, np.full_like(s, d))
             pts = np.column_stack((x, y))
             got_s, got_d = rr._project(line, ref_s, pts, 0.1)
+            # a window kept from an earlier call (a parallel lane's) gives the same bits
+            windows: dict = {}
+            rr._project(line, ref_s, pts, 0.1, windows)
+            assert len(windows) == 1  # a window, not the whole reference
+            (kept,) = windows.values()
+            again_s, again_d = rr._project(line, ref_s, pts, 0.1, windows)
+            assert list(windows.values()) == [kept]
+            assert again_s.tobytes() == got_s.tobytes() and again_d.tobytes() == got_d.tobytes()
             want_s, want_d, _ = line.to_frenet(x, y)
             np.testing.assert_allclose(got_s, want_s, atol=1e-9, err_msg=f"{s_lo} {d}")
             np.testing.assert_allclose(got_d, want_d, atol=1e-9, err_msg=f"{s_lo} {d}")

@@ -494,8 +494,19 @@ def _raw_reference(lanes, pieces, step_m: float) -> FloatArray:
     return raw
 
 
-def _project(reference: Centerline, ref_s: FloatArray, pts: FloatArray, margin_m: float):
-    """(s, d) [m] of points on the reference, solved on a local window of the polyline."""
+def _project(
+    reference: Centerline,
+    ref_s: FloatArray,
+    pts: FloatArray,
+    margin_m: float,
+    windows: dict[tuple[int, int], Centerline] | None = None,
+):
+    """(s, d) [m] of points on the reference, solved on a local window of the polyline.
+
+    ``windows`` keeps the windows built so far by their vertex range: parallel lanes ask for
+    the same ones, and the same vertices make the same polyline (the same answers)."""
+    if windows is None:
+        windows = {}
     ref_pts = reference.points_xy
     s_a = reference.to_frenet(float(pts[0, 0]), float(pts[0, 1]))[0]
     s_b = reference.to_frenet(float(pts[-1, 0]), float(pts[-1, 1]))[0]
@@ -507,7 +518,10 @@ def _project(reference: Centerline, ref_s: FloatArray, pts: FloatArray, margin_m
     if i0 == 0 and i1 == ref_pts.shape[0] - 1:
         window, s0 = reference, 0.0
     else:
-        window, s0 = Centerline(ref_pts[i0 : i1 + 1]), float(ref_s[i0])
+        window = windows.get((i0, i1))
+        if window is None:
+            window = windows[(i0, i1)] = Centerline(ref_pts[i0 : i1 + 1])
+        s0 = float(ref_s[i0])
     s, d, _ = window.to_frenet(pts[:, 0], pts[:, 1])
     return np.asarray(s) + s0, np.asarray(d)
 
@@ -650,12 +664,14 @@ def _build(
     # Lanes are projected in chunks of ~64 samples, each on a window of the reference a
     # little longer than the chunk (the cost grows with samples x window segments).
     margin = 10.0 + 2.0 * step_m
+    windows: dict[tuple[int, int], Centerline] = {}
     for ln in lanes.values():
         pts = _densify(ln.shape, step_m)
         if pts.shape[0] == 0:
             continue
         parts = [
-            _project(reference, ref_s, pts[i : i + 64], margin) for i in range(0, pts.shape[0], 64)
+            _project(reference, ref_s, pts[i : i + 64], margin, windows)
+            for i in range(0, pts.shape[0], 64)
         ]
         s = np.concatenate([p[0] for p in parts])
         d = np.concatenate([p[1] for p in parts])
