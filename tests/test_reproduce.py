@@ -580,3 +580,20 @@ def test_report_has_the_paper_timing_section(repro: Path) -> None:
     assert f"{s['emergence_times_s'][0]:.2f}" in section
     assert f"{PAPER_TIMING_RANGE_M:.2f} m" in section
     assert "| alpha1 | 1.33 |" in section
+
+
+def test_run_all_calls_after_once_when_the_first_tasks_have_ended(tmp_path: Path) -> None:
+    """The figures start once the nominal runs (the first tasks) have ended, while the
+    others may still run; here every task fails at once (an unknown planner)."""
+    from oapp_sumo.studies.paper.reproduce import PAPER_SCENARIO, _run_all, _Task
+
+    sc = load_scenario(PAPER_SCENARIO)
+    tasks = [_Task(sc, "no-such-planner", tmp_path / f"t{i}", False) for i in range(4)]
+    seen: list[list[bool]] = []
+
+    def after() -> None:
+        seen.append([(t.out_dir / "error.txt").is_file() for t in tasks[:2]])
+
+    errors = _run_all(tasks, 2, False, "test", after=(2, after))
+    assert seen == [[True, True]]
+    assert len(errors) == 4 and all(errors.values())

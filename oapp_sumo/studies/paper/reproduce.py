@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import math
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -344,20 +345,60 @@ def _run_task(task: _Task) -> dict[str, Any]:
 
 
 def _run_all(
-    tasks: Sequence[_Task], workers: int, progress: bool, desc: str
+    tasks: Sequence[_Task],
+    workers: int,
+    progress: bool,
+    desc: str,
+    after: tuple[int, Callable[[], None]] | None = None,
 ) -> dict[Path, str | None]:
     """Run tasks, one fresh process each; returns folder -> error text (None: success).
 
-    A failed run is recorded (``error.txt`` in its folder) and the others go on.
+    A failed run is recorded (``error.txt`` in its folder) and the others go on. With
+    ``after = (n, fn)``, ``fn()`` is called once the first ``n`` tasks have ended (while the
+    others may still run), at the latest when all have.
     """
     errors: dict[Path, str | None] = {}
     bar = Progress(desc=desc, leave=False) if progress else None
+    waiting = set(range(after[0])) if after is not None else set()
     for res in run_tasks(_run_task, tasks, workers=workers, progress=bar):
         errors[res.arg.out_dir] = res.error
         if res.error is not None:  # recorded, the study goes on
             res.arg.out_dir.mkdir(parents=True, exist_ok=True)
             (res.arg.out_dir / "error.txt").write_text(res.error + "\n", encoding="utf-8")
+        if after is not None and waiting:
+            waiting.discard(res.index)
+            if not waiting:
+                after[1]()
+    if after is not None and waiting:
+        after[1]()
     return errors
+
+
+class _FigureDrawing:
+    """The paper's figures, drawn from the nominal runs in a thread of this process while
+    the other runs (each a process of its own) go on."""
+
+    def __init__(self, out_dir: Path, runs_dir: Path) -> None:
+        self._out_dir, self._runs_dir = out_dir, runs_dir
+        self._figures: dict[str, Path] = {}
+        self._error: str | None = None
+        self._thread = threading.Thread(target=self._draw, name="oapp-figures", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def _draw(self) -> None:
+        try:
+            from oapp_sumo.viz.figures import make_all
+
+            self._figures = make_all(self._out_dir, _read_set(self._runs_dir))
+        except Exception as exc:  # the report still gets written
+            self._error = f"{type(exc).__name__}: {exc}"
+
+    def result(self) -> tuple[dict[str, Path], str | None]:
+        """Wait for the drawing: the figures (key -> file) and why they were not drawn."""
+        self._thread.join()
+        return self._figures, self._error
 
 
 @dataclass(frozen=True)
@@ -411,18 +452,12 @@ def reproduce(
     timing_dir = out_dir / "paper-timing"
     timing_sc, timing_sets = paper_timing(base, timing_dir / "sets")
     tasks += [_Task(timing_sc, str(timing_sets[p]), timing_dir / p, False) for p in PLANNERS]
-    errors = _run_all(tasks, workers, progress, "reproduce")
+    # The figures need the nominal runs only: drawn here while the paper-timing runs run.
+    drawing = _FigureDrawing(out_dir, runs_dir)
+    errors = _run_all(tasks, workers, progress, "reproduce", after=(len(PLANNERS), drawing.start))
     runs = _read_set(runs_dir)
     timing_runs = _read_set(timing_dir)
-
-    figures: dict[str, Path] = {}
-    figure_error = None
-    try:
-        from oapp_sumo.viz.figures import make_all
-
-        figures = make_all(out_dir, runs)
-    except Exception as exc:  # the report still gets written
-        figure_error = f"{type(exc).__name__}: {exc}"
+    figures, figure_error = drawing.result()
 
     sweep_rows: list[dict[str, Any]] | None = None
     sens: Sensitivity | None = None
