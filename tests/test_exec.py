@@ -38,10 +38,20 @@ def segfault_on(x: int) -> int:
     return x
 
 
-def probe(_: int) -> tuple[int, bool, str | None]:
+def probe(_: int) -> tuple[int, bool, str | None, str]:
     """The child's pid, whether it has the parent's imports (colorsys: imported by the
-    parent script only) and the environment variable the parent passed."""
-    return os.getpid(), "colorsys" in sys.modules, os.environ.get("OAPP_PROBE")
+    parent script only), the environment variable the parent passed and its stdin."""
+    stdin = os.path.realpath("/proc/self/fd/0")
+    return os.getpid(), "colorsys" in sys.modules, os.environ.get("OAPP_PROBE"), stdin
+
+
+def c_printf(_: int) -> int:
+    """Writes through the C library's stdout (buffered when it is not a terminal), as
+    SUMO does."""
+    import ctypes
+
+    ctypes.CDLL(None).printf(b"C-OUTPUT\n")
+    return 0
 
 
 def pid_and_shared(x: int, shared: dict[str, int]) -> tuple[int, int]:
@@ -174,18 +184,20 @@ def test_run_foreground_forks_or_starts_a_new_interpreter_alike(tmp_path: Path, 
         tmp_path,
         """
         import colorsys, os, signal
-        from test_exec import fail_on, probe, segfault_on
+        from test_exec import c_printf, fail_on, probe, segfault_on
         res = pool.run_foreground(probe, 0, env={"OAPP_PROBE": "x"})
-        print("VALUE", res.value[0] != os.getpid(), res.value[1], res.value[2])
+        print("VALUE", res.value[0] != os.getpid(), *res.value[1:])
         print("ERROR", pool.run_foreground(fail_on, 2).error)
         print("CRASH", pool.run_foreground(segfault_on, 1).error)
         print("TIMEOUT", pool.run_foreground(sleep_then, (60.0, 0), kill_after_s=1.0).error)
         print("HANDLER", signal.getsignal(signal.SIGINT) is signal.default_int_handler)
+        print("C", pool.run_foreground(c_printf, 0).value)
         """,
     )
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}  # C stdio too
     proc = subprocess.run(
         [sys.executable, str(script)],
-        env={**os.environ, pool.FORK_ENV: fork},
+        env={**env, pool.FORK_ENV: fork},
         capture_output=True,
         text=True,
         timeout=120,
@@ -193,13 +205,42 @@ def test_run_foreground_forks_or_starts_a_new_interpreter_alike(tmp_path: Path, 
     )
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
+    assert "C-OUTPUT" in lines, proc.stdout  # the C library's buffer is written out
+    lines.remove("C-OUTPUT")
     assert lines == [
-        f"VALUE True {fork == '1'} x",
+        f"VALUE True {fork == '1'} x /dev/null",
         "ERROR ValueError: bad value 2",
         "CRASH crashed: signal 11 (SIGSEGV)",
         "TIMEOUT timed out after 1 s",
         "HANDLER True",
+        "C 0",
     ], proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize("fork", ["1", "0"])
+def test_run_foreground_passes_sigterm_on_to_its_child(tmp_path: Path, fork: str) -> None:
+    script = _parent_script(
+        tmp_path,
+        """
+        print("STARTED", flush=True)
+        res = pool.run_foreground(sleep_then, (60.0, 0), grace_s=10.0)
+        print("RESULT", res.error, res.arg, flush=True)
+        """,
+    )
+    proc = subprocess.Popen(
+        [sys.executable, str(script)],
+        env={**os.environ, pool.FORK_ENV: fork},
+        stdout=subprocess.PIPE,
+        stdin=subprocess.PIPE,  # the child's stdin is /dev/null all the same
+        text=True,
+    )
+    assert proc.stdout is not None and proc.stdout.readline().strip() == "STARTED"
+    time.sleep(1.5)  # the child sleeps
+    t0 = time.perf_counter()
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=30)
+    assert time.perf_counter() - t0 < 8.0  # ended by the signal, not by the grace kill
+    assert out.strip() == "RESULT crashed: signal 15 (SIGTERM) (15,)", out
 
 
 def test_children_end_when_their_parent_is_killed(tmp_path: Path) -> None:

@@ -22,7 +22,9 @@ about 0.2 s of a new interpreter's start-up; ``OAPP_SUMO_FORK=0``: a new interpr
 Protocol with a child: the parent writes a pickle file (its ``sys.path``, its main script if
 the callable lives there, then the callable and argument) into a temporary folder and starts
 ``python -c`` on it; the child writes its result, pickled, into the same folder (renamed into
-place, so it is complete or absent) and its stdout/stderr go to a log file there.
+place, so it is complete or absent) and its stdout/stderr go to a log file there. A forked
+child of :func:`run_foreground` has the callable and argument already and writes only its
+result (so the callable and argument need not pickle there; they must for the pool).
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ import tempfile
 import threading
 import time
 import traceback
+import warnings
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -178,7 +181,8 @@ def run_foreground(
     grace_s: float = 30.0,
     send_as: int | None = None,
 ) -> TaskResult:
-    """``fn(arg)`` in a fresh process that shares this one's terminal, as if run here.
+    """``fn(arg)`` in a process of its own that shares this one's terminal, as if run here
+    (a fork of this one where :func:`_can_fork`, else a new interpreter).
 
     The child has its own stdout/stderr (this process's) and its own session, so a terminal's
     Ctrl-C reaches it once, through here: the signals in ``forward`` that this process gets
@@ -211,7 +215,7 @@ def run_foreground(
         try:
             proc: subprocess.Popen[bytes] | _Forked
             if fork:
-                proc = _fork(folder, fn, arg, env, old)
+                proc = _fork(folder, fn, arg, env, forward)
             else:
                 proc = subprocess.Popen(
                     [sys.executable, "-c", _CHILD_CODE, tmp, str(os.getpid())],
@@ -361,11 +365,14 @@ FORK_ENV = "OAPP_SUMO_FORK"
 """Environment variable: ``0`` makes :func:`run_foreground` start its child as a new
 interpreter (as the pool always does) instead of forking this process."""
 
+_CHILD_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+
 
 def _can_fork() -> bool:
-    """Whether :func:`run_foreground` forks: on Linux, from a process with one thread (a fork
-    copies only the calling thread, so another thread's locks could stay held in the child),
-    unless ``OAPP_SUMO_FORK=0``."""
+    """Whether :func:`run_foreground` forks: on Linux, from a process with one Python thread
+    (a fork copies only the calling thread, so another thread's locks could stay held in the
+    child), unless ``OAPP_SUMO_FORK=0``. The native threads of numpy's OpenBLAS are idle
+    and re-created after a fork (OpenBLAS's own fork handlers)."""
     return (
         sys.platform.startswith("linux")
         and hasattr(os, "fork")
@@ -383,9 +390,13 @@ class _Forked:
 
     def poll(self) -> int | None:
         if self.returncode is None:
-            pid, status = os.waitpid(self.pid, os.WNOHANG)
-            if pid:
-                self.returncode = os.waitstatus_to_exitcode(status)  # -N: killed by signal N
+            try:
+                pid, status = os.waitpid(self.pid, os.WNOHANG)
+            except ChildProcessError:  # reaped elsewhere (SIGCHLD ignored): as Popen does
+                self.returncode = 0
+            else:
+                if pid:
+                    self.returncode = os.waitstatus_to_exitcode(status)  # -N: signal N
         return self.returncode
 
     def wait(self, timeout: float | None = None) -> int:
@@ -409,28 +420,59 @@ def _fork(
     fn: Callable[..., Any],
     arg: Any,
     env: Mapping[str, str] | None,
-    handlers: Mapping[int, Any],
+    forward: Iterable[int],
 ) -> _Forked:
-    """Fork a child that runs ``fn(arg)`` in a session of its own and writes its result as
-    :func:`child_main` does. The child inherits what this process has imported (not libsumo:
-    it is imported by the run), so it starts without a new interpreter's imports.
-    ``handlers`` are this process's own handlers of the signals it passes on: the child gets
-    Python's defaults for them, as a new interpreter would (an ignored signal stays ignored)."""
+    """Fork a child that runs ``fn(arg)`` in a session of its own, stdin on ``/dev/null``,
+    and writes its result as :func:`child_main` does. The child keeps what this process has
+    imported (not libsumo: the run imports it), so it starts without a new interpreter's
+    imports; the signals in ``forward`` get Python's default handlers in it, as in a new
+    interpreter. SIGINT and SIGTERM are blocked around the fork and again before the child
+    ends, so that no handler can run this process's code in the child: it always leaves
+    through ``os._exit``."""
     for stream in (sys.stdout, sys.stderr):  # else the child would write them out again
         with contextlib.suppress(Exception):
             stream.flush()
     parent = os.getpid()
-    pid = os.fork()
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, _CHILD_SIGNALS)
+    try:
+        with warnings.catch_warnings():  # Python 3.12+ warns of OpenBLAS's threads (above)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
+    except BaseException:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        raise
     if pid:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         return _Forked(pid)
-    code = 0
+    code = 1
     try:  # the child: never returns
-        os.setsid()
-        for signum, handler in handlers.items():
-            default = signal.default_int_handler if signum == signal.SIGINT else signal.SIG_DFL
-            signal.signal(signum, signal.SIG_IGN if handler == signal.SIG_IGN else default)
-        os.environ.update(env or {})
-        _exit_with_parent(parent)
+        try:
+            os.setsid()
+            for signum in forward:
+                handler = signal.default_int_handler if signum == signal.SIGINT else None
+                signal.signal(signum, handler or signal.SIG_DFL)
+            devnull = os.open(os.devnull, os.O_RDONLY)
+            os.dup2(devnull, 0)
+            os.close(devnull)
+            os.environ.update(env or {})
+            _exit_with_parent(parent)
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+            code = _run_forked(folder, fn, arg)
+        finally:
+            signal.pthread_sigmask(signal.SIG_BLOCK, _CHILD_SIGNALS)
+            _flush_all()
+    except BaseException:
+        with contextlib.suppress(BaseException):
+            traceback.print_exc()
+            _flush_all()
+    finally:
+        os._exit(code)
+
+
+def _run_forked(folder: Path, fn: Callable[..., Any], arg: Any) -> int:
+    """In a forked child: ``fn(arg)``'s result written into ``folder``; the exit status a new
+    interpreter would end with (an uncaught KeyboardInterrupt ends it by SIGINT)."""
+    try:
         try:
             value = fn(arg)
             data = pickle.dumps(("ok", value, None, None), protocol=pickle.HIGHEST_PROTOCOL)
@@ -439,16 +481,31 @@ def _fork(
         tmp = folder / f".{_RESULT}.tmp"
         tmp.write_bytes(data)
         os.replace(tmp, folder / _RESULT)
+        return 0
     except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 1
-    except BaseException:
+        if exc.code is None or isinstance(exc.code, int):
+            return exc.code or 0
+        print(exc.code, file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
         traceback.print_exc()
-        code = 1
-    finally:
-        for stream in (sys.stdout, sys.stderr):
-            with contextlib.suppress(Exception):
-                stream.flush()
-        os._exit(code)
+        _flush_all()
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        os.kill(os.getpid(), signal.SIGINT)
+        return 1  # not reached
+
+
+def _flush_all() -> None:
+    """Python's and the C library's output buffers (``os._exit`` skips both; SUMO writes
+    through the latter)."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    with contextlib.suppress(Exception):
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
 
 
 def _write_task(path: Path, fn: Callable[..., Any], arg: Any, shared: Any) -> None:
