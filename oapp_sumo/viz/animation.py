@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -81,12 +82,15 @@ def make_gif(
             palette = img.quantize(colors=128, method=Image.Quantize.MEDIANCUT)
         frames.append(img.quantize(palette=palette, dither=Image.Dither.NONE))
     duration_ms = round(1000.0 * every * dt_step)
+    tmp = Path(path).with_name(f".{Path(path).name}.tmp")  # whole or not at all
     frames[0].save(
-        path,
+        tmp,
+        format="GIF",
         save_all=True,
         append_images=frames[1:],
         duration=duration_ms,
         loop=0,
         optimize=False,
     )
+    os.replace(tmp, path)
     return path

@@ -8,6 +8,7 @@ Headless: matplotlib's object API only (no pyplot; the global backend is left al
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -90,7 +91,12 @@ def new_figure(width_in: float, height_in: float, dpi: float = DPI) -> Figure:
 
 
 def save_figure(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=DPI, facecolor="white")
+    """Write ``fig`` to ``path`` (its format from the suffix) whole or not at all: drawn
+    into a hidden sibling, renamed into place."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    fig.savefig(tmp, dpi=DPI, facecolor="white", format=path.suffix.lstrip(".") or None)
+    os.replace(tmp, path)
     return path
 
 

@@ -360,16 +360,17 @@ def _run_all(
     errors: dict[Path, str | None] = {}
     bar = Progress(desc=desc, leave=False) if progress else None
     waiting = set(range(after[0])) if after is not None else set()
+    called = False
     for res in run_tasks(_run_task, tasks, workers=workers, progress=bar):
         errors[res.arg.out_dir] = res.error
         if res.error is not None:  # recorded, the study goes on
             res.arg.out_dir.mkdir(parents=True, exist_ok=True)
             (res.arg.out_dir / "error.txt").write_text(res.error + "\n", encoding="utf-8")
-        if after is not None and waiting:
-            waiting.discard(res.index)
-            if not waiting:
-                after[1]()
-    if after is not None and waiting:
+        waiting.discard(res.index)
+        if after is not None and not waiting and not called:
+            called = True
+            after[1]()
+    if after is not None and not called:
         after[1]()
     return errors
 
@@ -392,7 +393,7 @@ class _FigureDrawing:
             from oapp_sumo.viz.figures import make_all
 
             self._figures = make_all(self._out_dir, _read_set(self._runs_dir))
-        except Exception as exc:  # the report still gets written
+        except BaseException as exc:  # the report still gets written
             self._error = f"{type(exc).__name__}: {exc}"
 
     def result(self) -> tuple[dict[str, Path], str | None]:
