@@ -76,13 +76,20 @@ def main(argv: list[str] | None = None) -> int:
     for side in trees:
         m = med[side]
         print(f"| {side} | {len(res[side])} | {m['wall_s']:.3f} | {m['cpu_s']:.3f} |")
+    # the ratio within each round (the two processes ran a few seconds apart), then its median
+    paired = {
+        k: statistics.median(b[k] / a_[k] for a_, b in zip(res["base"], res["branch"], strict=True))
+        for k in ("wall_s", "cpu_s")
+    }
+    wins = sum(b["wall_s"] < a_["wall_s"] for a_, b in zip(res["base"], res["branch"], strict=True))
     print(
-        f"branch / base: wall {med['branch']['wall_s'] / med['base']['wall_s']:.3f}, "
-        f"CPU {med['branch']['cpu_s'] / med['base']['cpu_s']:.3f}"
+        f"branch / base, the median of the rounds' ratios: wall {paired['wall_s']:.3f}, "
+        f"CPU {paired['cpu_s']:.3f}; branch faster in {wins} of {a.rounds} rounds"
     )
     if a.json:
         out = {"what": a.what, "trees": {k: str(v) for k, v in trees.items()}}
-        a.json.write_text(json.dumps({**out, "processes": res, "medians": med}, indent=2))
+        out |= {"processes": res, "medians": med, "paired_ratio_medians": paired}
+        a.json.write_text(json.dumps(out, indent=2))
     return 0
 
 
