@@ -473,14 +473,7 @@ def _run_forked(folder: Path, fn: Callable[..., Any], arg: Any) -> int:
     """In a forked child: ``fn(arg)``'s result written into ``folder``; the exit status a new
     interpreter would end with (an uncaught KeyboardInterrupt ends it by SIGINT)."""
     try:
-        try:
-            value = fn(arg)
-            data = pickle.dumps(("ok", value, None, None), protocol=pickle.HIGHEST_PROTOCOL)
-        except Exception as exc:
-            data = pickle.dumps(("error", None, _one_line(exc), traceback.format_exc()))
-        tmp = folder / f".{_RESULT}.tmp"
-        tmp.write_bytes(data)
-        os.replace(tmp, folder / _RESULT)
+        _call_and_write(folder, lambda: fn(arg))
         return 0
     except SystemExit as exc:
         if exc.code is None or isinstance(exc.code, int):
@@ -618,11 +611,16 @@ def child_main(folder: str, parent: int) -> None:
         if main_file:
             _load_main(main_file)
         fn, arg, has_shared, shared = pickle.load(f)
+    _call_and_write(root, lambda: fn(arg, shared) if has_shared else fn(arg))
+
+
+def _call_and_write(folder: Path, call: Callable[[], Any]) -> None:
+    """In a child: ``call()``'s value, or its exception as one line and a traceback, pickled
+    into ``folder``'s result file (renamed into place: complete or absent)."""
     try:
-        value = fn(arg, shared) if has_shared else fn(arg)
-        data = pickle.dumps(("ok", value, None, None), protocol=pickle.HIGHEST_PROTOCOL)
+        data = pickle.dumps(("ok", call(), None, None), protocol=pickle.HIGHEST_PROTOCOL)
     except Exception as exc:
         data = pickle.dumps(("error", None, _one_line(exc), traceback.format_exc()))
-    tmp = root / f".{_RESULT}.tmp"
+    tmp = folder / f".{_RESULT}.tmp"
     tmp.write_bytes(data)
-    os.replace(tmp, root / _RESULT)
+    os.replace(tmp, folder / _RESULT)
