@@ -96,6 +96,8 @@ def test_recorder_writes_the_encounter(paper_runs) -> None:
 @pytest.mark.sumo
 def test_make_all_writes_every_figure(figures) -> None:
     assert set(figures) == set(FIGURES)
+    folder = next(iter(figures.values())).parent  # written whole, renamed into place
+    assert not [p.name for p in folder.iterdir() if p.name.startswith(".")]
     for key, path in figures.items():
         assert path.name == FIGURES[key]
         if path.suffix == ".png":

@@ -10,7 +10,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
 
 from oapp_sumo.config.run_folder import ENCOUNTER_FILE, RunFolder
-from oapp_sumo.viz.style import legend_below, line_style, new_figure
+from oapp_sumo.viz.style import hidden_sibling, legend_below, line_style, new_figure
 from oapp_sumo.viz.topdown import TopDown, legend_handles, scene_at
 
 __all__ = ["make_gif"]
@@ -82,7 +82,7 @@ def make_gif(
             palette = img.quantize(colors=128, method=Image.Quantize.MEDIANCUT)
         frames.append(img.quantize(palette=palette, dither=Image.Dither.NONE))
     duration_ms = round(1000.0 * every * dt_step)
-    tmp = Path(path).with_name(f".{Path(path).name}.tmp")  # whole or not at all
+    tmp = hidden_sibling(path)  # whole or not at all
     frames[0].save(
         tmp,
         format="GIF",

@@ -17,6 +17,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from oapp_sumo.viz.style import save_atomically
+
 __all__ = [
     "DENSITY_LABEL",
     "Curve",
@@ -58,7 +60,7 @@ def plot_curves(
     if curves:
         ax.legend()
     fig.tight_layout()
-    fig.savefig(path)
+    save_atomically(fig, path)
 
 
 @dataclass(frozen=True)
@@ -103,7 +105,7 @@ def plot_events_per_planner(
     if points:
         axes[0].legend(fontsize=7, loc="upper right")
     fig.tight_layout()
-    fig.savefig(path)
+    save_atomically(fig, path)
 
 
 def plot_histograms(
@@ -130,4 +132,4 @@ def plot_histograms(
     if values:
         ax.legend()
     fig.tight_layout()
-    fig.savefig(path)
+    save_atomically(fig, path)

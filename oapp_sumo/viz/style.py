@@ -90,14 +90,25 @@ def new_figure(width_in: float, height_in: float, dpi: float = DPI) -> Figure:
     return fig
 
 
-def save_figure(fig: Figure, path: Path) -> Path:
-    """Write ``fig`` to ``path`` (its format from the suffix) whole or not at all: drawn
-    into a hidden sibling, renamed into place."""
+def hidden_sibling(path: Path) -> Path:
+    """Where a file is written before it is renamed to ``path`` (whole or not at all)."""
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    fig.savefig(tmp, dpi=DPI, facecolor="white", format=path.suffix.lstrip(".") or None)
+    return path.with_name(f".{path.name}.tmp")
+
+
+def save_atomically(fig: Figure, path: Path, **savefig_kw: Any) -> Path:
+    """``fig.savefig`` to ``path`` (its format from the suffix) whole or not at all: drawn
+    into :func:`hidden_sibling`, renamed into place."""
+    path = Path(path)
+    tmp = hidden_sibling(path)
+    fig.savefig(tmp, format=path.suffix.lstrip(".") or None, **savefig_kw)
     os.replace(tmp, path)
     return path
+
+
+def save_figure(fig: Figure, path: Path) -> Path:
+    """A paper figure to ``path``, white, at :data:`DPI` (:func:`save_atomically`)."""
+    return save_atomically(fig, path, dpi=DPI, facecolor="white")
 
 
 def legend_below(
