@@ -579,7 +579,7 @@ def test_study_files_get_the_mode_the_umask_gives(tmp_path: Path) -> None:
     import os
     import stat
 
-    from oapp_sumo.studies.density.store import atomic_write_bytes
+    from oapp_sumo.config.files import atomic_write_bytes
 
     old = os.umask(0o022)
     try:

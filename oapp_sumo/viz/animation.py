@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-import os
+import io
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from PIL import Image
 
+from oapp_sumo.config.files import atomic_write_bytes
 from oapp_sumo.config.run_folder import ENCOUNTER_FILE, RunFolder
-from oapp_sumo.viz.style import hidden_sibling, legend_below, line_style, new_figure
+from oapp_sumo.viz.style import legend_below, line_style, new_figure
 from oapp_sumo.viz.topdown import TopDown, legend_handles, scene_at
 
 __all__ = ["make_gif"]
@@ -82,9 +83,9 @@ def make_gif(
             palette = img.quantize(colors=128, method=Image.Quantize.MEDIANCUT)
         frames.append(img.quantize(palette=palette, dither=Image.Dither.NONE))
     duration_ms = round(1000.0 * every * dt_step)
-    tmp = hidden_sibling(path)  # whole or not at all
+    buf = io.BytesIO()
     frames[0].save(
-        tmp,
+        buf,
         format="GIF",
         save_all=True,
         append_images=frames[1:],
@@ -92,5 +93,5 @@ def make_gif(
         loop=0,
         optimize=False,
     )
-    os.replace(tmp, path)
+    atomic_write_bytes(Path(path), buf.getvalue())  # whole or not at all
     return path

@@ -8,7 +8,7 @@ Headless: matplotlib's object API only (no pyplot; the global backend is left al
 
 from __future__ import annotations
 
-import os
+import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -19,6 +19,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from oapp_sumo.config.files import atomic_write_bytes
 from oapp_sumo.config.run_folder import RunFolder
 from oapp_sumo.core.perception import Label
 
@@ -90,19 +91,13 @@ def new_figure(width_in: float, height_in: float, dpi: float = DPI) -> Figure:
     return fig
 
 
-def hidden_sibling(path: Path) -> Path:
-    """Where a file is written before it is renamed to ``path`` (whole or not at all)."""
-    path = Path(path)
-    return path.with_name(f".{path.name}.tmp")
-
-
 def save_atomically(fig: Figure, path: Path, **savefig_kw: Any) -> Path:
-    """``fig.savefig`` to ``path`` (its format from the suffix) whole or not at all: drawn
-    into :func:`hidden_sibling`, renamed into place."""
+    """``fig.savefig`` to ``path`` (its format from the suffix), whole or not at all
+    (:func:`~oapp_sumo.config.files.atomic_write_bytes`)."""
     path = Path(path)
-    tmp = hidden_sibling(path)
-    fig.savefig(tmp, format=path.suffix.lstrip(".") or None, **savefig_kw)
-    os.replace(tmp, path)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=path.suffix.lstrip(".") or None, **savefig_kw)
+    atomic_write_bytes(path, buf.getvalue())
     return path
 
 

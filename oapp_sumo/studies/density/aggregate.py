@@ -293,8 +293,8 @@ def plot_metric(cells: Sequence[Cell], metric: MetricInfo, path: Path) -> None:
 def write_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -> list[Cell]:
     """Write ``aggregate.csv``, ``summary.md``, ``safety.md`` and ``plots/*.png`` into
     ``out_dir``."""
+    from oapp_sumo.config.files import atomic_write_bytes
     from oapp_sumo.studies.density.safety import write_safety
-    from oapp_sumo.studies.density.store import atomic_write_bytes
 
     cells = aggregate(rows)
     atomic_write_bytes(out_dir / "aggregate.csv", aggregate_csv(cells).encode())

@@ -425,7 +425,7 @@ EVENT_PLOTS = (
 def write_occlusion_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -> str:
     """Write ``occlusion.csv`` and, if the folder has ``events.csv``, ``emergences.md`` and
     ``plots/emergences_*.png``; return the ``summary.md`` section (from the rows alone)."""
-    from oapp_sumo.studies.density.store import atomic_write_bytes
+    from oapp_sumo.config.files import atomic_write_bytes
 
     table = occlusion_table(rows)
     atomic_write_bytes(out_dir / "occlusion.csv", occlusion_csv(table).encode())

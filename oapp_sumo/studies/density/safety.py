@@ -236,7 +236,7 @@ def write_safety(
     out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str
 ) -> list[PlannerSafety]:
     """Write ``safety.md`` and ``plots/min_ttc_hist.png`` into ``out_dir``."""
-    from oapp_sumo.studies.density.store import atomic_write_bytes
+    from oapp_sumo.config.files import atomic_write_bytes
     from oapp_sumo.viz.study_plots import plot_histograms
 
     figs = safety_figures(rows)

@@ -28,10 +28,8 @@ import fcntl
 import io
 import json
 import math
-import os
 import re
 import shutil
-import tempfile
 import time
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
@@ -40,6 +38,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from oapp_sumo.config.files import atomic_write_bytes
 from oapp_sumo.config.loader import (
     UserError,
     to_plain,
@@ -58,38 +57,6 @@ from oapp_sumo.studies.density.schema import Study
 
 CONSOLIDATE_EVERY_S = 2.0
 """[s] shortest time between two rebuilds of results.csv / results.parquet during a study."""
-
-
-def _umask() -> int:
-    """The process's umask, read without changing it where Linux tells it (else set back)."""
-    with contextlib.suppress(OSError, ValueError):
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("Umask:"):
-                return int(line.split()[1], 8)
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``path`` so that it is either the old or the new file, never a partial one.
-
-    The file gets the mode a plain ``open`` would give it (0666 less the umask), not
-    mkstemp's 0600.
-    """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        os.fchmod(fd, 0o666 & ~_umask())
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
 
 
 class ResultStore:
