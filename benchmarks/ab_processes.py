@@ -2,6 +2,7 @@
 
     python benchmarks/ab_processes.py --base ../main --branch . --what run --rounds 10
     python benchmarks/ab_processes.py --base ../main --branch . --what reproduce --rounds 5
+    python benchmarks/ab_processes.py --base ../main --branch . --what study --rounds 3
 
 Each round runs the command once per tree (``python -m oapp_sumo`` with ``PYTHONPATH`` set
 to the tree and the tree as working directory), the order swapped every round so that a
@@ -29,6 +30,8 @@ from pathlib import Path
 COMMANDS = {
     "run": ["run", "paper-occlusion", "--quiet", "--out"],
     "reproduce": ["reproduce", "--quiet", "--out"],
+    # 24 short runs on 2 workers (benchmarks/throughput-study.yaml)
+    "study": ["study", "benchmarks/throughput-study.yaml", "--workers", "2", "--quiet", "--out"],
 }
 
 
@@ -72,7 +75,8 @@ def main(argv: list[str] | None = None) -> int:
         side: {k: statistics.median(t[k] for t in ts) for k in ("wall_s", "cpu_s")}
         for side, ts in res.items()
     }
-    print(f"\n| tree | {a.what}s | wall median [s] | CPU median [s] |\n|---|---:|---:|---:|")
+    print(f"\n| tree | `{a.what}` processes | wall median [s] | CPU median [s] |")
+    print("|---|---:|---:|---:|")
     for side in trees:
         m = med[side]
         print(f"| {side} | {len(res[side])} | {m['wall_s']:.3f} | {m['cpu_s']:.3f} |")

@@ -58,6 +58,15 @@ def pid_and_shared(x: int, shared: dict[str, int]) -> tuple[int, int]:
     return os.getpid(), x + shared["add"]
 
 
+def say_then_exit(code: int) -> None:
+    """Writes a line through Python and one through the C library, then exits with ``code``."""
+    import ctypes
+
+    print("PY-OUTPUT")
+    ctypes.CDLL(None).printf(b"C-OUTPUT\n")
+    sys.exit(code)
+
+
 def _alive(pid: int) -> bool:
     try:
         import psutil
@@ -144,7 +153,8 @@ def _sigint_default() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def test_ctrl_c_and_sigterm_kill_every_child(tmp_path: Path) -> None:
+@pytest.mark.parametrize("fork", ["1", "0"])
+def test_ctrl_c_and_sigterm_kill_every_child(tmp_path: Path, fork: str) -> None:
     """A parent process with two 60 s tasks is interrupted; no child outlives it."""
     script = _parent_script(
         tmp_path,
@@ -160,6 +170,7 @@ def test_ctrl_c_and_sigterm_kill_every_child(tmp_path: Path) -> None:
     for sig in (signal.SIGINT, signal.SIGTERM):
         proc = subprocess.Popen(
             [sys.executable, str(script)],
+            env={**os.environ, pool.FORK_ENV: fork},
             stdout=subprocess.PIPE,
             text=True,
             # as a terminal's foreground job: a shell starts background jobs with SIGINT
@@ -173,6 +184,59 @@ def test_ctrl_c_and_sigterm_kill_every_child(tmp_path: Path) -> None:
         assert proc.returncode == 130 and "interrupted" in out
         time.sleep(0.2)
         assert not [pid for pid in children if _alive(pid)]
+
+
+@pytest.mark.parametrize("fork", ["1", "0"])
+def test_the_pool_forks_or_starts_new_interpreters_alike(tmp_path: Path, fork: str) -> None:
+    """A single-threaded parent's pool children are forks of it (they keep its imports;
+    ``shared`` is not pickled), new interpreters with ``OAPP_SUMO_FORK=0`` or once
+    ``no_fork_from_here`` was called; either way the same values, errors, crashes, timeouts,
+    environment, stdin and output (the C library's buffer included)."""
+    script = _parent_script(
+        tmp_path,
+        """
+        import colorsys, os, threading
+        from test_exec import fail_on, pid_and_shared, probe, say_then_exit, segfault_on
+
+        def line(results):
+            return " ".join(str(r.value if r.ok else r.error) for r in results)
+
+        res = list(pool.run_tasks(probe, [0, 1], workers=2, env={"OAPP_PROBE": "x"}))
+        pids = {r.value[0] for r in res}
+        print("FRESH", len(pids) == 2 and os.getpid() not in pids)
+        print("PROBE", *sorted({r.value[1:] for r in res}))
+        res = pool.run_tasks(pid_and_shared, range(3), workers=2, shared={"add": 10})
+        print("SHARED", sorted(r.value[1] for r in res))
+        print("ERROR", line(sorted(pool.run_tasks(fail_on, [1, 2]), key=lambda r: r.index)))
+        print("CRASH", line(pool.run_tasks(segfault_on, [1])))
+        print("TIMEOUT", line(pool.run_tasks(sleep_then, [(60.0, 0)], timeout_s=1.0)))
+        (out,) = pool.run_tasks(say_then_exit, [4])
+        print("OUTPUT", out.error.partition(":")[0], sorted(out.traceback.splitlines()))
+        print("THREADS", threading.active_count())
+        pool.no_fork_from_here("test")
+        print("AFTER", pool.run_one(probe, 0)[1])
+        """,
+    )
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}  # C stdio too
+    proc = subprocess.run(
+        [sys.executable, str(script)],
+        env={**env, pool.FORK_ENV: fork},
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == [
+        "FRESH True",
+        f"PROBE ({fork == '1'}, 'x', '/dev/null')",
+        "SHARED [10, 11, 12]",
+        "ERROR 1 ValueError: bad value 2",
+        "CRASH crashed: signal 11 (SIGSEGV)",
+        "TIMEOUT timed out after 1 s",
+        "OUTPUT exited with status 4 ['C-OUTPUT', 'PY-OUTPUT']",
+        "THREADS 1",
+        "AFTER False",
+    ], proc.stdout + proc.stderr
 
 
 @pytest.mark.parametrize("fork", ["1", "0"])
@@ -243,9 +307,10 @@ def test_run_foreground_passes_sigterm_on_to_its_child(tmp_path: Path, fork: str
     assert out.strip() == "RESULT crashed: signal 15 (SIGTERM) (15,)", out
 
 
-def test_children_end_when_their_parent_is_killed(tmp_path: Path) -> None:
+@pytest.mark.parametrize("fork", ["1", "0"])
+def test_children_end_when_their_parent_is_killed(tmp_path: Path, fork: str) -> None:
     script = _parent_script(tmp_path, "list(pool.run_tasks(sleep_then, [(60.0, 0)], workers=1))\n")
-    proc = subprocess.Popen([sys.executable, str(script)])
+    proc = subprocess.Popen([sys.executable, str(script)], env={**os.environ, pool.FORK_ENV: fork})
     children = _children(proc.pid, 1)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
@@ -259,6 +324,7 @@ def _children(pid: int, n: int) -> list[int]:
     """The pids of ``pid``'s first ``n`` children, once they run."""
     deadline = time.monotonic() + 30
     found: list[int] = []
+    parent_cmd = Path(f"/proc/{pid}/cmdline").read_bytes()
     while time.monotonic() < deadline and len(found) < n:
         time.sleep(0.1)
         found = []
@@ -269,7 +335,8 @@ def _children(pid: int, n: int) -> list[int]:
                     cmd = (entry / "cmdline").read_bytes()
                 except OSError:
                     continue
-                if int(stat.rpartition(")")[2].split()[1]) == pid and b"child_main" in cmd:
+                ppid = int(stat.rpartition(")")[2].split()[1])
+                if ppid == pid and (b"child_main" in cmd or cmd == parent_cmd):  # or a fork
                     found.append(int(entry.name))
     time.sleep(0.5)  # let them start their tasks
     return found

@@ -13,27 +13,35 @@ task as it finishes:
 - on Ctrl-C, SIGTERM, an exception of the caller or a ``break`` out of the loop every child is
   killed before the call returns; a child whose parent died (SIGKILL) ends itself.
 
+Where a child comes from: on Linux, from a caller with one Python thread, it is a fork of
+the caller (it keeps the caller's imports, about 0.3 s of a new interpreter's start-up, and
+``shared`` is not pickled); elsewhere, with ``OAPP_SUMO_FORK=0``, or once
+:func:`no_fork_from_here` has been called (a simulation ran in this process), a new
+interpreter. The pool starts and watches its children from the calling thread (no threads of
+its own, so that it may fork), ``workers`` at a time.
+
 :func:`run_foreground` runs one task the same way in the foreground: the child shares the
 terminal, the SIGTERM/SIGINT the caller gets are passed on to it, and the call waits for it
-(``oapp-sumo run``, so that a crash of SUMO costs the run but not the command). On Linux, from
-a single-threaded caller, that child is a fork of the caller (it keeps the caller's imports,
-about 0.2 s of a new interpreter's start-up; ``OAPP_SUMO_FORK=0``: a new interpreter).
+(``oapp-sumo run``, so that a crash of SUMO costs the run but not the command).
 
 Protocol with a child: the parent writes a pickle file (its ``sys.path``, its main script if
 the callable lives there, then the callable and argument) into a temporary folder and starts
 ``python -c`` on it; the child writes its result, pickled, into the same folder (renamed into
-place, so it is complete or absent) and its stdout/stderr go to a log file there. A forked
-child of :func:`run_foreground` has the callable and argument already and writes only its
-result (so the callable and argument need not pickle there; they must for the pool).
+place, so it is complete or absent) and its stdout/stderr go to a log file there (a pool's
+child; :func:`run_foreground`'s writes to the terminal). A forked child has the callable and
+argument already and writes only its result and log; the callable and argument must still
+pickle for the pool (as on a Dask cluster), where whether a child is forked depends on the
+caller's threads.
 """
 
 from __future__ import annotations
 
 import contextlib
+import faulthandler
+import functools
 import math
 import os
 import pickle
-import queue
 import signal
 import subprocess
 import sys
@@ -49,6 +57,7 @@ from typing import Any
 
 _NO_SHARED = object()
 _PARENT_POLL_S = 0.2
+_POLL_S = 0.005  # how often the pool looks at its children [s]
 _TASK, _RESULT, _LOG = "task.pkl", "result.pkl", "output.log"
 _CHILD_CODE = (
     "import pickle, sys\n"
@@ -119,9 +128,12 @@ def with_progress(
         return
     from tqdm import tqdm
 
+    class Bar(tqdm):  # without tqdm's monitor thread: the pool forks only with one thread
+        monitor_interval = 0
+
     is_ok = progress.ok or (lambda r: r.ok)
     counts = {"ok": 0, "failed": 0}
-    with tqdm(
+    with Bar(
         total=progress.initial + total,
         initial=progress.initial,
         unit="run",
@@ -215,7 +227,7 @@ def run_foreground(
         try:
             proc: subprocess.Popen[bytes] | _Forked
             if fork:
-                proc = _fork(folder, fn, arg, env, forward)
+                proc = _fork(folder, functools.partial(fn, arg), env, forward)
             else:
                 proc = subprocess.Popen(
                     [sys.executable, "-c", _CHILD_CODE, tmp, str(os.getpid())],
@@ -260,8 +272,22 @@ def run_foreground(
         return _read_result(folder, 0, tuple(forwarded), proc.returncode, wall)
 
 
+@dataclass
+class _Child:
+    """A task's running process, its folder and when it must have ended."""
+
+    index: int
+    arg: Any
+    proc: subprocess.Popen[bytes] | _Forked
+    folder: tempfile.TemporaryDirectory[str]
+    t0: float
+    deadline: float
+
+
 class _Pool:
-    """Worker threads, each starting one child at a time and waiting for it."""
+    """Starts one child per task, at most ``workers`` at a time, from the calling thread: a
+    fork of this process where :func:`_can_fork` (it keeps the imports, and ``shared`` needs
+    no pickling), else a new interpreter; then polls them until they end."""
 
     def __init__(
         self,
@@ -273,109 +299,128 @@ class _Pool:
         self.fn = fn
         self.shared = shared
         self.timeout_s = timeout_s
-        self.env = {**os.environ, **(env or {})}
-        self._lock = threading.Lock()
-        self._running: set[subprocess.Popen[bytes]] = set()
-        self._cancelled = False
+        self.extra_env = dict(env or {})
+        self.env = {**os.environ, **self.extra_env}
+        self._running: list[_Child] = []
 
     def run(self, tasks: list[Any], workers: int) -> Iterator[TaskResult]:
         if not tasks:
             return
-        todo: queue.SimpleQueue[int] = queue.SimpleQueue()
-        for i in range(len(tasks)):
-            todo.put(i)
-        done: queue.SimpleQueue[TaskResult] = queue.SimpleQueue()
-
-        def work() -> None:
-            while not self._cancelled:
-                try:
-                    i = todo.get_nowait()
-                except queue.Empty:
-                    return
-                done.put(self.run_in_child(i, tasks[i]))
-
-        threads = [
-            threading.Thread(target=work, name=f"oapp-task-{k}", daemon=True)
-            for k in range(min(workers, len(tasks)))
-        ]
+        todo = list(range(len(tasks)))[::-1]
         with _sigterm_interrupts():
             try:
-                for t in threads:
-                    t.start()
-                for _ in tasks:
-                    while True:
-                        try:
-                            res = done.get(timeout=0.1)
-                            break
-                        except queue.Empty:
-                            continue
-                    yield res
+                while todo or self._running:
+                    while todo and len(self._running) < workers:
+                        i = todo.pop()
+                        started = self._start(i, tasks[i])
+                        if isinstance(started, TaskResult):
+                            yield started
+                        else:
+                            self._running.append(started)
+                    now = time.perf_counter()
+                    ended = [
+                        c for c in self._running if c.proc.poll() is not None or now >= c.deadline
+                    ]
+                    for child in ended:
+                        self._running.remove(child)
+                        yield self._finish(child)
+                    if not ended:
+                        time.sleep(_POLL_S)
             finally:
                 self.cancel()
-                for t in threads:
-                    if t.is_alive():
-                        t.join()
 
     def cancel(self) -> None:
-        """Start no more children and kill the running ones."""
-        with self._lock:
-            self._cancelled = True
-            for proc in self._running:
-                with contextlib.suppress(OSError):
-                    proc.kill()
+        """Kill the running children and remove their folders."""
+        while self._running:
+            child = self._running.pop()
+            with contextlib.suppress(OSError):
+                child.proc.kill()
+            child.proc.wait()
+            child.folder.cleanup()
 
     def run_in_child(self, index: int, arg: Any) -> TaskResult:
+        """One task, waited for here (on a Dask worker: one of its threads)."""
+        started = self._start(index, arg)
+        if isinstance(started, TaskResult):
+            return started
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            started.proc.wait(timeout=self.timeout_s)
+        return self._finish(started)
+
+    def _start(self, index: int, arg: Any) -> _Child | TaskResult:
         t0 = time.perf_counter()
-        with tempfile.TemporaryDirectory(prefix="oapp-task-") as tmp:
-            folder = Path(tmp)
-            try:
+        tmp = tempfile.TemporaryDirectory(prefix="oapp-task-")
+        folder = Path(tmp.name)
+        try:
+            proc: subprocess.Popen[bytes] | _Forked
+            if _can_fork():
+                fn, shared = self.fn, self.shared
+                if shared is _NO_SHARED:
+                    call = functools.partial(fn, arg)
+                else:
+                    call = functools.partial(fn, arg, shared)
+                proc = _fork(folder, call, self.extra_env, _CHILD_SIGNALS, output=folder / _LOG)
+            else:
                 _write_task(folder / _TASK, self.fn, arg, self.shared)
-            except Exception as exc:
-                return _failure(index, arg, exc, t0)
-            with open(folder / _LOG, "wb") as log, self._lock:
-                if self._cancelled:
-                    return TaskResult(index, arg, error="cancelled")
-                proc = subprocess.Popen(
-                    [sys.executable, "-c", _CHILD_CODE, tmp, str(os.getpid())],
-                    stdin=subprocess.DEVNULL,
-                    stdout=log,
-                    stderr=subprocess.STDOUT,
-                    env=self.env,
-                )
-                self._running.add(proc)
-            try:
-                proc.wait(timeout=self.timeout_s)
-                timed_out = False
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-                timed_out = True
-            finally:
-                with self._lock:
-                    self._running.discard(proc)
-            wall = time.perf_counter() - t0
-            if timed_out:
+                with open(folder / _LOG, "wb") as log:
+                    proc = subprocess.Popen(
+                        [sys.executable, "-c", _CHILD_CODE, tmp.name, str(os.getpid())],
+                        stdin=subprocess.DEVNULL,
+                        stdout=log,
+                        stderr=subprocess.STDOUT,
+                        env=self.env,
+                    )
+        except Exception as exc:
+            tmp.cleanup()
+            return _failure(index, arg, exc, t0)
+        deadline = math.inf if self.timeout_s is None else t0 + self.timeout_s
+        return _Child(index, arg, proc, tmp, t0, deadline)
+
+    def _finish(self, child: _Child) -> TaskResult:
+        """The result of a child that ended, or was past its deadline (then killed)."""
+        try:
+            if child.proc.poll() is None:
+                child.proc.kill()
+                child.proc.wait()
                 return TaskResult(
-                    index, arg, error=f"timed out after {self.timeout_s:g} s", wall_s=wall
+                    child.index,
+                    child.arg,
+                    error=f"timed out after {self.timeout_s:g} s",
+                    wall_s=time.perf_counter() - child.t0,
                 )
-            return _read_result(folder, index, arg, proc.returncode, wall)
+            wall = time.perf_counter() - child.t0
+            code = child.proc.poll()
+            assert code is not None
+            return _read_result(Path(child.folder.name), child.index, child.arg, code, wall)
+        finally:
+            child.folder.cleanup()
 
 
 FORK_ENV = "OAPP_SUMO_FORK"
-"""Environment variable: ``0`` makes :func:`run_foreground` start its child as a new
-interpreter (as the pool always does) instead of forking this process."""
+"""Environment variable: ``0`` makes the pool and :func:`run_foreground` start their
+children as new interpreters instead of forking this process."""
 
 _CHILD_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+_no_fork: list[str] = []  # why this process must not be forked any more
+
+
+def no_fork_from_here(reason: str) -> None:
+    """From now on this process's children are new interpreters, not forks: it holds a
+    state a child must not inherit (``reason``, e.g. a simulation libsumo has started: a
+    second start in the same memory crashes SUMO)."""
+    _no_fork.append(reason)
 
 
 def _can_fork() -> bool:
-    """Whether :func:`run_foreground` forks: on Linux, from a process with one Python thread
-    (a fork copies only the calling thread, so another thread's locks could stay held in the
-    child), unless ``OAPP_SUMO_FORK=0``. The native threads of numpy's OpenBLAS are idle
-    and re-created after a fork (OpenBLAS's own fork handlers)."""
+    """Whether a child is a fork of this process: on Linux, from a process with one Python
+    thread (a fork copies only the calling thread, so another thread's locks could stay held
+    in the child), unless ``OAPP_SUMO_FORK=0`` or :func:`no_fork_from_here`. The native
+    threads of numpy's OpenBLAS are idle and re-created after a fork (OpenBLAS's own fork
+    handlers)."""
     return (
         sys.platform.startswith("linux")
         and hasattr(os, "fork")
+        and not _no_fork
         and threading.active_count() == 1
         and os.environ.get(FORK_ENV, "1") != "0"
     )
@@ -417,18 +462,20 @@ class _Forked:
 
 def _fork(
     folder: Path,
-    fn: Callable[..., Any],
-    arg: Any,
+    call: Callable[[], Any],
     env: Mapping[str, str] | None,
     forward: Iterable[int],
+    *,
+    output: Path | None = None,
 ) -> _Forked:
-    """Fork a child that runs ``fn(arg)`` in a session of its own, stdin on ``/dev/null``,
-    and writes its result as :func:`child_main` does. The child keeps what this process has
-    imported (not libsumo: the run imports it), so it starts without a new interpreter's
-    imports; the signals in ``forward`` get Python's default handlers in it, as in a new
-    interpreter. SIGINT and SIGTERM are blocked around the fork and again before the child
-    ends, so that no handler can run this process's code in the child: it always leaves
-    through ``os._exit``."""
+    """Fork a child that runs ``call()`` with stdin on ``/dev/null`` and writes its result as
+    :func:`child_main` does: in a session of its own, or with ``output``, in this process's
+    session with its stdout and stderr into that file (as a pool's child). The child keeps
+    what this process has imported, so it starts without a new interpreter's imports; the
+    signals in ``forward`` get Python's default handlers in it, as in a new interpreter.
+    SIGINT and SIGTERM are blocked around the fork and again before the child ends, so that
+    no handler can run this process's code in the child: it always leaves through
+    ``os._exit``."""
     for stream in (sys.stdout, sys.stderr):  # else the child would write them out again
         with contextlib.suppress(Exception):
             stream.flush()
@@ -447,7 +494,15 @@ def _fork(
     code = 1
     try:  # the child: never returns
         try:
-            os.setsid()
+            if output is None:
+                os.setsid()
+            else:
+                log = os.open(output, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+                os.dup2(log, 1)
+                os.dup2(log, 2)
+                os.close(log)
+                if faulthandler.is_enabled():  # its report goes into the log too
+                    faulthandler.enable(sys.stderr)
             for signum in forward:
                 handler = signal.default_int_handler if signum == signal.SIGINT else None
                 signal.signal(signum, handler or signal.SIG_DFL)
@@ -457,7 +512,7 @@ def _fork(
             os.environ.update(env or {})
             _exit_with_parent(parent)
             signal.pthread_sigmask(signal.SIG_SETMASK, mask)
-            code = _run_forked(folder, fn, arg)
+            code = _run_forked(folder, call)
         finally:
             signal.pthread_sigmask(signal.SIG_BLOCK, _CHILD_SIGNALS)
             _flush_all()
@@ -469,11 +524,11 @@ def _fork(
         os._exit(code)
 
 
-def _run_forked(folder: Path, fn: Callable[..., Any], arg: Any) -> int:
-    """In a forked child: ``fn(arg)``'s result written into ``folder``; the exit status a new
+def _run_forked(folder: Path, call: Callable[[], Any]) -> int:
+    """In a forked child: ``call()``'s result written into ``folder``; the exit status a new
     interpreter would end with (an uncaught KeyboardInterrupt ends it by SIGINT)."""
     try:
-        _call_and_write(folder, lambda: fn(arg))
+        _call_and_write(folder, call)
         return 0
     except SystemExit as exc:
         if exc.code is None or isinstance(exc.code, int):

@@ -29,6 +29,7 @@ import numpy as np
 
 from oapp_sumo.config.loader import UserError
 from oapp_sumo.core import dynamics, frames
+from oapp_sumo.exec.pool import no_fork_from_here
 
 if TYPE_CHECKING:
     from types import ModuleType
@@ -185,6 +186,12 @@ def _x_connects(display: str) -> bool:
     return True
 
 
+def preload() -> None:
+    """Import libsumo now (about 0.1 s of CPU) without starting SUMO, so that the children a
+    pool forks from this process have it already."""
+    import libsumo  # noqa: F401
+
+
 class SumoAdapter:
     """One SUMO simulation; use as a context manager.
 
@@ -257,6 +264,7 @@ class SumoAdapter:
                 sys.stderr.write(said() + "\n")  # anything else SUMO said stays on stderr
         self._running = True
         _active = self
+        no_fork_from_here(f"{self.backend} has started a simulation in this process")
         self.sublane_model = float(self._sumo.simulation.getOption("lateral-resolution")) > 0
 
     def close(self) -> None:

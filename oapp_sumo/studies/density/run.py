@@ -29,6 +29,7 @@ from oapp_sumo.config.loader import (
 )
 from oapp_sumo.exec import dask as exec_dask
 from oapp_sumo.exec.pool import Progress, TaskResult, default_workers, run_tasks
+from oapp_sumo.sim import sumo_adapter
 from oapp_sumo.sim.callbacks import RunCallback
 from oapp_sumo.sim.emergence import ahead_of_ego
 from oapp_sumo.sim.outputs import fcd_problem
@@ -303,6 +304,7 @@ def _results(
     """(row, run files or None) per run as the runs end: locally, or on the Dask cluster."""
     timeout = pending[0].study.run_timeout_s
     if client is None:
+        sumo_adapter.preload()  # once here, not in every run forked from here
         local = run_tasks(
             execute_run,
             pending,
