@@ -130,6 +130,19 @@ def test_run_one_returns_the_value_or_raises() -> None:
     assert "ValueError" in info.value.result.traceback
 
 
+def test_a_background_task_runs_while_the_caller_goes_on() -> None:
+    slow = pool.start_in_background(sleep_then, (5.0, 7))
+    quick = list(pool.run_tasks(square, [3]))  # the pool runs beside it
+    assert quick[0].value == 9 and not slow.done()
+    res = slow.result()
+    assert res.value == 7 and slow.done() and slow.result() is res
+    assert pool.start_in_background(fail_on, 2).result().error == "ValueError: bad value 2"
+    late = pool.start_in_background(sleep_then, (60.0, 0), timeout_s=1.0)
+    assert late.result().error == "timed out after 1 s"
+    left = pool.start_in_background(sleep_then, (60.0, 0))
+    assert left.kill().error == "crashed: signal 9 (SIGKILL)"
+
+
 def test_leaving_the_loop_kills_every_child() -> None:
     results = pool.run_tasks(sleep_then, [(0.0, 0), (60.0, 1), (60.0, 2)], workers=3)
     assert next(results).value == 0

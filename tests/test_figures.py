@@ -104,6 +104,19 @@ def test_make_all_writes_every_figure(figures) -> None:
             _check_png(path)
 
 
+@pytest.mark.sumo
+def test_make_all_draws_some_keys_with_the_same_pixels(figures, paper_runs, tmp_path) -> None:
+    """``reproduce`` draws the figures in two groups, each in a process of its own."""
+    runs = {p: read_run_folder(folder, p) for p, (folder, _, _) in paper_runs.items()}
+    some = make_all(tmp_path, runs, keys=("fig8", "gif"))
+    assert list(some) == ["fig8", "gif"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(FIGURES[k] for k in some)
+    for key, path in some.items():
+        assert path.read_bytes() == figures[key].read_bytes(), key
+    with pytest.raises(ValueError, match=r"unknown figure keys \['fig1'\]"):
+        make_all(tmp_path, runs, keys=("fig1",))
+
+
 def _colour_pixels(path: Path, hex_colour: str, tol: float = 30.0) -> int:
     """How many pixels of the PNG lie within ``tol`` (RGB distance, 0-255) of a colour."""
     rgb = np.array([int(hex_colour[i : i + 2], 16) for i in (1, 3, 5)], float)

@@ -183,6 +183,53 @@ def run_one(
     return res.value
 
 
+class Background:
+    """One task started by :func:`start_in_background`, running while the caller goes on."""
+
+    def __init__(self, pool: _Pool, started: _Child | TaskResult) -> None:
+        self._pool, self._started = pool, started
+
+    def done(self) -> bool:
+        """Whether the task has ended (without waiting)."""
+        s = self._started
+        return isinstance(s, TaskResult) or s.proc.poll() is not None
+
+    def result(self) -> TaskResult:
+        """Wait for the task (killed past its timeout) and return how it ended."""
+        s = self._started
+        if isinstance(s, _Child):
+            remaining = s.deadline - time.perf_counter()
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                s.proc.wait(timeout=None if remaining == math.inf else max(remaining, 0.0))
+            self._started = s = self._pool._finish(s)
+        return s
+
+    def kill(self) -> TaskResult:
+        """Kill the task if it still runs; how it ended (a crash by SIGKILL if it ran)."""
+        s = self._started
+        if isinstance(s, _Child):
+            with contextlib.suppress(OSError):
+                s.proc.kill()
+        return self.result()
+
+
+def start_in_background(
+    fn: Callable[..., Any],
+    arg: Any,
+    *,
+    timeout_s: float | None = None,
+    env: Mapping[str, str] | None = None,
+) -> Background:
+    """Start ``fn(arg)`` in a process of its own, as the pool does, and return at once.
+
+    The caller may go on starting other children (the pool's included: unlike a thread of
+    this process, this leaves it single-threaded, so they may still be forks). Call
+    :meth:`Background.result` to wait for it, :meth:`Background.kill` to abandon it.
+    """
+    pool = _Pool(fn, _NO_SHARED, timeout_s, env)
+    return Background(pool, pool._start(0, arg))
+
+
 def run_foreground(
     fn: Callable[..., Any],
     arg: Any,

@@ -19,7 +19,7 @@ present) changes are drawn as vertical lines on every time plot.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -668,31 +668,42 @@ def fig9_occlusion_flag(
 
 
 # ---------------------------------------------------------------------------- make_all
-def make_all(out_dir: Path, runs: Mapping[str, RunFolder]) -> dict[str, Path]:
+def make_all(
+    out_dir: Path, runs: Mapping[str, RunFolder], keys: Collection[str] | None = None
+) -> dict[str, Path]:
     """Write every figure of the paper (and the GIF) into ``out_dir``; key -> file path.
 
     ``runs`` maps a planner name (``pf-cs``, ``pf-sp``, ``pf-oapp``) to its run folder, read
-    with :func:`oapp_sumo.config.run_folder.read_run_folder`.
+    with :func:`oapp_sumo.config.run_folder.read_run_folder`. ``keys`` (of :data:`FIGURES`)
+    draws only those; the same pixels as when all are drawn.
     The GIF is made from the PF-OAPP run (else the first with an ``encounter.npz``) and left
     out when no run recorded one.
     """
+    wanted = set(FIGURES if keys is None else keys)
+    if unknown := wanted - set(FIGURES):
+        raise ValueError(f"unknown figure keys {sorted(unknown)}; expected some of {list(FIGURES)}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     ref = _reference(runs)
     changes = flag_changes(ref) if ref is not None else []
+    drawers: dict[str, Callable[[Path], Path]] = {
+        "fig2": lambda path: fig2_potential_field(runs, path),
+        "fig3": lambda path: fig3_scenario(runs, path),
+        "fig4": lambda path: fig4_forces_at_emergence(runs, path),
+        "fig5": lambda path: fig5_trajectories(runs, path),
+        "fig6": lambda path: fig6_vehicle_states(runs, path, changes),
+        "fig7": lambda path: fig7_virtual_forces(runs, path, changes),
+        "fig8": lambda path: fig8_alpha(runs, path, changes),
+        "fig9": lambda path: fig9_occlusion_flag(runs, path, changes),
+    }
     written: dict[str, Path] = {}
     with matplotlib.rc_context(RC):
-        written["fig2"] = fig2_potential_field(runs, out_dir / FIGURES["fig2"])
-        written["fig3"] = fig3_scenario(runs, out_dir / FIGURES["fig3"])
-        written["fig4"] = fig4_forces_at_emergence(runs, out_dir / FIGURES["fig4"])
-        written["fig5"] = fig5_trajectories(runs, out_dir / FIGURES["fig5"])
-        written["fig6"] = fig6_vehicle_states(runs, out_dir / FIGURES["fig6"], changes)
-        written["fig7"] = fig7_virtual_forces(runs, out_dir / FIGURES["fig7"], changes)
-        written["fig8"] = fig8_alpha(runs, out_dir / FIGURES["fig8"], changes)
-        written["fig9"] = fig9_occlusion_flag(runs, out_dir / FIGURES["fig9"], changes)
+        for key, draw in drawers.items():
+            if key in wanted:
+                written[key] = draw(out_dir / FIGURES[key])
         gif_run = runs.get("pf-oapp")
         if gif_run is None or gif_run.encounter is None:
             gif_run = next((r for r in runs.values() if r.encounter is not None), None)
-        if gif_run is not None:
+        if gif_run is not None and "gif" in wanted:
             written["gif"] = make_gif(gif_run, out_dir / FIGURES["gif"])
     return written

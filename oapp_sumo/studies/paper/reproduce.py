@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import csv
 import math
-import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -29,7 +28,13 @@ from typing import Any
 from oapp_sumo.config.resources import SCENARIOS_DIR
 from oapp_sumo.config.run_folder import RunFolder, is_run_folder, read_run_folder
 from oapp_sumo.config.scenario import Scenario, load_scenario
-from oapp_sumo.exec.pool import Progress, default_workers, run_tasks
+from oapp_sumo.exec.pool import (
+    Background,
+    Progress,
+    default_workers,
+    run_tasks,
+    start_in_background,
+)
 from oapp_sumo.studies.paper.variants import (
     Variant,
     apply_variant,
@@ -344,6 +349,14 @@ def _run_task(task: _Task) -> dict[str, Any]:
     return summary
 
 
+def _preload_runs() -> None:
+    """Import what a run needs here, once, so that the runs forked from this process have it
+    (a new interpreter imports it anyway)."""
+    from oapp_sumo.sim import recording, runner, sumo_adapter  # noqa: F401
+
+    sumo_adapter.preload()
+
+
 def _run_all(
     tasks: Sequence[_Task],
     workers: int,
@@ -375,31 +388,53 @@ def _run_all(
     return errors
 
 
+#: the figures drawn in each of two processes (about equal drawing times: 2.3-2.4 s of CPU)
+FIGURE_GROUPS = (("gif", "fig5", "fig8", "fig9"), ("fig2", "fig3", "fig4", "fig6", "fig7"))
+
+
+def _draw_figures(job: tuple[Path, Path, tuple[str, ...]]) -> dict[str, Path]:
+    """The figures ``job[2]`` into ``job[0]`` from the nominal runs in ``job[1]``."""
+    from oapp_sumo.viz.figures import make_all
+
+    out_dir, runs_dir, keys = job
+    return make_all(out_dir, _read_set(runs_dir), keys)
+
+
 class _FigureDrawing:
-    """The paper's figures, drawn from the nominal runs in a thread of this process while
-    the other runs (each a process of its own) go on."""
+    """The paper's figures, drawn from the nominal runs in two processes of their own while
+    the other runs go on (so this process keeps one thread, and its runs may be forks of it:
+    then the drawing processes also have matplotlib, imported here once)."""
 
     def __init__(self, out_dir: Path, runs_dir: Path) -> None:
-        self._out_dir, self._runs_dir = out_dir, runs_dir
-        self._figures: dict[str, Path] = {}
-        self._error: str | None = None
-        self._thread = threading.Thread(target=self._draw, name="oapp-figures", daemon=True)
+        self._folders = (out_dir, runs_dir)
+        self._drawing: list[Background] = []
 
     def start(self) -> None:
-        self._thread.start()
+        from oapp_sumo.viz import figures  # noqa: F401  (once, for both)
 
-    def _draw(self) -> None:
-        try:
-            from oapp_sumo.viz.figures import make_all
-
-            self._figures = make_all(self._out_dir, _read_set(self._runs_dir))
-        except BaseException as exc:  # the report still gets written
-            self._error = f"{type(exc).__name__}: {exc}"
+        self._drawing = [
+            start_in_background(_draw_figures, (*self._folders, keys)) for keys in FIGURE_GROUPS
+        ]
 
     def result(self) -> tuple[dict[str, Path], str | None]:
         """Wait for the drawing: the figures (key -> file) and why they were not drawn."""
-        self._thread.join()
-        return self._figures, self._error
+        if not self._drawing:
+            return {}, "not started"
+        drawn: dict[str, Path] = {}
+        errors = []
+        for res in [d.result() for d in self._drawing]:
+            drawn.update(res.value or {})
+            if res.error:
+                errors.append(res.error)
+        from oapp_sumo.viz.figures import FIGURES
+
+        figures = {k: drawn[k] for k in FIGURES if k in drawn}  # in the paper's order
+        return figures, "; ".join(errors) or None
+
+    def kill(self) -> None:
+        """Abandon the drawing (an interrupted reproduction)."""
+        for d in self._drawing:
+            d.kill()
 
 
 @dataclass(frozen=True)
@@ -455,7 +490,14 @@ def reproduce(
     tasks += [_Task(timing_sc, str(timing_sets[p]), timing_dir / p, False) for p in PLANNERS]
     # The figures need the nominal runs only: drawn here while the paper-timing runs run.
     drawing = _FigureDrawing(out_dir, runs_dir)
-    errors = _run_all(tasks, workers, progress, "reproduce", after=(len(PLANNERS), drawing.start))
+    _preload_runs()
+    try:
+        errors = _run_all(
+            tasks, workers, progress, "reproduce", after=(len(PLANNERS), drawing.start)
+        )
+    except BaseException:
+        drawing.kill()
+        raise
     runs = _read_set(runs_dir)
     timing_runs = _read_set(timing_dir)
     figures, figure_error = drawing.result()
