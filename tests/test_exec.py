@@ -214,6 +214,7 @@ def test_the_pool_forks_or_starts_new_interpreters_alike(tmp_path: Path, fork: s
         def line(results):
             return " ".join(str(r.value if r.ok else r.error) for r in results)
 
+        print("FORKS", pool.forks_now())
         res = list(pool.run_tasks(probe, [0, 1], workers=2, env={"OAPP_PROBE": "x"}))
         pids = {r.value[0] for r in res}
         print("FRESH", len(pids) == 2 and os.getpid() not in pids)
@@ -227,7 +228,7 @@ def test_the_pool_forks_or_starts_new_interpreters_alike(tmp_path: Path, fork: s
         print("OUTPUT", out.error.partition(":")[0], sorted(out.traceback.splitlines()))
         print("THREADS", threading.active_count())
         pool.no_fork_from_here("test")
-        print("AFTER", pool.run_one(probe, 0)[1])
+        print("AFTER", pool.forks_now(), pool.run_one(probe, 0)[1])
         """,
     )
     env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}  # C stdio too
@@ -240,6 +241,7 @@ def test_the_pool_forks_or_starts_new_interpreters_alike(tmp_path: Path, fork: s
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines() == [
+        f"FORKS {fork == '1'}",
         "FRESH True",
         f"PROBE ({fork == '1'}, 'x', '/dev/null')",
         "SHARED [10, 11, 12]",
@@ -248,7 +250,7 @@ def test_the_pool_forks_or_starts_new_interpreters_alike(tmp_path: Path, fork: s
         "TIMEOUT timed out after 1 s",
         "OUTPUT exited with status 4 ['C-OUTPUT', 'PY-OUTPUT']",
         "THREADS 1",
-        "AFTER False",
+        "AFTER False False",
     ], proc.stdout + proc.stderr
 
 

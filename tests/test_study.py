@@ -236,6 +236,14 @@ def test_report_is_redrawn_from_results_csv_alone(two_workers: Path, tmp_path: P
     # a plot per metric and the histogram of the minimum TTC (safety.md)
     assert len(list((folder / "plots").glob("*.png"))) == len(aggregate.METRICS) + 1
     assert (folder / "plots" / "min_ttc_hist.png").is_file()
+    # half the plots were drawn in a fork of the command; in one process, the same pixels
+    alone = tmp_path / "alone"
+    alone.mkdir()
+    (alone / "results.csv").write_bytes((two_workers / "results.csv").read_bytes())
+    proc = _cli("--report", str(alone), env={**os.environ, "OAPP_SUMO_FORK": "0"})
+    assert proc.returncode == 0, proc.stderr
+    for png in (folder / "plots").glob("*.png"):
+        assert png.read_bytes() == (alone / "plots" / png.name).read_bytes(), png.name
 
 
 @pytest.mark.sumo

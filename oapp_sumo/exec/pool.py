@@ -458,6 +458,12 @@ def no_fork_from_here(reason: str) -> None:
     _no_fork.append(reason)
 
 
+def forks_now() -> bool:
+    """Whether a child started now (by the pool, :func:`start_in_background` or
+    :func:`run_foreground`) would be a fork of this process, with its imports."""
+    return _can_fork()
+
+
 def _can_fork() -> bool:
     """Whether a child is a fork of this process: on Linux, from a process with one Python
     thread (a fork copies only the calling thread, so another thread's locks could stay held

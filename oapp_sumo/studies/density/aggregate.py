@@ -290,6 +290,34 @@ def plot_metric(cells: Sequence[Cell], metric: MetricInfo, path: Path) -> None:
     )
 
 
+def _plot_metrics(job: tuple[Sequence[Cell], Sequence[MetricInfo], Path]) -> None:
+    """The plots of ``job[1]`` into the folder ``job[2]``."""
+    cells, metrics, plots_dir = job
+    for m in metrics:
+        plot_metric(cells, m, plots_dir / f"{m.column}.png")
+
+
+def _plot_all(cells: Sequence[Cell], plots_dir: Path) -> None:
+    """Every metric's plot: half of them in a fork of this process where it can fork (with
+    matplotlib imported here first, once), the same pixels as drawn in one process."""
+    from oapp_sumo.exec.pool import forks_now, start_in_background
+
+    half = len(METRICS) // 2
+    if not forks_now():
+        _plot_metrics((cells, METRICS, plots_dir))
+        return
+    from oapp_sumo.viz import study_plots  # noqa: F401  (for both processes)
+
+    other = start_in_background(_plot_metrics, (cells, METRICS[half:], plots_dir))
+    try:
+        _plot_metrics((cells, METRICS[:half], plots_dir))
+    except BaseException:
+        other.kill()
+        raise
+    if not other.result().ok:  # drawn here then, where an error says why
+        _plot_metrics((cells, METRICS[half:], plots_dir))
+
+
 def write_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -> list[Cell]:
     """Write ``aggregate.csv``, ``summary.md``, ``safety.md`` and ``plots/*.png`` into
     ``out_dir``."""
@@ -300,11 +328,8 @@ def write_report(out_dir: Path, rows: Sequence[Mapping[str, Any]], title: str) -
     atomic_write_bytes(out_dir / "aggregate.csv", aggregate_csv(cells).encode())
     plots_dir = out_dir / "plots"
     plots_dir.mkdir(parents=True, exist_ok=True)
-    names = []
-    for m in METRICS:
-        name = f"{m.column}.png"
-        plot_metric(cells, m, plots_dir / name)
-        names.append(name)
+    _plot_all(cells, plots_dir)
+    names = [f"{m.column}.png" for m in METRICS]
     from oapp_sumo.studies.density.occlusion import write_occlusion_report
 
     text = (
