@@ -224,7 +224,10 @@ def test_the_pool_forks_or_starts_new_interpreters_alike(tmp_path: Path, fork: s
         print("ERROR", line(sorted(pool.run_tasks(fail_on, [1, 2]), key=lambda r: r.index)))
         print("CRASH", line(pool.run_tasks(segfault_on, [1])))
         print("TIMEOUT", line(pool.run_tasks(sleep_then, [(60.0, 0)], timeout_s=1.0)))
-        (out,) = pool.run_tasks(say_then_exit, [4])
+        import contextlib, faulthandler, io
+        faulthandler.enable()
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            (out,) = pool.run_tasks(say_then_exit, [4])  # the child writes into its log
         print("OUTPUT", out.error.partition(":")[0], sorted(out.traceback.splitlines()))
         print("THREADS", threading.active_count())
         pool.no_fork_from_here("test")

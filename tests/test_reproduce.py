@@ -597,3 +597,11 @@ def test_run_all_calls_after_once_when_the_first_tasks_have_ended(tmp_path: Path
     errors = _run_all(tasks, 2, False, "test", after=(2, after))
     assert seen == [[True, True]]
     assert len(errors) == 4 and all(errors.values())
+
+
+def test_the_figure_groups_draw_every_figure_once() -> None:
+    from oapp_sumo.studies.paper.reproduce import FIGURE_GROUPS
+    from oapp_sumo.viz.figures import FIGURES
+
+    keys = [k for group in FIGURE_GROUPS for k in group]
+    assert sorted(keys) == sorted(FIGURES) and len(keys) == len(set(keys))

@@ -48,6 +48,34 @@ lane_changes: {{rate_per_veh_h: 300.0}}
 """
 
 
+def blas_threads(_: int) -> list[int]:
+    """The thread counts of the BLAS libraries loaded in this process."""
+    from threadpoolctl import threadpool_info
+
+    return sorted({i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"})
+
+
+def test_runs_forked_from_a_study_have_one_blas_thread(tmp_path: Path) -> None:
+    """RUN_ENV's OPENBLAS_NUM_THREADS=1 would come too late for a fork (its BLAS read the
+    variables when numpy was loaded in the study's process): the study limits its own."""
+    script = tmp_path / "parent.py"
+    script.write_text(
+        f"import sys\nsys.path[:0] = {[str(Path(__file__).parent), *sys.path]!r}\n"
+        "import numpy\n"
+        "from oapp_sumo.exec import pool\n"
+        "from oapp_sumo.studies.density.run import RUN_ENV, one_blas_thread\n"
+        "from test_study import blas_threads\n"
+        "with one_blas_thread():\n"
+        "    print(pool.forks_now(), pool.run_one(blas_threads, 0, env=RUN_ENV))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    proc = subprocess.run(
+        [sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split(maxsplit=1) == ["True", "[1]\n"], proc.stdout
+
+
 def _cli(*args: str, **kw) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "oapp_sumo.cli.main", "study", *args],
@@ -230,6 +258,7 @@ def test_report_is_redrawn_from_results_csv_alone(two_workers: Path, tmp_path: P
     (folder / "results.csv").write_bytes((two_workers / "results.csv").read_bytes())
     proc = _cli("--report", str(folder))
     assert proc.returncode == 0, proc.stderr
+    assert "drawing process failed" not in proc.stderr, proc.stderr
     assert (folder / "aggregate.csv").read_text() == (two_workers / "aggregate.csv").read_text()
     assert (folder / "summary.md").read_text() == (two_workers / "summary.md").read_text()
     assert (folder / "safety.md").read_text() == (two_workers / "safety.md").read_text()

@@ -39,6 +39,7 @@ from __future__ import annotations
 import contextlib
 import faulthandler
 import functools
+import io
 import math
 import os
 import pickle
@@ -359,29 +360,28 @@ class _Pool:
                 while todo or self._running:
                     while todo and len(self._running) < workers:
                         i = todo.pop()
-                        started = self._start(i, tasks[i])
+                        started = self._start(i, tasks[i])  # in self._running if it runs
                         if isinstance(started, TaskResult):
                             yield started
-                        else:
-                            self._running.append(started)
                     now = time.perf_counter()
                     ended = [
                         c for c in self._running if c.proc.poll() is not None or now >= c.deadline
                     ]
-                    for child in ended:
-                        self._running.remove(child)
-                        yield self._finish(child)
+                    # all finished before the caller gets the first (their wall times)
+                    yield from [self._finish(c) for c in ended]
                     if not ended:
                         time.sleep(_POLL_S)
             finally:
                 self.cancel()
 
     def cancel(self) -> None:
-        """Kill the running children and remove their folders."""
-        while self._running:
-            child = self._running.pop()
+        """Kill the running children (all first, then wait for each) and remove their
+        folders."""
+        for child in self._running:
             with contextlib.suppress(OSError):
                 child.proc.kill()
+        while self._running:
+            child = self._running.pop()
             child.proc.wait()
             child.folder.cleanup()
 
@@ -395,36 +395,54 @@ class _Pool:
         return self._finish(started)
 
     def _start(self, index: int, arg: Any) -> _Child | TaskResult:
+        """Start the task's child and add it to the running ones (or say why it could not
+        start)."""
         t0 = time.perf_counter()
         tmp = tempfile.TemporaryDirectory(prefix="oapp-task-")
         folder = Path(tmp.name)
+        deadline = math.inf if self.timeout_s is None else t0 + self.timeout_s
+        children: list[_Child] = []
+
+        def record(proc: subprocess.Popen[bytes] | _Forked) -> None:
+            children.append(_Child(index, arg, proc, tmp, t0, deadline))
+            self._running.append(children[0])
+
         try:
-            proc: subprocess.Popen[bytes] | _Forked
             if _can_fork():
                 fn, shared = self.fn, self.shared
                 if shared is _NO_SHARED:
                     call = functools.partial(fn, arg)
                 else:
                     call = functools.partial(fn, arg, shared)
-                proc = _fork(folder, call, self.extra_env, _CHILD_SIGNALS, output=folder / _LOG)
+                log = folder / _LOG
+                _fork(folder, call, self.extra_env, _CHILD_SIGNALS, output=log, started=record)
             else:
                 _write_task(folder / _TASK, self.fn, arg, self.shared)
-                with open(folder / _LOG, "wb") as log:
-                    proc = subprocess.Popen(
-                        [sys.executable, "-c", _CHILD_CODE, tmp.name, str(os.getpid())],
-                        stdin=subprocess.DEVNULL,
-                        stdout=log,
-                        stderr=subprocess.STDOUT,
-                        env=self.env,
+                with open(folder / _LOG, "wb") as out:
+                    record(
+                        subprocess.Popen(
+                            [sys.executable, "-c", _CHILD_CODE, tmp.name, str(os.getpid())],
+                            stdin=subprocess.DEVNULL,
+                            stdout=out,
+                            stderr=subprocess.STDOUT,
+                            env=self.env,
+                        )
                     )
         except Exception as exc:
+            if children:  # started, then failed here: as if it never ran
+                self._running.remove(children[0])
+                with contextlib.suppress(OSError):
+                    children[0].proc.kill()
+                children[0].proc.wait()
             tmp.cleanup()
             return _failure(index, arg, exc, t0)
-        deadline = math.inf if self.timeout_s is None else t0 + self.timeout_s
-        return _Child(index, arg, proc, tmp, t0, deadline)
+        return children[0]
 
     def _finish(self, child: _Child) -> TaskResult:
-        """The result of a child that ended, or was past its deadline (then killed)."""
+        """The result of a child that ended, or was past its deadline (then killed); it is no
+        longer among the running ones."""
+        with contextlib.suppress(ValueError):
+            self._running.remove(child)
         try:
             if child.proc.poll() is None:
                 child.proc.kill()
@@ -520,6 +538,7 @@ def _fork(
     forward: Iterable[int],
     *,
     output: Path | None = None,
+    started: Callable[[_Forked], None] | None = None,
 ) -> _Forked:
     """Fork a child that runs ``call()`` with stdin on ``/dev/null`` and writes its result as
     :func:`child_main` does: in a session of its own, or with ``output``, in this process's
@@ -528,10 +547,9 @@ def _fork(
     signals in ``forward`` get Python's default handlers in it, as in a new interpreter.
     SIGINT and SIGTERM are blocked around the fork and again before the child ends, so that
     no handler can run this process's code in the child: it always leaves through
-    ``os._exit``."""
-    for stream in (sys.stdout, sys.stderr):  # else the child would write them out again
-        with contextlib.suppress(Exception):
-            stream.flush()
+    ``os._exit``. ``started(child)`` is called in this process while they are still blocked,
+    so that a Ctrl-C cannot come between the fork and the caller's record of the child."""
+    _flush_all()  # else the child would write this process's buffered output again
     parent = os.getpid()
     mask = signal.pthread_sigmask(signal.SIG_BLOCK, _CHILD_SIGNALS)
     try:
@@ -542,8 +560,13 @@ def _fork(
         signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         raise
     if pid:
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
-        return _Forked(pid)
+        child = _Forked(pid)
+        try:
+            if started is not None:
+                started(child)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a pending handler runs here
+        return child
     code = 1
     try:  # the child: never returns
         try:
@@ -554,8 +577,10 @@ def _fork(
                 os.dup2(log, 1)
                 os.dup2(log, 2)
                 os.close(log)
+                # Python's own streams on the log too, whatever the caller had put there
+                sys.stdout, sys.stderr = _text_stream(1), _text_stream(2)
                 if faulthandler.is_enabled():  # its report goes into the log too
-                    faulthandler.enable(sys.stderr)
+                    faulthandler.enable(2)
             for signum in forward:
                 handler = signal.default_int_handler if signum == signal.SIGINT else None
                 signal.signal(signum, handler or signal.SIG_DFL)
@@ -575,6 +600,12 @@ def _fork(
             _flush_all()
     finally:
         os._exit(code)
+
+
+def _text_stream(fd: int) -> io.TextIOWrapper:
+    """A Python text stream on the descriptor ``fd``, which it leaves open when closed."""
+    raw = io.FileIO(fd, "w", closefd=False)
+    return io.TextIOWrapper(io.BufferedWriter(raw), encoding="utf-8", errors="replace")
 
 
 def _run_forked(folder: Path, call: Callable[[], Any]) -> int:

@@ -446,7 +446,8 @@ def run_job(job: RunJob) -> tuple[dict[str, Any], list[Any]]:
 
 
 def run_isolated(job: RunJob) -> tuple[dict[str, Any], list[Any]]:
-    """Run ``job`` in a fresh (spawned) process and return its summary and callback results.
+    """Run ``job`` in a fresh process and return its summary and callback results (a new
+    interpreter once this process has started a simulation: see exec.pool).
 
     libsumo runs one simulation per process, and with the SSM device a second ``start()`` in
     the same process crashes SUMO 1.28; so every run beyond the first of a process goes

@@ -239,6 +239,8 @@ class SumoAdapter:
         global _active
         if _active is not None and _active is not self:
             raise RuntimeError("libsumo runs one simulation per process; close the other first")
+        # before the start: a failed one may leave SUMO half set up in this process too
+        no_fork_from_here(f"{self.backend} has started a simulation in this process")
         if self.backend == "traci":
             import sumolib
 
@@ -264,7 +266,6 @@ class SumoAdapter:
                 sys.stderr.write(said() + "\n")  # anything else SUMO said stays on stderr
         self._running = True
         _active = self
-        no_fork_from_here(f"{self.backend} has started a simulation in this process")
         self.sublane_model = float(self._sumo.simulation.getOption("lateral-resolution")) > 0
 
     def close(self) -> None:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -314,7 +315,9 @@ def _plot_all(cells: Sequence[Cell], plots_dir: Path) -> None:
     except BaseException:
         other.kill()
         raise
-    if not other.result().ok:  # drawn here then, where an error says why
+    res = other.result()
+    if not res.ok:  # drawn here then, where an error says why
+        sys.stderr.write(f"plots: the second drawing process failed ({res.error}); drawn here\n")
         _plot_metrics((cells, METRICS[half:], plots_dir))
 
 

@@ -294,8 +294,18 @@ def run_study(
         )
 
 
-#: the environment of a run process: one thread for the BLAS (runs go in parallel)
+#: the environment of a run process: one thread for the BLAS (runs go in parallel); a run
+#: forked from the study gets the limit from :func:`one_blas_thread` instead
 RUN_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
+
+def one_blas_thread() -> contextlib.AbstractContextManager[Any]:
+    """While it lasts, one BLAS thread in this process and in the runs forked from it
+    (:data:`RUN_ENV` says so to a new interpreter; a fork's BLAS read it when numpy was
+    loaded here, so threadpoolctl sets it here and the forks inherit it)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1)
 
 
 def _results(
@@ -305,16 +315,17 @@ def _results(
     timeout = pending[0].study.run_timeout_s
     if client is None:
         sumo_adapter.preload()  # once here, not in every run forked from here
-        local = run_tasks(
-            execute_run,
-            pending,
-            workers=workers or default_workers(),
-            timeout_s=timeout,
-            env=RUN_ENV,
-            progress=progress,
-        )
-        for res in local:
-            yield _row_of(res, res.value), None
+        with one_blas_thread():
+            local = run_tasks(
+                execute_run,
+                pending,
+                workers=workers or default_workers(),
+                timeout_s=timeout,
+                env=RUN_ENV,
+                progress=progress,
+            )
+            for res in local:
+                yield _row_of(res, res.value), None
         return
     names = [pending[0].network, *pending[0].vtype_files]
     if len({p.name for p in names}) != len(names):

@@ -408,18 +408,22 @@ class _FigureDrawing:
     def __init__(self, out_dir: Path, runs_dir: Path) -> None:
         self._folders = (out_dir, runs_dir)
         self._drawing: list[Background] = []
+        self._error: str | None = "not started"
 
     def start(self) -> None:
-        from oapp_sumo.viz import figures  # noqa: F401  (once, for both)
-
-        self._drawing = [
-            start_in_background(_draw_figures, (*self._folders, keys)) for keys in FIGURE_GROUPS
-        ]
+        try:
+            from oapp_sumo.viz import figures  # noqa: F401  (once, for both)
+        except Exception as exc:  # the report says so; the runs go on
+            self._error = f"{type(exc).__name__}: {exc}"
+            return
+        self._error = None
+        for keys in FIGURE_GROUPS:
+            self._drawing.append(start_in_background(_draw_figures, (*self._folders, keys)))
 
     def result(self) -> tuple[dict[str, Path], str | None]:
         """Wait for the drawing: the figures (key -> file) and why they were not drawn."""
-        if not self._drawing:
-            return {}, "not started"
+        if self._error is not None:
+            return {}, self._error
         drawn: dict[str, Path] = {}
         errors = []
         for res in [d.result() for d in self._drawing]:
@@ -495,12 +499,12 @@ def reproduce(
         errors = _run_all(
             tasks, workers, progress, "reproduce", after=(len(PLANNERS), drawing.start)
         )
+        runs = _read_set(runs_dir)
+        timing_runs = _read_set(timing_dir)
+        figures, figure_error = drawing.result()
     except BaseException:
         drawing.kill()
         raise
-    runs = _read_set(runs_dir)
-    timing_runs = _read_set(timing_dir)
-    figures, figure_error = drawing.result()
 
     sweep_rows: list[dict[str, Any]] | None = None
     sens: Sensitivity | None = None
