@@ -10,6 +10,7 @@ import sys
 import textwrap
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 from helpers import local_cluster
@@ -162,6 +163,20 @@ def _parent_script(tmp_path: Path, body: str) -> Path:
     return script
 
 
+def _run_parent(script: Path, fork: str, **kw: Any) -> subprocess.CompletedProcess[str]:
+    """Run a parent script with ``OAPP_SUMO_FORK=fork``, its output captured; without
+    PYTHONUNBUFFERED, so that the C library buffers its stdout as SUMO's would be."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    return subprocess.run(
+        [sys.executable, str(script)],
+        env={**env, pool.FORK_ENV: fork},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        **kw,
+    )
+
+
 def _sigint_default() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
@@ -234,14 +249,7 @@ def test_the_pool_forks_or_starts_new_interpreters_alike(tmp_path: Path, fork: s
         print("AFTER", pool.forks_now(), pool.run_one(probe, 0)[1])
         """,
     )
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}  # C stdio too
-    proc = subprocess.run(
-        [sys.executable, str(script)],
-        env={**env, pool.FORK_ENV: fork},
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    proc = _run_parent(script, fork)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines() == [
         f"FORKS {fork == '1'}",
@@ -276,15 +284,7 @@ def test_run_foreground_forks_or_starts_a_new_interpreter_alike(tmp_path: Path, 
         print("C", pool.run_foreground(c_printf, 0).value)
         """,
     )
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}  # C stdio too
-    proc = subprocess.run(
-        [sys.executable, str(script)],
-        env={**env, pool.FORK_ENV: fork},
-        capture_output=True,
-        text=True,
-        timeout=120,
-        preexec_fn=_sigint_default,
-    )
+    proc = _run_parent(script, fork, preexec_fn=_sigint_default)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert "C-OUTPUT" in lines, proc.stdout  # the C library's buffer is written out
