@@ -28,7 +28,7 @@ from oapp_sumo.config.loader import (
     UserError,
 )
 from oapp_sumo.exec import dask as exec_dask
-from oapp_sumo.exec.pool import Progress, TaskResult, default_workers, run_tasks
+from oapp_sumo.exec.pool import Progress, TaskResult, default_workers, forks_now, run_tasks
 from oapp_sumo.sim import sumo_adapter
 from oapp_sumo.sim.callbacks import RunCallback
 from oapp_sumo.sim.emergence import ahead_of_ego
@@ -314,7 +314,8 @@ def _results(
     """(row, run files or None) per run as the runs end: locally, or on the Dask cluster."""
     timeout = pending[0].study.run_timeout_s
     if client is None:
-        sumo_adapter.preload()  # once here, not in every run forked from here
+        if forks_now():
+            sumo_adapter.preload()  # once here, not in every run forked from here
         with one_blas_thread():
             local = run_tasks(
                 execute_run,

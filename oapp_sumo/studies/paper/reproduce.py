@@ -32,6 +32,7 @@ from oapp_sumo.exec.pool import (
     Background,
     Progress,
     default_workers,
+    forks_now,
     run_tasks,
     start_in_background,
 )
@@ -351,7 +352,9 @@ def _run_task(task: _Task) -> dict[str, Any]:
 
 def _preload_runs() -> None:
     """Import what a run needs here, once, so that the runs forked from this process have it
-    (a new interpreter imports it anyway)."""
+    (not where they would be new interpreters, which import it themselves)."""
+    if not forks_now():
+        return
     from oapp_sumo.sim import recording, runner, sumo_adapter  # noqa: F401
 
     sumo_adapter.preload()
@@ -492,7 +495,8 @@ def reproduce(
     timing_dir = out_dir / "paper-timing"
     timing_sc, timing_sets = paper_timing(base, timing_dir / "sets")
     tasks += [_Task(timing_sc, str(timing_sets[p]), timing_dir / p, False) for p in PLANNERS]
-    # The figures need the nominal runs only: drawn here while the paper-timing runs run.
+    # The figures need the nominal runs only: drawn (two processes) while the paper-timing
+    # runs run.
     drawing = _FigureDrawing(out_dir, runs_dir)
     _preload_runs()
     try:
