@@ -39,6 +39,10 @@ def segfault_on(x: int) -> int:
     return x
 
 
+def sigint_ignored(_: int) -> bool:
+    return signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+
+
 def probe(_: int) -> tuple[int, bool, str | None, str]:
     """The child's pid, whether it has the parent's imports (colorsys: imported by the
     parent script only), the environment variable the parent passed and its stdin."""
@@ -245,6 +249,11 @@ def test_the_pool_forks_or_starts_new_interpreters_alike(tmp_path: Path, fork: s
             (out,) = pool.run_tasks(say_then_exit, [4])  # the child writes into its log
         print("OUTPUT", out.error.partition(":")[0], sorted(out.traceback.splitlines()))
         print("THREADS", threading.active_count())
+        import signal
+        from test_exec import sigint_ignored
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a shell's background job has it
+        print("IGNORED", pool.run_one(sigint_ignored, 0))
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         pool.no_fork_from_here("test")
         print("AFTER", pool.forks_now(), pool.run_one(probe, 0)[1])
         """,
@@ -261,6 +270,7 @@ def test_the_pool_forks_or_starts_new_interpreters_alike(tmp_path: Path, fork: s
         "TIMEOUT timed out after 1 s",
         "OUTPUT exited with status 4 ['C-OUTPUT', 'PY-OUTPUT']",
         "THREADS 1",
+        "IGNORED True",
         "AFTER False False",
     ], proc.stdout + proc.stderr
 

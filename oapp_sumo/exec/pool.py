@@ -544,7 +544,8 @@ def _fork(
     :func:`child_main` does: in a session of its own, or with ``output``, in this process's
     session with its stdout and stderr into that file (as a pool's child). The child keeps
     what this process has imported, so it starts without a new interpreter's imports; the
-    signals in ``forward`` get Python's default handlers in it, as in a new interpreter.
+    signals in ``forward`` get Python's default handlers in it, as in a new interpreter
+    (those ignored here stay ignored).
     SIGINT and SIGTERM are blocked around the fork and again before the child ends, so that
     no handler can run this process's code in the child: it always leaves through
     ``os._exit``. ``started(child)`` is called in this process while they are still blocked,
@@ -582,6 +583,8 @@ def _fork(
                 if faulthandler.is_enabled():  # its report goes into the log too
                     faulthandler.enable(2)
             for signum in forward:
+                if signal.getsignal(signum) == signal.SIG_IGN:
+                    continue  # ignored, as a new interpreter inherits it
                 handler = signal.default_int_handler if signum == signal.SIGINT else None
                 signal.signal(signum, handler or signal.SIG_DFL)
             devnull = os.open(os.devnull, os.O_RDONLY)
