@@ -242,7 +242,7 @@ def run_foreground(
     send_as: int | None = None,
 ) -> TaskResult:
     """``fn(arg)`` in a process of its own that shares this one's terminal, as if run here
-    (a fork of this one where :func:`_can_fork`, else a new interpreter).
+    (a fork of this one where :func:`forks_now`, else a new interpreter).
 
     The child has its own stdout/stderr (this process's) and its own session, so a terminal's
     Ctrl-C reaches it once, through here: the signals in ``forward`` that this process gets
@@ -256,7 +256,7 @@ def run_foreground(
     forwarded: list[int] = []
     with tempfile.TemporaryDirectory(prefix="oapp-task-") as tmp:
         folder = Path(tmp)
-        fork = _can_fork()
+        fork = forks_now()
         if not fork:  # a forked child needs no task file
             try:
                 _write_task(folder / _TASK, fn, arg, _NO_SHARED)
@@ -334,7 +334,7 @@ class _Child:
 
 class _Pool:
     """Starts one child per task, at most ``workers`` at a time, from the calling thread: a
-    fork of this process where :func:`_can_fork` (it keeps the imports, and ``shared`` needs
+    fork of this process where :func:`forks_now` (it keeps the imports, and ``shared`` needs
     no pickling), else a new interpreter; then polls them until they end."""
 
     def __init__(
@@ -387,12 +387,7 @@ class _Pool:
 
     def run_in_child(self, index: int, arg: Any) -> TaskResult:
         """One task, waited for here (on a Dask worker: one of its threads)."""
-        started = self._start(index, arg)
-        if isinstance(started, TaskResult):
-            return started
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            started.proc.wait(timeout=self.timeout_s)
-        return self._finish(started)
+        return Background(self, self._start(index, arg)).result()
 
     def _start(self, index: int, arg: Any) -> _Child | TaskResult:
         """Start the task's child and add it to the running ones (or say why it could not
@@ -408,7 +403,7 @@ class _Pool:
             self._running.append(children[0])
 
         try:
-            if _can_fork():
+            if forks_now():
                 fn, shared = self.fn, self.shared
                 if shared is _NO_SHARED:
                     call = functools.partial(fn, arg)
@@ -478,16 +473,11 @@ def no_fork_from_here(reason: str) -> None:
 
 def forks_now() -> bool:
     """Whether a child started now (by the pool, :func:`start_in_background` or
-    :func:`run_foreground`) would be a fork of this process, with its imports."""
-    return _can_fork()
-
-
-def _can_fork() -> bool:
-    """Whether a child is a fork of this process: on Linux, from a process with one Python
-    thread (a fork copies only the calling thread, so another thread's locks could stay held
-    in the child), unless ``OAPP_SUMO_FORK=0`` or :func:`no_fork_from_here`. The native
-    threads of numpy's OpenBLAS are idle and re-created after a fork (OpenBLAS's own fork
-    handlers)."""
+    :func:`run_foreground`) would be a fork of this process, with its imports: on Linux,
+    from a process with one Python thread (a fork copies only the calling thread, so another
+    thread's locks could stay held in the child), unless ``OAPP_SUMO_FORK=0`` or
+    :func:`no_fork_from_here`. The native threads of numpy's OpenBLAS are idle and re-created
+    after a fork (OpenBLAS's own fork handlers)."""
     return (
         sys.platform.startswith("linux")
         and hasattr(os, "fork")
