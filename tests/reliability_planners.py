@@ -54,6 +54,17 @@ class Sleeps(PFPlanner):
         return super().plan(inp)
 
 
+class Slow(PFPlanner):
+    """Takes 10 ms more wall time per plan: a run of the two-lane zoo lasts over 15 s, so a
+    signal sent once its first rows are out finds it running however busy the machine."""
+
+    name = "slow"
+
+    def plan(self, inp: PlannerInput) -> PlannerOutput:
+        time.sleep(0.01)
+        return super().plan(inp)
+
+
 # -- planners whose class cannot be used (refused before the run, exit 2) -----------------
 class Abstract(Planner):
     """Does not implement plan()."""

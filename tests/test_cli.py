@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -289,8 +290,9 @@ def test_a_run_fills_a_temporary_sibling_and_moves_it_into_place(tmp_path: Path)
 # -- reliability: killed, interrupted and timed-out runs --------------------------------------
 
 
-#: a run long enough (about 1200 steps, several seconds of wall time even on a busy machine)
-#: that a signal sent once its first rows are out always finds it still running
+#: a run long enough (1358 steps of at least 10 ms each: over 15 s of wall time) that a
+#: signal sent once its first rows are out always finds it still running. Without the slow
+#: planner it lasted about 2.7 s, and once in CI the signal came after the run had ended.
 _LONG_RUN = (
     sys.executable,
     "-m",
@@ -301,6 +303,8 @@ _LONG_RUN = (
     "ego",
     "--end",
     "120",
+    "--planner",
+    "reliability_planners:Slow",
 )
 
 
@@ -371,13 +375,88 @@ def test_sigterm_and_sigint_finish_the_files_as_interrupted(
     _wait_for_trace_rows(proc, _staged(out, proc) / "trace.csv")
     proc.send_signal(signum)
     _, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == status, stderr
-    assert "Traceback" not in stderr, stderr
     summary = json.loads((out / "summary.json").read_text())
+    how = f"{stderr!r}; the summary says {summary['end_reason']} at {summary['sim_time_s']} s"
+    assert proc.returncode == status, how
+    assert "Traceback" not in stderr, stderr
     assert summary["end_reason"] == "interrupted"
     rows = _complete_rows(out / "trace.csv")
     assert len(rows) == summary["steps"] > 0
     assert summary["sim_time_s"] < 120.0
+
+
+_LATE_SIGNAL = """
+import os, signal, sys, time, types
+from pathlib import Path
+from oapp_sumo.exec import pool
+from oapp_sumo.sim import supervise
+from oapp_sumo.sim.interrupt import RunInterrupted
+
+def finished_then_signalled(job):
+    # the run has ended and written its files; SIGTERM reaches the command before it exits
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+    os.kill(os.getppid(), signal.SIGTERM)
+    time.sleep(0.5)  # the command passes it on to this process, which is finishing
+    return "ok", {"end_reason": "end_of_route"}
+
+assert pool.forks_now()  # the child is a fork: it runs the function set here
+supervise._child = finished_then_signalled
+job = types.SimpleNamespace(timeout_s=None, out_dir=Path(sys.argv[1]))
+try:
+    print("RETURNED", supervise.run_supervised(job, "pf-oapp")["end_reason"])
+except RunInterrupted as exc:
+    print("INTERRUPTED", exc.signum)
+"""
+
+
+def test_a_signal_after_the_run_ended_still_ends_the_command_as_interrupted(
+    tmp_path: Path,
+) -> None:
+    """SIGTERM that comes while the finished run's process exits: the files stay as the run
+    wrote them, and the command still reports the signal (exit 143, not 0)."""
+    script = tmp_path / "late.py"
+    script.write_text(_LATE_SIGNAL)
+    proc = subprocess.run(
+        [sys.executable, str(script), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={**os.environ, "OAPP_SUMO_FORK": "1"},
+    )
+    assert proc.stdout.strip() == "INTERRUPTED 15", proc.stdout + proc.stderr
+
+
+_SIGNAL_OUTSIDE_THE_CHILD = """
+import os, signal, sys
+from pathlib import Path
+from oapp_sumo.cli.main import main
+from oapp_sumo.sim import supervise
+
+def written_then_signalled(job, planner_name):
+    (job.out_dir / "trace.csv").write_text("time_s\\n0.0\\n")
+    os.kill(os.getpid(), signal.SIGTERM)  # between the run's process and the folder's move
+    return {"end_reason": "end_time"}
+
+supervise.run_supervised = written_then_signalled
+main(["run", "paper-occlusion", "--out", sys.argv[1], "--quiet"])
+"""
+
+
+def test_sigterm_to_the_command_outside_the_runs_process_keeps_the_folder(
+    tmp_path: Path,
+) -> None:
+    """A SIGTERM the command gets while no run's process is there to pass it to (before it
+    starts, after it ends) ends it as interrupted, with the run folder moved into place."""
+    script = tmp_path / "outside.py"
+    script.write_text(_SIGNAL_OUTSIDE_THE_CHILD)
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [sys.executable, str(script), str(out)], capture_output=True, text=True, timeout=60
+    )
+    assert proc.returncode == 143, proc.stderr
+    assert proc.stderr.strip() == "oapp-sumo: interrupted (SIGTERM)", proc.stderr
+    assert (out / "trace.csv").read_text() == "time_s\n0.0\n"
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
 
 
 def _planner_run(tmp_path: Path, planner: str, *extra: str) -> subprocess.CompletedProcess[str]:

@@ -17,7 +17,7 @@ import click
 from oapp_sumo.cli.options import out_option, quiet_option, workers_option
 from oapp_sumo.config.loader import UserError
 from oapp_sumo.sim.faults import PlannerError
-from oapp_sumo.sim.interrupt import RunInterrupted
+from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers
 
 
 def _default_out(kind: str, name: str) -> Path:
@@ -173,6 +173,9 @@ def run(
         from oapp_sumo.sim.gui import GuiView
 
         callbacks.append(GuiView(sc.sensor.range_m, screenshot_dir, screenshot_every_s))
+    # SIGTERM/SIGINT while no run's process is there to pass them to (before it starts,
+    # after it ends) unwind here too, so that the run folder is moved into place
+    restore_handlers = interrupt_handlers()
     try:
         # written into a temporary sibling, moved into place when the run ends
         with staged_run_folder(out) as stage:
@@ -224,6 +227,8 @@ def run(
         if exc.traceback and click.get_current_context().find_root().params.get("debug"):
             click.echo(exc.traceback, err=True)  # the child's, for --debug
         raise click.ClickException(f"the run failed: {exc}") from None
+    finally:
+        restore_handlers()
     if not quiet:
         click.echo(summary_line(summary, out))
     for warning in run_warnings(summary, sc):

@@ -11,7 +11,8 @@ usual (the trace streams there), while this process waits for it:
   child runs SUMO, which may take SIGINT for itself), whose run finishes its files with
   ``end_reason: interrupted`` (:mod:`oapp_sumo.sim.interrupt`); then
   :class:`~oapp_sumo.sim.interrupt.RunInterrupted` is raised here for the signal this
-  process got;
+  process got (also when the run had ended before the signal reached it: its files then say
+  how it ended, and the command still reports the signal);
 - the child dies (killed by a signal, or exits without a result): the trace is cut back to its
   last complete row and a ``summary.json`` is written here with ``end_reason: sumo_crashed``,
   the steps and simulated time the trace holds, and ``crash`` saying how the process ended;
@@ -138,6 +139,8 @@ def run_supervised(job: RunJob, planner_name: str) -> dict[str, Any]:
     summary_file = job.out_dir / SUMMARY_FILE
     if res.ok:
         status, payload = res.value
+        if status == "ok" and forwarded:  # the signal came as the run's process was ending:
+            raise RunInterrupted(forwarded[0])  # its files stay as the run wrote them
         if status == "ok":
             return payload
         if status == "user_error":
@@ -153,6 +156,8 @@ def run_supervised(job: RunJob, planner_name: str) -> dict[str, Any]:
         except ValueError:
             summary = None
         if isinstance(summary, dict) and "end_reason" in summary:
+            if forwarded:  # killed by the passed-on signal as it was ending
+                raise RunInterrupted(forwarded[0])
             return summary
     seed = job.scenario.seed if job.seed is None else job.seed
     wall = time.perf_counter() - t0
