@@ -441,3 +441,86 @@ def test_column_queries_are_the_cross_section_bit_for_bit(nets, name):
         road.speed_limit_mps(grid2), cs.speed_limit_mps[:100].reshape(10, 10)
     )
     assert road.d_bounds_m(np.zeros(0))[0].shape == (0,)
+
+
+# ------------------------------------------------------------------ the cache of built models
+def _same_model(a: RouteRoad, b: RouteRoad) -> bool:
+    """The two models hold the same values, bit for bit (their pickles are the same bytes)."""
+    import pickle
+
+    return pickle.dumps(a, protocol=5) == pickle.dumps(b, protocol=5)
+
+
+def test_a_cached_model_is_the_built_one_bit_for_bit(nets, tmp_path):
+    net = nets["kinks"]
+    built = RouteRoad.from_net(net, ["K"])
+    first = RouteRoad.from_net(net, ["K"], cache_dir=tmp_path)  # built and kept
+    (kept,) = tmp_path.glob("*.road.pickle")
+    second = RouteRoad.from_net(net, ["K"], cache_dir=tmp_path)  # read from the file
+    assert second is not first
+    assert _same_model(built, first) and _same_model(built, second)
+    x, y = built.reference.points_xy.T + 0.3  # beside the line: the same answers
+    here, there = built.reference.to_frenet(x, y), second.reference.to_frenet(x, y)
+    for a, b in zip(here, there, strict=True):
+        assert np.asarray(a).tobytes() == np.asarray(b).tobytes()
+    assert list(tmp_path.glob("*.road.pickle")) == [kept]
+
+
+def test_other_inputs_are_other_cache_files(nets, tmp_path):
+    """The route, the arguments and the network's bytes are the key: none reads another's."""
+    net, route = nets["straight"], ["E1", "E2"]
+    RouteRoad.from_net(net, route, cache_dir=tmp_path)
+    other_lane = RouteRoad.from_net(net, route, depart_lane=1, cache_dir=tmp_path)
+    assert _same_model(other_lane, RouteRoad.from_net(net, route, depart_lane=1))
+    RouteRoad.from_net(net, route[:1], cache_dir=tmp_path)
+    copy = tmp_path / "copy" / net.name
+    copy.parent.mkdir()
+    copy.write_bytes(net.read_bytes())
+    RouteRoad.from_net(copy, route, cache_dir=tmp_path)  # the same bytes: the same file
+    assert len(list(tmp_path.glob("*.road.pickle"))) == 3
+    copy.write_bytes(net.read_bytes().replace(b' speed="', b' speed="1'))  # faster lanes
+    changed = RouteRoad.from_net(copy, route, cache_dir=tmp_path)
+    assert len(list(tmp_path.glob("*.road.pickle"))) == 4
+    assert not _same_model(changed, RouteRoad.from_net(net, route))
+
+
+def test_a_damaged_or_unwritable_cache_is_built_around(nets, tmp_path):
+    net = nets["kinks"]
+    built = RouteRoad.from_net(net, ["K"])
+    RouteRoad.from_net(net, ["K"], cache_dir=tmp_path)
+    (kept,) = tmp_path.glob("*.road.pickle")
+    kept.write_bytes(kept.read_bytes()[:1000])  # cut short (a full disk, a killed run)
+    assert _same_model(built, RouteRoad.from_net(net, ["K"], cache_dir=tmp_path))
+    assert _same_model(built, RouteRoad.from_net(net, ["K"], cache_dir=tmp_path))  # rewritten
+    blocked = tmp_path / "a-file"
+    blocked.write_text("not a folder")
+    assert _same_model(built, RouteRoad.from_net(net, ["K"], cache_dir=blocked))
+    with pytest.raises(ValueError, match="not in the network"):  # bad input: never cached
+        RouteRoad.from_net(net, ["nope"], cache_dir=tmp_path)
+
+
+def test_the_cache_keeps_the_most_recently_used(nets, tmp_path, monkeypatch):
+    import os
+
+    from oapp_sumo.sim import road_model
+
+    monkeypatch.setattr(road_model, "CACHE_KEEP", 2)
+    net = nets["kinks"]
+    for grid in (1.0, 2.0, 3.0):
+        RouteRoad.from_net(net, ["K"], grid_step_m=grid, cache_dir=tmp_path)
+        for i, p in enumerate(sorted(tmp_path.glob("*.road.pickle"), key=os.path.getmtime)):
+            os.utime(p, (1e9 + i, 1e9 + i))  # distinct times: this file system's are coarse
+    assert len(list(tmp_path.glob("*.road.pickle"))) == 2
+
+
+def test_road_cache_dir_follows_the_environment(monkeypatch, tmp_path):
+    from oapp_sumo.sim.road_model import CACHE_ENV, road_cache_dir
+
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    assert road_cache_dir() == tmp_path
+    for off in ("off", "0", ""):
+        monkeypatch.setenv(CACHE_ENV, off)
+        assert road_cache_dir() is None
+    monkeypatch.delenv(CACHE_ENV)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert road_cache_dir() == tmp_path / "oapp-sumo" / "roads"

@@ -6,11 +6,25 @@ connections as plain data, and hands them to :meth:`oapp_sumo.core.route_road.Ro
 which builds the model (the frames, the reference line and the cross-section are described
 there). The queries and the planner's view are re-exported from
 :mod:`oapp_sumo.core.route_road`.
+
+Building a model costs 0.2 s for the paper's 4 km road and about 2 s for I-24's route, at
+every run; :func:`road_cache_dir` names a folder where built models are kept
+(``OAPP_SUMO_CACHE``), keyed by everything the build reads: the network file's bytes, the
+route and the arguments, the source of the modules that build it and the versions of
+Python, numpy and sumolib. A model loaded from there is the one the build returns, bit for
+bit (``tests/test_road_model.py``).
 """
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import hashlib
 import itertools
+import os
+import pickle
+import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -43,9 +57,17 @@ __all__ = [
     "RouteRoad",
     "RouteView",
     "lane_problem",
+    "road_cache_dir",
     "route_view",
     "speed_ahead_mps",
 ]
+
+#: environment variable: the folder of cached road models; "off" (or "0", "") builds every
+#: time. Unset: ``$XDG_CACHE_HOME/oapp-sumo/roads`` (``~/.cache/oapp-sumo/roads``)
+CACHE_ENV = "OAPP_SUMO_CACHE"
+#: how many cached models are kept (the least recently used go first): I-24's is 16 MB
+CACHE_KEEP = 32
+_CACHE_SUFFIX = ".road.pickle"
 
 
 class RouteRoad(route_road.RouteRoad):
@@ -62,6 +84,7 @@ class RouteRoad(route_road.RouteRoad):
         step_m: float = 1.0,
         smoothing_sigma_m: float = 10.0,
         grid_step_m: float = 1.0,
+        cache_dir: Path | None = None,
     ) -> RouteRoad:
         """Road model of ``route_edges`` in the SUMO network ``net_file``.
 
@@ -74,6 +97,9 @@ class RouteRoad(route_road.RouteRoad):
             step_m: sampling step [m] of the raw reference and of the projected lanes.
             smoothing_sigma_m: standard deviation [m] of the Gaussian smoothing.
             grid_step_m: spacing [m] of the precomputed cross-section grid.
+            cache_dir: a folder of built models (:func:`road_cache_dir`): the model is read
+                from there if it was built before from the same inputs, else built and kept
+                there. None: built.
         """
         route_edges = tuple(route_edges)
         net_file = Path(net_file)
@@ -81,6 +107,27 @@ class RouteRoad(route_road.RouteRoad):
             raise ValueError("route_edges is empty")
         if not net_file.is_file():
             raise FileNotFoundError(f"SUMO network not found: {net_file}")
+        args = (route_edges, vclass, depart_lane, step_m, smoothing_sigma_m, grid_step_m)
+        cached = None if cache_dir is None else _cache_file(cache_dir, net_file, args)
+        if cached is not None and isinstance(road := _load(cached), cls):
+            return road
+        road = cls._build_from_net(net_file, *args)
+        if cached is not None:
+            _store(road, cached)
+        return road
+
+    @classmethod
+    def _build_from_net(
+        cls,
+        net_file: Path,
+        route_edges: tuple[str, ...],
+        vclass: str,
+        depart_lane: int | None,
+        step_m: float,
+        smoothing_sigma_m: float,
+        grid_step_m: float,
+    ) -> RouteRoad:
+        """:meth:`from_net` without the cache."""
         net = sumolib.net.readNet(str(net_file), withInternal=True)
         edges = []
         for eid in route_edges:
@@ -116,6 +163,85 @@ class RouteRoad(route_road.RouteRoad):
             smoothing_sigma_m=smoothing_sigma_m,
             grid_step_m=grid_step_m,
         )
+
+
+# ------------------------------------------------------------------ the cache of built models
+def road_cache_dir() -> Path | None:
+    """The folder of cached road models (``OAPP_SUMO_CACHE``), or None: build every time."""
+    value = os.environ.get(CACHE_ENV)
+    if value is not None:
+        return None if value.strip().lower() in ("", "0", "off") else Path(value)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "oapp-sumo" / "roads"
+
+
+@functools.cache
+def _code_digest() -> bytes:
+    """What else decides a built model: the building modules' source and the versions."""
+    h = hashlib.sha256()
+    core = Path(route_road.__file__ or "").parent  # the pure code the build runs: all of it
+    for source in (*sorted(core.glob("*.py")), Path(__file__)):
+        h.update(source.name.encode() + b"\0" + source.read_bytes())
+    versions = (sys.version, np.__version__, getattr(sumolib, "__version__", "?"))
+    h.update(repr(versions).encode())
+    return h.digest()
+
+
+def _cache_file(folder: Path, net_file: Path, args: tuple) -> Path | None:
+    """The cache file of a model, or None if the network cannot be read (the build says
+    why)."""
+    h = hashlib.sha256(_code_digest())
+    try:
+        h.update(net_file.read_bytes())
+    except OSError:
+        return None
+    h.update(repr(args).encode())
+    return folder / f"{h.hexdigest()[:32]}{_CACHE_SUFFIX}"
+
+
+def _load(path: Path) -> object:
+    """The model kept in ``path``, or None (not there, unreadable or damaged)."""
+    try:
+        with path.open("rb") as f:
+            road = pickle.load(f)
+    except FileNotFoundError:
+        return None
+    except Exception:  # a damaged file (cut short, another version's): built again
+        with contextlib.suppress(OSError):
+            path.unlink()
+        return None
+    with contextlib.suppress(OSError):
+        os.utime(path)  # recently used: pruned last
+    return road
+
+
+def _store(road: RouteRoad, path: Path) -> None:
+    """Keep ``road`` in ``path`` (written whole, then renamed: runs in parallel may share the
+    folder); a folder that cannot be written is no error, the model is built next time."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=_CACHE_SUFFIX)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                pickle.dump(road, f, protocol=pickle.HIGHEST_PROTOCOL)
+            os.replace(tmp, path)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
+        kept = sorted(path.parent.glob(f"*{_CACHE_SUFFIX}"), key=_mtime, reverse=True)
+        for old in kept[CACHE_KEEP:]:
+            with contextlib.suppress(OSError):
+                old.unlink()
+    except OSError:
+        pass
+
+
+def _mtime(path: Path) -> float:
+    try:
+        return path.stat().st_mtime
+    except OSError:
+        return 0.0
 
 
 # ------------------------------------------------------------------ reading the network

@@ -45,7 +45,7 @@ from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers
 from oapp_sumo.sim.jobs import RunJob
 from oapp_sumo.sim.outputs import reserve, write_reserved
 from oapp_sumo.sim.recording import PlannerFallbacks, TraceWriter
-from oapp_sumo.sim.road_model import RouteRoad, lane_problem, route_view
+from oapp_sumo.sim.road_model import RouteRoad, lane_problem, road_cache_dir, route_view
 from oapp_sumo.sim.step import EgoSetup, StepRecord, ego_step
 from oapp_sumo.sim.sumo_adapter import SumoAdapter, sumo_message
 from oapp_sumo.sim.sumo_cli import check_fcd_path, sumo_arguments
@@ -401,6 +401,7 @@ class Simulation:
             route,
             vclass=sumo.vehicle_class(ego),
             depart_lane=sumo.lane_index(ego),
+            cache_dir=road_cache_dir(),
         )
         state = sumo.ego_state(ego, ps.vehicle.dist_cog_to_front_bumper_m)
         s0, d0 = road_model.locate(state.x_m, state.y_m)
