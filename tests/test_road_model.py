@@ -48,7 +48,7 @@ NETS = Path(__file__).resolve().parent / "data" / "road_nets"
 @pytest.fixture(scope="module")
 def nets() -> dict[str, Path]:
     out = {p.name.removesuffix(".net.xml"): p for p in sorted(NETS.glob("*.net.xml"))}
-    assert len(out) == 14, sorted(out)
+    assert len(out) == 15, sorted(out)
     return out
 
 
@@ -524,3 +524,25 @@ def test_road_cache_dir_follows_the_environment(monkeypatch, tmp_path):
     monkeypatch.delenv(CACHE_ENV)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert road_cache_dir() == tmp_path / "oapp-sumo" / "roads"
+
+
+def test_lanes_kept_across_a_left_lane_drop_without_alignment_jump(nets):
+    """netconvert places lanes right of the edge line: the two kept of four jump 2 W to the
+    left within the junction (SUMO's drivers follow that, a car cannot); the road model
+    names both connections and where they are."""
+    road = RouteRoad.from_net(nets["left_drop"], ["A", "B"])
+    jumps = sorted(road.lane_jumps, key=lambda j: j.from_id)
+    assert [(j.from_id, j.to_id) for j in jumps] == [("A_0", "B_0"), ("A_1", "B_1")]
+    for j in jumps:
+        assert j.sideways_m == pytest.approx(2 * W)
+        assert j.s_m == pytest.approx(596.0, abs=0.5)
+    # networks whose lanes are aligned have none
+    routes = {
+        "straight": ["E1", "E2"],
+        "drop": ["A", "B"],
+        "kinks": ["K"],
+        "node_kinks": ["K0", "K1", "K2", "K3", "K4"],
+        "bend": ["R"],
+    }
+    for name, route in routes.items():
+        assert RouteRoad.from_net(nets[name], route).lane_jumps == (), name

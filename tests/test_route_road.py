@@ -1187,3 +1187,32 @@ def test_dividers_beside_a_shoulder() -> None:
 def test_a_road_shorter_than_one_grid_step() -> None:
     road = straight(1, 0.6)
     np.testing.assert_allclose(road.grid_s_m, [0.0, 0.6], atol=1e-9)
+
+
+# ------------------------------------------------------------------ lane jumps
+def _connected(a_shape, b_shape, **kw) -> tuple[rr.LaneJump, ...]:
+    """The lane jumps of one connection from a lane of shape ``a_shape`` to one of
+    ``b_shape``."""
+    a = Lane("a_0", 0, False, 0, W, 30.0, kw.get("a_drivable", True), np.array(a_shape, float))
+    b = Lane("b_0", 1, False, 0, W, 30.0, True, np.array(b_shape, float))
+    return rr.lane_jumps({"a_0": a, "b_0": b}, [[Connection("a_0", (), "b_0")]])
+
+
+def test_a_connection_that_moves_sideways_is_a_lane_jump():
+    (jump,) = _connected([[0, 0], [100, 0]], [[108, 7], [300, 7]])
+    assert (jump.from_id, jump.to_id) == ("a_0", "b_0")
+    assert jump.sideways_m == pytest.approx(7.0)
+    assert jump.length_m == pytest.approx(math.hypot(8.0, 7.0))
+    # a lane that ends where the next starts, straight on or a little aside: none
+    assert _connected([[0, 0], [100, 0]], [[108, 0], [300, 0]]) == ()
+    assert _connected([[0, 0], [100, 0]], [[108, 0.9], [300, 0.9]]) == ()
+    # a ramp joining at 15 degrees along an arc: its chord follows the mean heading
+    a15 = math.radians(15.0)
+    ramp_end = np.array([0.0, 0.0])
+    ramp = [ramp_end - 100 * np.array([math.cos(a15), -math.sin(a15)]), ramp_end]
+    chord = 20.0 * np.array([math.cos(a15 / 2), -math.sin(a15 / 2)])
+    assert _connected(ramp, [ramp_end + chord, ramp_end + chord + [200.0, 0.0]]) == ()
+    # the same offset spread over a long distance: a lane change a car can make
+    assert _connected([[0, 0], [100, 0]], [[140, 7], [300, 7]]) == ()
+    # a lane the vehicle may not use is no concern
+    assert _connected([[0, 0], [100, 0]], [[108, 7], [300, 7]], a_drivable=False) == ()

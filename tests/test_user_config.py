@@ -323,3 +323,55 @@ def test_the_road_departure_end_defaults_to_today_and_the_paper_scenario_has_non
     assert paper.ego.off_road_end_m is None  # as in the paper: its cars drove on off the road
     with pytest.raises(ValueError, match=r"off_road_end_m must be in \[0, 1000\]"):
         EgoConfig(off_road_end_m=1001.0)
+
+
+def _left_drop_run(tmp_path: Path, depart_lane: int) -> subprocess.CompletedProcess[str]:
+    """A hand-drawn network whose two kept lanes of four jump 6.4 m sideways in the junction
+    at a 6 degree bend (``tests/data/road_nets/build.py``'s left_drop, bent); the ego alone,
+    at 30 m/s in SUMO lane ``depart_lane``."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "road_nets_build", Path(__file__).parent / "data" / "road_nets" / "build.py"
+    )
+    assert spec is not None and spec.loader is not None
+    build = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(build)
+    nodes = build._nodes(("a", 0, 0), ("b", 600, 0), ("c", 1200, 60))
+    edges = (
+        '<edge id="A" from="a" to="b" numLanes="4" width="3.2"/>'
+        '<edge id="B" from="b" to="c" numLanes="2" width="3.2"/>'
+    )
+    kept = "".join(f'<connection from="A" to="B" fromLane="{k}" toLane="{k}"/>' for k in (0, 1))
+    build.build("left-drop", nodes, edges, kept, tmp_path)
+    (tmp_path / "r.rou.xml").write_text(
+        '<routes><vType id="car" vClass="passenger" length="4.5"/><vehicle id="ego" '
+        f'type="car" depart="0" departLane="{depart_lane}" departSpeed="30">'
+        '<route edges="A B"/></vehicle></routes>'
+    )
+    cfg = tmp_path / "s.sumocfg"
+    cfg.write_text(
+        '<configuration><input><net-file value="left-drop.net.xml"/><route-files '
+        'value="r.rou.xml"/></input><time><step-length value="0.1"/></time></configuration>'
+    )
+    out = tmp_path / f"run{depart_lane}"
+    return run_cli("run", str(cfg), "--ego", "ego", "--end", "60", "--out", str(out), "--quiet")
+
+
+@pytest.mark.sumo
+def test_leaving_the_road_at_a_lane_jump_of_the_network_says_so(tmp_path: Path) -> None:
+    proc = _left_drop_run(tmp_path, 0)
+    summary = json.loads((tmp_path / "run0" / "summary.json").read_text())
+    assert summary["end_reason"] == "left_road", summary["end_reason"]
+    jumps = summary["lane_jumps_before_leaving_road"]
+    assert {(j["from_lane"], j["to_lane"]) for j in jumps} == {("A_0", "B_0"), ("A_1", "B_1")}
+    assert all(j["sideways_m"] > 6.0 and 0.0 < j["before_m"] < 20.0 for j in jumps), jumps
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith("oapp-sumo: warning: scenario 's': the ego left the road "), line
+    assert "(and 1 more there), connected 6.4 m sideways" in line, line
+    # from the other kept lane it stays on the road: nothing said
+    proc = _left_drop_run(tmp_path, 1)
+    summary = json.loads((tmp_path / "run1" / "summary.json").read_text())
+    assert summary["end_reason"] == "end_of_route"
+    assert summary["lane_jumps_before_leaving_road"] == []
+    assert proc.stderr == ""

@@ -252,8 +252,19 @@ def run(
 
 
 def run_warnings(summary: dict[str, Any], sc: Any) -> list[str]:
-    """One-line warnings about a finished run: delayed departures, events that did nothing."""
+    """One-line warnings about a finished run: delayed departures, events that did nothing,
+    the network's lane jumps where the ego left the road."""
     out = []
+    jumps = summary.get("lane_jumps_before_leaving_road") or []
+    for jump in jumps[:1]:
+        more = f" (and {len(jumps) - 1} more there)" if len(jumps) > 1 else ""
+        out.append(
+            f"scenario '{sc.name}': the ego left the road {jump['before_m']:.0f} m after "
+            f"the network's lanes {jump['from_lane']!r} -> {jump['to_lane']!r}{more}, "
+            f"connected {jump['sideways_m']:.1f} m sideways within {jump['length_m']:.1f} m: "
+            "SUMO's drivers jump like that, a car cannot (lanes connected across a lane drop "
+            "or addition without being aligned?)"
+        )
     if summary.get("delayed_departures"):
         out.append(
             f"scenario '{sc.name}': SUMO delayed {summary['delayed_departures']} departures "

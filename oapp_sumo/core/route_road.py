@@ -68,6 +68,7 @@ __all__ = [
     "Connection",
     "CrossSection",
     "Lane",
+    "LaneJump",
     "RouteRoad",
     "RouteView",
     "lane_problem",
@@ -173,6 +174,56 @@ class Connection:
     to_id: str
 
 
+@dataclass(frozen=True)
+class LaneJump:
+    """A connection through a junction whose lanes move sideways further than a car can
+    follow: SUMO's drivers follow the junction lane, the ego's dynamics cannot. netconvert
+    draws one where lanes are connected across a lane drop or addition without being
+    aligned (its lanes sit right of the edge line, so two lanes dropped on the left move the
+    two kept ones 6.4 m sideways within the junction)."""
+
+    from_id: str
+    to_id: str
+    #: [m] sideways offset of the outgoing lane's start from the incoming lane's end,
+    #: across their mean heading
+    sideways_m: float
+    #: [m] the distance from the incoming lane's end to the outgoing lane's start
+    length_m: float
+    #: [m] where the incoming lane ends, along the route's reference (road-frame s)
+    s_m: float = math.nan
+
+
+#: a connection is a :class:`LaneJump` if its lanes move at least this far sideways [m]...
+JUMP_MIN_M = 1.0
+#: ...and by at least this share of the distance they do it over (a ramp joining at an angle
+#: moves along its mean heading: about 0)
+JUMP_MIN_SLOPE = 0.25
+
+
+def lane_jumps(
+    lanes: Mapping[str, Lane], connections: Sequence[Sequence[Connection]]
+) -> tuple[LaneJump, ...]:
+    """The route's connections between drivable lanes that are :class:`LaneJump` s."""
+    out = []
+    for conn in itertools.chain.from_iterable(connections):
+        a, b = lanes.get(conn.from_id), lanes.get(conn.to_id)
+        if a is None or b is None or not (a.drivable and b.drivable):
+            continue
+        pa, pb = _dedupe(a.shape), _dedupe(b.shape)
+        if pa.shape[0] < 2 or pb.shape[0] < 2:
+            continue
+        ta, tb = pa[-1] - pa[-2], pb[1] - pb[0]
+        mean = ta / np.hypot(*ta) + tb / np.hypot(*tb)
+        norm = float(np.hypot(*mean))
+        if norm < 1e-6:  # a U-turn: no sideways direction
+            continue
+        gap = pb[0] - pa[-1]
+        side, length = abs(_cross(mean / norm, gap)), float(np.hypot(*gap))
+        if side >= JUMP_MIN_M and side >= JUMP_MIN_SLOPE * length:
+            out.append(LaneJump(conn.from_id, conn.to_id, side, length))
+    return tuple(out)
+
+
 # ------------------------------------------------------------------ polyline helpers
 def _dedupe(pts: FloatArray, tol_m: float = 1e-6) -> FloatArray:
     """Drop points closer than ``tol_m`` [m] to their predecessor."""
@@ -273,6 +324,8 @@ class RouteRoad:
         self.route_edges = route_edges
         self.depart_lane = depart_lane
         self.lane_ids = lane_ids
+        #: the route's connections whose lanes jump sideways (:func:`lane_jumps`)
+        self.lane_jumps: tuple[LaneJump, ...] = ()
         self._grid = grid_s_m
         self._ds = float(grid_s_m[1] - grid_s_m[0])
         self._s_max = float(grid_s_m[-1])
@@ -426,7 +479,7 @@ class RouteRoad:
             smoothing_sigma_m: standard deviation [m] of the Gaussian smoothing.
             grid_step_m: spacing [m] of the precomputed cross-section grid.
         """
-        return _build(
+        road = _build(
             lanes,
             pieces,
             connections,
@@ -437,6 +490,13 @@ class RouteRoad:
             grid_step_m=grid_step_m,
             cls=cls,
         )
+        road.lane_jumps = tuple(
+            dataclasses.replace(
+                j, s_m=float(road.reference.to_frenet(*lanes[j.from_id].shape[-1])[0])
+            )
+            for j in lane_jumps(lanes, connections)
+        )
+        return road
 
 
 # ------------------------------------------------------------------ builder

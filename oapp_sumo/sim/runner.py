@@ -189,6 +189,7 @@ class Simulation:
         #: [s] the first step at which the ego is (or its next pose would be) more than
         #: OFF_ROAD_MARGIN_M beyond the road's edge, whether or not that ends the run
         left_road_at_s: float | None = None
+        left_road_s_m = math.nan  # [m] the ego's s there
         #: [m] the largest lateral deviation up to and including that step (None: not yet)
         on_road_dev_m: float | None = None
         state: dynamics.BicycleState | None = None
@@ -259,7 +260,7 @@ class Simulation:
                         else lane_problem(road_model, s_next, d_next, OFF_ROAD_MARGIN_M)
                     )
                     if near == "left_road" or _off_road(record, OFF_ROAD_MARGIN_M):
-                        left_road_at_s = record.time_s
+                        left_road_at_s, left_road_s_m = record.time_s, record.s_m
                 # SUMO can crash on a disallowed lane: never go there; off the road, moveToXY
                 # (keepRoute 2) places the ego off the network as far as off_road_end_m allows
                 if problem is None:
@@ -333,6 +334,7 @@ class Simulation:
                         "left_road_at_s": None
                         if left_road_at_s is None
                         else round(left_road_at_s, 6),
+                        "lane_jumps_before_leaving_road": _jumps_before(road_model, left_road_s_m),
                         "local_minimum": metrics.local_minimum,
                         "local_minimum_first_s": metrics.local_minimum_first_s,
                         "rss_violation_s": round(metrics.rss_violation_s, 9),
@@ -423,6 +425,28 @@ class Simulation:
             curve_lat_accel_mps2=lat or EgoSetup.curve_lat_accel_mps2,
         )
         return state, road_model, setup
+
+
+#: [m] how far before (after) the place the ego left the road a lane jump is reported
+JUMP_BEFORE_M, JUMP_AFTER_M = 150.0, 10.0
+
+
+def _jumps_before(road_model: RouteRoad | None, s_m: float) -> list[dict[str, Any]]:
+    """The network's lane jumps (:class:`~oapp_sumo.core.route_road.LaneJump`) just before
+    ``s_m`` [m], where the ego left the road (nearest first; none if it did not)."""
+    if road_model is None or not math.isfinite(s_m):
+        return []
+    near = [j for j in road_model.lane_jumps if -JUMP_AFTER_M <= s_m - j.s_m <= JUMP_BEFORE_M]
+    return [
+        {
+            "from_lane": j.from_id,
+            "to_lane": j.to_id,
+            "sideways_m": round(j.sideways_m, 3),
+            "length_m": round(j.length_m, 3),
+            "before_m": round(s_m - j.s_m, 3),
+        }
+        for j in sorted(near, key=lambda j: abs(s_m - j.s_m))
+    ]
 
 
 def run_job(job: RunJob) -> tuple[dict[str, Any], list[Any]]:

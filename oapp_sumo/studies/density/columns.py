@@ -51,6 +51,7 @@ SUMMARY_COLUMNS = (
     "max_lateral_deviation_m",
     "max_lateral_deviation_on_road_m",
     "left_road_at_s",
+    "lane_jumps_before_leaving_road",
     "max_abs_yaw_deg",
     "max_abs_sideslip_deg",
     "max_abs_steer_deg",
@@ -107,6 +108,7 @@ EVENTS_KEY = "emergence_event_rows"
 """Columns that differ between otherwise identical runs."""
 SUMMARY_KEYS_IN_KEY = ("planner", "scenario", "seed")
 JSON_COLUMNS = (
+    "lane_jumps_before_leaving_road",
     "emergence_times_s",
     "emergence_vehicles",
     "collision_blame",

@@ -164,6 +164,15 @@ def networks() -> dict[str, tuple[str, str, str]]:
         f'<edge id="CN" from="c" to="n" numLanes="1" width="{W}"/>',
         "",
     )
+    # two lanes dropped on the left, the kept two connected without being aligned: SUMO's
+    # lanes sit right of the edge line, so the kept lanes jump 2 W sideways in the junction
+    out["left_drop"] = (
+        _nodes(("a", 0, 0), ("b", 600, 0), ("c", 1200, 0)),
+        f'<edge id="A" from="a" to="b" numLanes="4" width="{W}"/>'
+        f'<edge id="B" from="b" to="c" numLanes="2" width="{W}"/>',
+        '<connection from="A" to="B" fromLane="0" toLane="0"/>'
+        '<connection from="A" to="B" fromLane="1" toLane="1"/>',
+    )
     return out
 
 
