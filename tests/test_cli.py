@@ -375,9 +375,11 @@ def test_sigterm_and_sigint_finish_the_files_as_interrupted(
     _wait_for_trace_rows(proc, _staged(out, proc) / "trace.csv")
     proc.send_signal(signum)
     _, stderr = proc.communicate(timeout=60)
-    summary = json.loads((out / "summary.json").read_text())
-    how = f"{stderr!r}; the summary says {summary['end_reason']} at {summary['sim_time_s']} s"
+    written = out / "summary.json"
+    summary = json.loads(written.read_text()) if written.is_file() else {}
+    how = f"{stderr!r}; the summary: {summary.get('end_reason')} at {summary.get('sim_time_s')}"
     assert proc.returncode == status, how
+    assert summary, f"no summary.json; the folder: {sorted(p.name for p in out.parent.iterdir())}"
     assert "Traceback" not in stderr, stderr
     assert summary["end_reason"] == "interrupted"
     rows = _complete_rows(out / "trace.csv")
@@ -442,21 +444,45 @@ main(["run", "paper-occlusion", "--out", sys.argv[1], "--quiet"])
 """
 
 
+_SIGNAL_WHILE_THE_FOLDER_MOVES = """
+from oapp_sumo.sim import outputs
+
+name_final_folder = outputs._name_final_folder
+
+def signalled_while_naming(stage, out):
+    os.kill(os.getpid(), signal.SIGTERM)  # as the finished run's folder is being moved
+    name_final_folder(stage, out)
+
+outputs._name_final_folder = signalled_while_naming
+supervise.run_supervised = lambda job, planner_name: {"end_reason": "end_time"}
+"""
+
+
+@pytest.mark.parametrize("moment", ["after the run", "while the folder moves"])
 def test_sigterm_to_the_command_outside_the_runs_process_keeps_the_folder(
-    tmp_path: Path,
+    tmp_path: Path, moment: str
 ) -> None:
     """A SIGTERM the command gets while no run's process is there to pass it to (before it
-    starts, after it ends) ends it as interrupted, with the run folder moved into place."""
+    starts, after it ends, while the folder is moved into place) ends it as interrupted,
+    with the run folder moved into place."""
     script = tmp_path / "outside.py"
-    script.write_text(_SIGNAL_OUTSIDE_THE_CHILD)
+    code = _SIGNAL_OUTSIDE_THE_CHILD
+    if moment == "while the folder moves":
+        head, call = code.rsplit("main(", 1)
+        code = head + _SIGNAL_WHILE_THE_FOLDER_MOVES + "main(" + call
+        code = code.replace('(job.out_dir / "trace.csv")', '(Path(sys.argv[1]).parent / "x")')
+    script.write_text(code)
     out = tmp_path / "run"
     proc = subprocess.run(
         [sys.executable, str(script), str(out)], capture_output=True, text=True, timeout=60
     )
     assert proc.returncode == 143, proc.stderr
     assert proc.stderr.strip() == "oapp-sumo: interrupted (SIGTERM)", proc.stderr
-    assert (out / "trace.csv").read_text() == "time_s\n0.0\n"
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+    if moment == "after the run":
+        assert (out / "trace.csv").read_text() == "time_s\n0.0\n"
+    else:  # the folder as the run left it (nothing in it here), in place
+        assert out.is_dir()
 
 
 def _planner_run(tmp_path: Path, planner: str, *extra: str) -> subprocess.CompletedProcess[str]:

@@ -3,17 +3,22 @@
 For the run's duration :func:`interrupt_handlers` makes both signals raise
 :class:`RunInterrupted`, so the runner's bookkeeping closes the files and writes a summary
 with ``end_reason: interrupted``; a second signal while it does so is ignored. The CLI exits
-with ``128 + signal number`` (130 for SIGINT, 143 for SIGTERM).
+with ``128 + signal number`` (130 for SIGINT, 143 for SIGTERM). Inside :func:`signals_held`
+(a run's files being finished: moved into place, a summary written) the handlers only note
+the signal; it is raised when the block ends, so that nothing is left half-way. (Blocking
+the signals would not do: a process-directed signal goes to another thread, OpenBLAS's
+for one, and Python runs its handler in the main thread all the same.)
 """
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from types import FrameType
 
-__all__ = ["INTERRUPT_SIGNALS", "RunInterrupted", "interrupt_handlers"]
+__all__ = ["INTERRUPT_SIGNALS", "RunInterrupted", "interrupt_handlers", "signals_held"]
 
 INTERRUPT_SIGNALS = (signal.SIGTERM, signal.SIGINT)
 
@@ -47,6 +52,9 @@ def interrupt_handlers() -> Callable[[], None]:
         if fired:  # the run is already finishing its files
             return
         fired = True
+        if _held is not None:  # files being finished: raised at the end of signals_held
+            _held.append(signum)
+            return
         raise RunInterrupted(signum)
 
     old = {s: signal.signal(s, handler) for s in INTERRUPT_SIGNALS}
@@ -56,3 +64,24 @@ def interrupt_handlers() -> Callable[[], None]:
             signal.signal(s, h)
 
     return restore
+
+
+#: the signals noted inside :func:`signals_held` (None: outside it)
+_held: list[int] | None = None
+
+
+@contextlib.contextmanager
+def signals_held() -> Iterator[None]:
+    """Inside the block the handlers of :func:`interrupt_handlers` only note SIGTERM and
+    SIGINT; the first one noted is raised as :class:`RunInterrupted` when the block ends."""
+    global _held
+    outer = _held
+    if outer is None:
+        _held = []
+    try:
+        yield
+    finally:
+        if outer is None:
+            noted, _held = _held, None
+            if noted:
+                raise RunInterrupted(noted[0])

@@ -17,6 +17,7 @@ import yaml
 
 from oapp_sumo.config.loader import UserError
 from oapp_sumo.config.run_folder import CONFIG_FILE, ENCOUNTER_FILE, SUMMARY_FILE, TRACE_FILE
+from oapp_sumo.sim.interrupt import signals_held
 
 #: the files a run writes into its folder (``--fcd`` must not name one of them)
 RUN_OUTPUTS = (TRACE_FILE, SUMMARY_FILE, CONFIG_FILE, "ssm.xml", ENCOUNTER_FILE)
@@ -122,16 +123,18 @@ def staged_run_folder(out: Path) -> Iterator[Path]:
     try:
         yield stage
     except BaseException:
-        if any(stage.iterdir()) and _free(out):
-            _name_final_folder(stage, out)
-            os.rename(stage, out)
-        else:
-            shutil.rmtree(stage, ignore_errors=True)
+        with signals_held():  # a second Ctrl-C waits until the folder is in place
+            if any(stage.iterdir()) and _free(out):
+                _name_final_folder(stage, out)
+                os.rename(stage, out)
+            else:
+                shutil.rmtree(stage, ignore_errors=True)
         raise
-    _name_final_folder(stage, out)
-    if not _free(out):
-        raise UserError(f"--out: {out} appeared during the run; the run's files are in {stage}")
-    os.rename(stage, out)
+    with signals_held():  # a signal now is handled once the folder is in place
+        _name_final_folder(stage, out)
+        if not _free(out):
+            raise UserError(f"--out: {out} appeared during the run; the run's files are in {stage}")
+        os.rename(stage, out)
 
 
 #: [bytes] space set aside for ``summary.json`` when a run starts, so that a disk that fills

@@ -12,7 +12,8 @@ usual (the trace streams there), while this process waits for it:
   ``end_reason: interrupted`` (:mod:`oapp_sumo.sim.interrupt`); then
   :class:`~oapp_sumo.sim.interrupt.RunInterrupted` is raised here for the signal this
   process got (also when the run had ended before the signal reached it: its files then say
-  how it ended, and the command still reports the signal);
+  how it ended, and the command still reports the signal; a run that failed, a user error,
+  the planner's fault or an error, reports its failure instead);
 - the child dies (killed by a signal, or exits without a result): the trace is cut back to its
   last complete row and a ``summary.json`` is written here with ``end_reason: sumo_crashed``,
   the steps and simulated time the trace holds, and ``crash`` saying how the process ended;
@@ -33,7 +34,7 @@ from typing import Any
 from oapp_sumo.config.loader import UserError
 from oapp_sumo.config.run_folder import SUMMARY_FILE, TRACE_FILE
 from oapp_sumo.sim.faults import PlannerError
-from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers
+from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers, signals_held
 from oapp_sumo.sim.jobs import RunJob
 
 __all__ = ["TIMEOUT_GRACE_S", "RunFailedError", "SumoCrashedError", "run_supervised"]
@@ -168,7 +169,8 @@ def run_supervised(job: RunJob, planner_name: str) -> dict[str, Any]:
     else:
         reason = "sumo_crashed"
     summary = _summary_after_death(job, planner_name, seed, reason, res.error or "?", wall)
-    summary_file.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    with signals_held():  # not cut short by a second signal
+        summary_file.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     if reason == "interrupted":
         raise RunInterrupted(forwarded[0])
     if reason == "timeout":
