@@ -451,19 +451,27 @@ def _same_model(a: RouteRoad, b: RouteRoad) -> bool:
     return pickle.dumps(a, protocol=5) == pickle.dumps(b, protocol=5)
 
 
-def test_a_cached_model_is_the_built_one_bit_for_bit(nets, tmp_path):
+def _kept(folder):
+    return sorted(folder.glob("*.road.pickle"))
+
+
+def test_a_cached_model_is_the_built_one_bit_for_bit(nets, tmp_path, monkeypatch):
     net = nets["kinks"]
     built = RouteRoad.from_net(net, ["K"])
     first = RouteRoad.from_net(net, ["K"], cache_dir=tmp_path)  # built and kept
-    (kept,) = tmp_path.glob("*.road.pickle")
-    second = RouteRoad.from_net(net, ["K"], cache_dir=tmp_path)  # read from the file
+    (kept,) = _kept(tmp_path)
+    inode = kept.stat().st_ino
+    with monkeypatch.context() as m:
+        m.setattr(RouteRoad, "_build_from_net", classmethod(lambda *a, **k: 1 / 0))
+        second = RouteRoad.from_net(net, ["K"], cache_dir=tmp_path)  # read, never built
     assert second is not first
     assert _same_model(built, first) and _same_model(built, second)
     x, y = built.reference.points_xy.T + 0.3  # beside the line: the same answers
     here, there = built.reference.to_frenet(x, y), second.reference.to_frenet(x, y)
     for a, b in zip(here, there, strict=True):
         assert np.asarray(a).tobytes() == np.asarray(b).tobytes()
-    assert list(tmp_path.glob("*.road.pickle")) == [kept]
+    assert _kept(tmp_path) == [kept] and kept.stat().st_ino == inode  # read, not rewritten
+    assert not list(tmp_path.glob("*.part"))  # no temporary file left
 
 
 def test_other_inputs_are_other_cache_files(nets, tmp_path):
@@ -477,26 +485,39 @@ def test_other_inputs_are_other_cache_files(nets, tmp_path):
     copy.parent.mkdir()
     copy.write_bytes(net.read_bytes())
     RouteRoad.from_net(copy, route, cache_dir=tmp_path)  # the same bytes: the same file
-    assert len(list(tmp_path.glob("*.road.pickle"))) == 3
+    assert len(_kept(tmp_path)) == 3
     copy.write_bytes(net.read_bytes().replace(b' speed="', b' speed="1'))  # faster lanes
     changed = RouteRoad.from_net(copy, route, cache_dir=tmp_path)
-    assert len(list(tmp_path.glob("*.road.pickle"))) == 4
+    assert len(_kept(tmp_path)) == 4
     assert not _same_model(changed, RouteRoad.from_net(net, route))
 
 
-def test_a_damaged_or_unwritable_cache_is_built_around(nets, tmp_path):
+def test_a_damaged_or_unwritable_cache_is_built_around(nets, tmp_path, monkeypatch):
+    import pickle
+
     net = nets["kinks"]
     built = RouteRoad.from_net(net, ["K"])
     RouteRoad.from_net(net, ["K"], cache_dir=tmp_path)
-    (kept,) = tmp_path.glob("*.road.pickle")
+    (kept,) = _kept(tmp_path)
     kept.write_bytes(kept.read_bytes()[:1000])  # cut short (a full disk, a killed run)
     assert _same_model(built, RouteRoad.from_net(net, ["K"], cache_dir=tmp_path))
-    assert _same_model(built, RouteRoad.from_net(net, ["K"], cache_dir=tmp_path))  # rewritten
+    assert _same_model(built, pickle.loads(kept.read_bytes()))  # written whole again
     blocked = tmp_path / "a-file"
     blocked.write_text("not a folder")
     assert _same_model(built, RouteRoad.from_net(net, ["K"], cache_dir=blocked))
     with pytest.raises(ValueError, match="not in the network"):  # bad input: never cached
         RouteRoad.from_net(net, ["nope"], cache_dir=tmp_path)
+    assert _kept(tmp_path) == [kept]
+    # a file that cannot be read (another user's) is a miss, and is not deleted
+    from oapp_sumo.sim import road_model
+
+    def unreadable(path, *a, **k):
+        raise PermissionError(13, "Permission denied", str(path))
+
+    with monkeypatch.context() as m:
+        m.setattr(road_model.Path, "open", unreadable)
+        assert road_model._load(kept) is None
+    assert kept.is_file()
 
 
 def test_the_cache_keeps_the_most_recently_used(nets, tmp_path, monkeypatch):
@@ -506,14 +527,23 @@ def test_the_cache_keeps_the_most_recently_used(nets, tmp_path, monkeypatch):
 
     monkeypatch.setattr(road_model, "CACHE_KEEP", 2)
     net = nets["kinks"]
-    for grid in (1.0, 2.0, 3.0):
+    names = {}
+    for i, grid in enumerate((1.0, 2.0)):
         RouteRoad.from_net(net, ["K"], grid_step_m=grid, cache_dir=tmp_path)
-        for i, p in enumerate(sorted(tmp_path.glob("*.road.pickle"), key=os.path.getmtime)):
-            os.utime(p, (1e9 + i, 1e9 + i))  # distinct times: this file system's are coarse
-    assert len(list(tmp_path.glob("*.road.pickle"))) == 2
+        (names[grid],) = set(_kept(tmp_path)) - set(names.values())
+        os.utime(names[grid], (1e9 + i, 1e9 + i))  # distinct times: file systems' are coarse
+    # reading the older one makes it the most recently used ...
+    with monkeypatch.context() as m:
+        m.setattr(RouteRoad, "_build_from_net", classmethod(lambda *a, **k: 1 / 0))
+        RouteRoad.from_net(net, ["K"], grid_step_m=1.0, cache_dir=tmp_path)
+    # ... so a third one pushes out the other
+    RouteRoad.from_net(net, ["K"], grid_step_m=3.0, cache_dir=tmp_path)
+    kept = _kept(tmp_path)
+    assert len(kept) == 2 and names[1.0] in kept and names[2.0] not in kept
 
 
 def test_road_cache_dir_follows_the_environment(monkeypatch, tmp_path):
+    from oapp_sumo.sim import road_model
     from oapp_sumo.sim.road_model import CACHE_ENV, road_cache_dir
 
     monkeypatch.setenv(CACHE_ENV, str(tmp_path))
@@ -524,6 +554,9 @@ def test_road_cache_dir_follows_the_environment(monkeypatch, tmp_path):
     monkeypatch.delenv(CACHE_ENV)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert road_cache_dir() == tmp_path / "oapp-sumo" / "roads"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setattr(road_model.Path, "home", classmethod(lambda cls: cls("~")))
+    assert road_cache_dir() is None  # no home to keep it in: built every time
 
 
 def test_lanes_kept_across_a_left_lane_drop_without_alignment_jump(nets):

@@ -346,6 +346,8 @@ def test_same_seed_same_results(paper_scenario, tmp_path) -> None:
 def test_a_run_on_a_cached_road_model_is_the_same_run(paper_scenario, tmp_path, monkeypatch):
     """The road model read from the cache (OAPP_SUMO_CACHE) drives the ego as the built one:
     the same trace, byte for byte, with the cache off, cold and warm."""
+    import os
+
     from oapp_sumo.sim.road_model import CACHE_ENV
 
     sc = replace(load_scenario(paper_scenario), duration_s=6.0)
@@ -353,9 +355,14 @@ def test_a_run_on_a_cached_road_model_is_the_same_run(paper_scenario, tmp_path, 
     for name, cache in (("off", "off"), ("cold", str(tmp_path / "roads")), ("warm", None)):
         if cache is not None:
             monkeypatch.setenv(CACHE_ENV, cache)
+        if name == "warm":  # the cold run's file, marked old: a read marks it used now
+            (kept,) = (tmp_path / "roads").glob("*.road.pickle")
+            inode = kept.stat().st_ino
+            os.utime(kept, (1e9, 1e9))
         _run(paper_scenario, "paper-pf-oapp", tmp_path / name, scenario=sc)
         traces.append((tmp_path / name / "trace.csv").read_bytes())
-    assert len(list((tmp_path / "roads").glob("*.road.pickle"))) == 1
+    assert list((tmp_path / "roads").glob("*.road.pickle")) == [kept]
+    assert kept.stat().st_ino == inode and kept.stat().st_mtime > 1e9  # read, not rebuilt
     assert traces[0] == traces[1] == traces[2]
 
 

@@ -23,6 +23,7 @@ import hashlib
 import itertools
 import os
 import pickle
+import platform
 import sys
 import tempfile
 from collections.abc import Sequence
@@ -171,7 +172,15 @@ def road_cache_dir() -> Path | None:
     value = os.environ.get(CACHE_ENV)
     if value is not None:
         return None if value.strip().lower() in ("", "0", "off") else Path(value)
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    base = os.environ.get("XDG_CACHE_HOME")
+    if not base:
+        try:
+            home = Path.home()
+        except RuntimeError:  # no home directory (Python 3.12+)
+            return None
+        if not home.is_absolute():  # Python 3.11 gives "~" then
+            return None
+        base = str(home / ".cache")
     return Path(base) / "oapp-sumo" / "roads"
 
 
@@ -182,8 +191,16 @@ def _code_digest() -> bytes:
     core = Path(route_road.__file__ or "").parent  # the pure code the build runs: all of it
     for source in (*sorted(core.glob("*.py")), Path(__file__)):
         h.update(source.name.encode() + b"\0" + source.read_bytes())
+    # numpy picks its SIMD kernels by CPU, and their last bits differ (a cache folder shared
+    # by several machines must not hand one machine's model to another)
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__ as cpu
+    except ImportError:  # numpy 1.x
+        from numpy.core._multiarray_umath import __cpu_features__ as cpu
+
+    features = sorted(k for k, on in cpu.items() if on)
     versions = (sys.version, np.__version__, getattr(sumolib, "__version__", "?"))
-    h.update(repr(versions).encode())
+    h.update(repr((versions, platform.machine(), features)).encode())
     return h.digest()
 
 
@@ -204,10 +221,10 @@ def _load(path: Path) -> object:
     try:
         with path.open("rb") as f:
             road = pickle.load(f)
-    except FileNotFoundError:
+    except OSError:  # not there, or not ours to read: built (and kept if we may)
         return None
-    except Exception:  # a damaged file (cut short, another version's): built again
-        with contextlib.suppress(OSError):
+    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, ValueError):
+        with contextlib.suppress(OSError):  # damaged (cut short): built again
             path.unlink()
         return None
     with contextlib.suppress(OSError):
@@ -220,7 +237,7 @@ def _store(road: RouteRoad, path: Path) -> None:
     folder); a folder that cannot be written is no error, the model is built next time."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=_CACHE_SUFFIX)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".", suffix=".part")
         try:
             with os.fdopen(fd, "wb") as f:
                 pickle.dump(road, f, protocol=pickle.HIGHEST_PROTOCOL)
