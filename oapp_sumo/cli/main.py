@@ -258,8 +258,10 @@ def run_warnings(summary: dict[str, Any], sc: Any) -> list[str]:
     jumps = summary.get("lane_jumps_before_leaving_road") or []
     for jump in jumps[:1]:
         more = f" (and {len(jumps) - 1} more there)" if len(jumps) > 1 else ""
+        b = jump["before_m"]
+        where = f"{b:.0f} m after" if b >= 0.5 else f"{max(-b, 0.0):.0f} m before"
         out.append(
-            f"scenario '{sc.name}': the ego left the road {jump['before_m']:.0f} m after "
+            f"scenario '{sc.name}': the ego left the road {where} "
             f"the network's lanes {jump['from_lane']!r} -> {jump['to_lane']!r}{more}, "
             f"connected {jump['sideways_m']:.1f} m sideways within {jump['length_m']:.1f} m: "
             "SUMO's drivers jump like that, a car cannot (lanes connected across a lane drop "
