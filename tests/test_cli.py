@@ -534,3 +534,33 @@ def test_timeout_ends_a_slow_run_with_a_summary(tmp_path: Path) -> None:
 def test_timeout_must_be_positive(tmp_path: Path) -> None:
     proc = _cli("run", "paper-occlusion", "--timeout", "0", "--out", str(tmp_path / "o"))
     assert_user_error(proc, "--timeout")
+
+
+def _signal_self() -> None:
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(0.05)  # the handler runs in this (the main) thread
+
+
+def test_signals_held_notes_a_signal_and_raises_it_at_the_end() -> None:
+    from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers, signals_held
+
+    restore = interrupt_handlers()
+    try:
+        finished = []
+        with pytest.raises(RunInterrupted) as got, signals_held():
+            _signal_self()
+            with signals_held():  # nested: the outer block decides
+                _signal_self()  # a second signal: ignored, as while finishing
+            finished.append(True)
+        assert finished == [True] and got.value.signum == signal.SIGTERM
+    finally:
+        restore()
+    restore = interrupt_handlers()
+    try:  # an exception leaving the block goes on; the noted signal does not replace it
+        with pytest.raises(ZeroDivisionError), signals_held():
+            _signal_self()
+            raise ZeroDivisionError
+        with signals_held():  # and the next block starts with nothing noted
+            pass
+    finally:
+        restore()

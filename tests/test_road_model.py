@@ -579,3 +579,27 @@ def test_lanes_kept_across_a_left_lane_drop_without_alignment_jump(nets):
     }
     for name, route in routes.items():
         assert RouteRoad.from_net(nets[name], route).lane_jumps == (), name
+
+
+def test_the_cache_key_holds_the_machine_and_leaves_stray_part_files(nets, tmp_path, monkeypatch):
+    import os
+    import platform
+
+    from oapp_sumo.sim import road_model
+
+    net = nets["kinks"]
+    RouteRoad.from_net(net, ["K"], cache_dir=tmp_path)
+    (here,) = _kept(tmp_path)
+    road_model._code_digest.cache_clear()
+    monkeypatch.setattr(platform, "machine", lambda: "another-machine")
+    try:
+        stray = tmp_path / ".abc.part"  # a run killed while it wrote a model, long ago
+        stray.write_bytes(b"half")
+        os.utime(stray, (1e9, 1e9))
+        fresh = tmp_path / ".def.part"  # one being written now
+        fresh.write_bytes(b"half")
+        RouteRoad.from_net(net, ["K"], cache_dir=tmp_path)  # another machine: its own file
+        assert len(_kept(tmp_path)) == 2 and here in _kept(tmp_path)
+        assert not stray.exists() and fresh.exists()
+    finally:
+        road_model._code_digest.cache_clear()

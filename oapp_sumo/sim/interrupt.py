@@ -13,6 +13,7 @@ for one, and Python runs its handler in the main thread all the same.)
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import threading
 from collections.abc import Callable, Iterator
@@ -73,15 +74,28 @@ _held: list[int] | None = None
 @contextlib.contextmanager
 def signals_held() -> Iterator[None]:
     """Inside the block the handlers of :func:`interrupt_handlers` only note SIGTERM and
-    SIGINT; the first one noted is raised as :class:`RunInterrupted` when the block ends."""
+    SIGINT; the first one noted is raised as :class:`RunInterrupted` when the block ends,
+    unless an exception leaves the block (that one goes on: the command ends all the same).
+    Main thread only (signals are handled there); elsewhere it holds nothing."""
     global _held
-    outer = _held
-    if outer is None:
-        _held = []
+    if _held is not None or threading.current_thread() is not threading.main_thread():
+        yield  # nested, or not the signals' thread
+        return
+    _held = []
     try:
         yield
-    finally:
-        if outer is None:
-            noted, _held = _held, None
-            if noted:
-                raise RunInterrupted(noted[0])
+    except BaseException:
+        _held = None
+        raise
+    noted, _held = _held, None
+    if noted:
+        raise RunInterrupted(noted[0])
+
+
+def _forget_held() -> None:
+    """A forked child starts outside any held block, whatever its parent was in."""
+    global _held
+    _held = None
+
+
+os.register_at_fork(after_in_child=_forget_held)

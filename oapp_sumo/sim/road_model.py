@@ -10,9 +10,10 @@ there). The queries and the planner's view are re-exported from
 Building a model costs 0.2 s for the paper's 4 km road and about 2 s for I-24's route, at
 every run; :func:`road_cache_dir` names a folder where built models are kept
 (``OAPP_SUMO_CACHE``), keyed by everything the build reads: the network file's bytes, the
-route and the arguments, the source of the modules that build it and the versions of
-Python, numpy and sumolib. A model loaded from there is the one the build returns, bit for
-bit (``tests/test_road_model.py``).
+route and the arguments, the source of the modules that build it, the versions of Python,
+numpy and sumolib, the machine and numpy's enabled CPU features (its SIMD kernels differ in
+the last bits). A model loaded from there is the one the build returns, bit for bit
+(``tests/test_road_model.py``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import pickle
 import platform
 import sys
 import tempfile
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -69,6 +71,8 @@ CACHE_ENV = "OAPP_SUMO_CACHE"
 #: how many cached models are kept (the least recently used go first): I-24's is 16 MB
 CACHE_KEEP = 32
 _CACHE_SUFFIX = ".road.pickle"
+#: [s] a file still being written (``.*.part``) this long is taken as left by a killed run
+PART_STALE_S = 3600.0
 
 
 class RouteRoad(route_road.RouteRoad):
@@ -223,8 +227,8 @@ def _load(path: Path) -> object:
             road = pickle.load(f)
     except OSError:  # not there, or not ours to read: built (and kept if we may)
         return None
-    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, ValueError):
-        with contextlib.suppress(OSError):  # damaged (cut short): built again
+    except Exception:  # damaged (cut short, a flipped byte): built again
+        with contextlib.suppress(OSError):
             path.unlink()
         return None
     with contextlib.suppress(OSError):
@@ -247,7 +251,9 @@ def _store(road: RouteRoad, path: Path) -> None:
                 os.unlink(tmp)
             raise
         kept = sorted(path.parent.glob(f"*{_CACHE_SUFFIX}"), key=_mtime, reverse=True)
-        for old in kept[CACHE_KEEP:]:
+        stale = time.time() - PART_STALE_S  # left by a run killed while it wrote one
+        parts = [p for p in path.parent.glob(".*.part") if _mtime(p) < stale]
+        for old in (*kept[CACHE_KEEP:], *parts):
             with contextlib.suppress(OSError):
                 old.unlink()
     except OSError:

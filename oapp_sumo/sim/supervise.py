@@ -168,8 +168,8 @@ def run_supervised(job: RunJob, planner_name: str) -> dict[str, Any]:
         reason = "timeout"
     else:
         reason = "sumo_crashed"
-    summary = _summary_after_death(job, planner_name, seed, reason, res.error or "?", wall)
-    with signals_held():  # not cut short by a second signal
+    with signals_held():  # not cut short by a second signal (the trace is cut back too)
+        summary = _summary_after_death(job, planner_name, seed, reason, res.error or "?", wall)
         summary_file.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     if reason == "interrupted":
         raise RunInterrupted(forwarded[0])
