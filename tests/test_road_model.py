@@ -471,7 +471,7 @@ def test_a_cached_model_is_the_built_one_bit_for_bit(nets, tmp_path, monkeypatch
     for a, b in zip(here, there, strict=True):
         assert np.asarray(a).tobytes() == np.asarray(b).tobytes()
     assert _kept(tmp_path) == [kept] and kept.stat().st_ino == inode  # read, not rewritten
-    assert not list(tmp_path.glob("*.part"))  # no temporary file left
+    assert not list(tmp_path.glob(".*.tmp"))  # no temporary file left
 
 
 def test_other_inputs_are_other_cache_files(nets, tmp_path):
@@ -581,7 +581,7 @@ def test_lanes_kept_across_a_left_lane_drop_without_alignment_jump(nets):
         assert RouteRoad.from_net(nets[name], route).lane_jumps == (), name
 
 
-def test_the_cache_key_holds_the_machine_and_leaves_stray_part_files(nets, tmp_path, monkeypatch):
+def test_the_cache_key_holds_the_machine_and_stray_temporary_files_go(nets, tmp_path, monkeypatch):
     import os
     import platform
 
@@ -593,10 +593,10 @@ def test_the_cache_key_holds_the_machine_and_leaves_stray_part_files(nets, tmp_p
     road_model._code_digest.cache_clear()
     monkeypatch.setattr(platform, "machine", lambda: "another-machine")
     try:
-        stray = tmp_path / ".abc.part"  # a run killed while it wrote a model, long ago
+        stray = tmp_path / f".{here.name}.abc.tmp"  # a run killed while writing, long ago
         stray.write_bytes(b"half")
         os.utime(stray, (1e9, 1e9))
-        fresh = tmp_path / ".def.part"  # one being written now
+        fresh = tmp_path / f".{here.name}.def.tmp"  # one being written now
         fresh.write_bytes(b"half")
         RouteRoad.from_net(net, ["K"], cache_dir=tmp_path)  # another machine: its own file
         assert len(_kept(tmp_path)) == 2 and here in _kept(tmp_path)

@@ -26,7 +26,6 @@ import os
 import pickle
 import platform
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -34,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import sumolib
 
+from oapp_sumo.config.files import atomic_write_bytes
 from oapp_sumo.core import route_road
 from oapp_sumo.core.route_road import (
     CORRIDOR_STEP_M,
@@ -71,7 +71,7 @@ CACHE_ENV = "OAPP_SUMO_CACHE"
 #: how many cached models are kept (the least recently used go first): I-24's is 16 MB
 CACHE_KEEP = 32
 _CACHE_SUFFIX = ".road.pickle"
-#: [s] a file still being written (``.*.part``) this long is taken as left by a killed run
+#: [s] a file still being written (``.NAME.*.tmp``) this long is taken as left by a killed run
 PART_STALE_S = 3600.0
 
 
@@ -240,19 +240,10 @@ def _store(road: RouteRoad, path: Path) -> None:
     """Keep ``road`` in ``path`` (written whole, then renamed: runs in parallel may share the
     folder); a folder that cannot be written is no error, the model is built next time."""
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".", suffix=".part")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                pickle.dump(road, f, protocol=pickle.HIGHEST_PROTOCOL)
-            os.replace(tmp, path)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
+        atomic_write_bytes(path, pickle.dumps(road, protocol=pickle.HIGHEST_PROTOCOL))
         kept = sorted(path.parent.glob(f"*{_CACHE_SUFFIX}"), key=_mtime, reverse=True)
         stale = time.time() - PART_STALE_S  # left by a run killed while it wrote one
-        parts = [p for p in path.parent.glob(".*.part") if _mtime(p) < stale]
+        parts = [p for p in path.parent.glob(f".*{_CACHE_SUFFIX}.*.tmp") if _mtime(p) < stale]
         for old in (*kept[CACHE_KEEP:], *parts):
             with contextlib.suppress(OSError):
                 old.unlink()
