@@ -46,6 +46,8 @@ def test_the_wheel_ships_the_data(wheel: Path) -> None:
         "oapp_sumo/data/controllers/paper/pf-oapp.yaml",
     ):
         assert needed in names, needed
+    # the compiled kernels (oapp_sumo/core/kernels.py), for this platform
+    assert any(n.startswith("oapp_sumo/core/_kernels.") for n in names), sorted(names)
 
 
 @pytest.mark.sumo
@@ -65,14 +67,20 @@ def test_an_installed_wheel_runs_from_an_empty_folder(wheel: Path, tmp_path: Pat
     # a PYTHONPATH pointing at the checkout would shadow the installed wheel
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     where = subprocess.run(
-        [str(py), "-c", "import oapp_sumo; print(oapp_sumo.__file__)"],
+        [
+            str(py),
+            "-c",
+            "import oapp_sumo; from oapp_sumo.core import kernels; "
+            "print(oapp_sumo.__file__, kernels.compiled.__file__)",
+        ],
         cwd=empty,
         env=env,
         check=True,
         capture_output=True,
         text=True,
     ).stdout
-    assert str(venv) in where, where
+    package, compiled = where.split()
+    assert str(venv) in package and str(venv) in compiled, where
     out = subprocess.run(
         [
             str(venv / "bin" / "oapp-sumo"),

@@ -34,6 +34,7 @@ from enum import Enum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from oapp_sumo.core import kernels
 from oapp_sumo.core.checks import check_fields, finite, in_range, nonnegative, positive
 
 FloatArray = NDArray[np.float64]
@@ -626,10 +627,10 @@ class PathField:
         self.ego_width_m = ego_width_m
         self._n = n = len(obstacles)
         t = np.asarray(t_s, dtype=float)
-        # Per point k, the obstacles that pass the reach test: rows _start[k]:_start[k + 1]
-        # of the flat lists in _near (x, y, a_x, a_y, w_x, w_y, index), as Python floats.
-        self._start = [0] * (t.shape[0] + 1)
-        self._near: tuple[list, ...] = ([],) * 7
+        # Per point k, the obstacles that pass the reach test: columns _start[k]:_start[k + 1]
+        # of the rows of _packed (x, y, a_x, a_y, w_x, w_y, index), float64.
+        self._start_arr = np.zeros(t.shape[0] + 1)
+        self._packed = np.zeros((7, 0))
         self._markings: dict[int, tuple[RoadGeometry, tuple[float, ...]]] = {}
         if not n:
             return
@@ -648,16 +649,28 @@ class PathField:
         kk, jj = np.nonzero(reach)  # by point, then obstacle
         if not kk.size:
             return
-        self._start = np.searchsorted(kk, np.arange(t.shape[0] + 1)).tolist()
-        self._near = (
-            ox[kk, jj].tolist(),
-            oy[kk, jj].tolist(),
-            ax[jj].tolist(),
-            ay[jj].tolist(),
-            obstacles.weight_x[jj].tolist(),
-            obstacles.weight_y[jj].tolist(),
-            jj.tolist(),
+        self._start_arr = np.searchsorted(kk, np.arange(t.shape[0] + 1)).astype(float)
+        self._packed = np.stack(
+            [
+                ox[kk, jj],
+                oy[kk, jj],
+                ax.take(jj),
+                ay.take(jj),
+                obstacles.weight_x.take(jj),
+                obstacles.weight_y.take(jj),
+                jj.astype(float),
+            ]
         )
+
+    @functools.cached_property
+    def _start(self) -> list[int]:
+        return [int(v) for v in self._start_arr.tolist()]
+
+    @functools.cached_property
+    def _near(self) -> tuple[list, ...]:
+        """The rows of ``_packed`` as lists of Python floats (the index row as ints)."""
+        rows = self._packed.tolist()
+        return (*rows[:6], [int(j) for j in rows[6]])
 
     def candidates(self, k: int) -> int:
         """How many obstacles may act at point ``k`` (passed the reach test)."""
@@ -719,3 +732,127 @@ class PathField:
             fox[j] = fx
             foy[j] = fy
         return float(fox.sum()), float(foy.sum())
+
+    def follow(
+        self,
+        x_m: float,
+        y_m: float,
+        heading_rad: float,
+        step_m: float,
+        turn_max_rad: float,
+        heading_lo_rad: float,
+        heading_hi_rad: float,
+        road: RoadGeometry,
+        corridor: RoadCorridor | None = None,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The local path along the field: (x, y, heading) of its points [m, m, rad].
+
+        Point 0 is (``x_m``, ``y_m``) with ``heading_rad``; point k lies ``step_m`` from point
+        k-1 along its heading, and turns towards :meth:`heading` there (clipped to
+        [``heading_lo_rad``, ``heading_hi_rad``]) by at most ``turn_max_rad`` (inf: all the
+        way). The cross-section at point k is ``corridor.at(x)``, or ``road`` without one.
+        The compiled kernel (:mod:`oapp_sumo.core.kernels`) where built, else
+        :meth:`follow_reference`; the same floats either way.
+        """
+        fast = kernels.compiled
+        if fast is None:
+            return self.follow_reference(
+                x_m,
+                y_m,
+                heading_rad,
+                step_m,
+                turn_max_rad,
+                heading_lo_rad,
+                heading_hi_rad,
+                road,
+                corridor,
+            )
+        sections = (road,) if corridor is None else corridor.sections
+        marks: list[float] = []
+        rows = []
+        for sec in sections:
+            m = self._road_markings(sec)
+            target = math.nan if sec.target_y_m is None else sec.target_y_m
+            rows.append(
+                (
+                    sec.y_lower_m,
+                    sec.y_upper_m,
+                    target,
+                    sec.route_pull,
+                    len(marks),
+                    len(marks) + len(m),
+                )
+            )
+            marks.extend(m)
+        out = np.empty((3, self._start_arr.shape[0] - 1))
+        fast.follow(
+            out,
+            self._start_arr,
+            self._packed,
+            self._n,
+            self._kernel_params,
+            np.array((0.0,) if corridor is None else corridor.x_m, dtype=float),
+            np.array(rows, dtype=float),
+            np.array(marks, dtype=float),
+            np.exp,
+            x_m,
+            y_m,
+            heading_rad,
+            step_m,
+            turn_max_rad,
+            heading_lo_rad,
+            heading_hi_rad,
+        )
+        return out[0], out[1], out[2]
+
+    @functools.cached_property
+    def _kernel_params(self) -> FloatArray:
+        """The field's constants in the order of ``_kernels.c`` (its enum P_...)."""
+        p = self.params
+        eps = p.epsilon
+        return np.array(
+            [
+                p.attractive_force,
+                p.fx_floor,
+                p.heading_max_rad,
+                p.edge_gain,
+                p.edge_min_clearance_m,
+                math.nan if p.edge_cutoff_m is None else p.edge_cutoff_m,
+                p.divider_amplitude,
+                0.5 / p.divider_width_m**2,
+                p.route_force,
+                p.route_width_m,
+                self.ego_width_m,
+                eps,
+                -math.log(eps),
+                p.obstacle_amplitude / (1.0 - eps),
+                _OUTSIDE_Q,
+            ]
+        )
+
+    def follow_reference(
+        self,
+        x_m: float,
+        y_m: float,
+        heading_rad: float,
+        step_m: float,
+        turn_max_rad: float,
+        heading_lo_rad: float,
+        heading_hi_rad: float,
+        road: RoadGeometry,
+        corridor: RoadCorridor | None = None,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`follow` in Python: the definition the compiled kernel reproduces."""
+        n = self._start_arr.shape[0] - 1
+        xs, ys, yaws = np.empty(n), np.empty(n), np.empty(n)
+        x, y, heading = x_m, y_m, heading_rad
+        lo, hi, turn_max = heading_lo_rad, heading_hi_rad, turn_max_rad
+        for k in range(n):
+            if k:
+                x += step_m * math.cos(heading)
+                y += step_m * math.sin(heading)
+                here = road if corridor is None else corridor.at(x)
+                target = min(max(self.heading(k, x, y, here), lo), hi)
+                heading += max(-turn_max, min(turn_max, target - heading))
+            xs[k], ys[k], yaws[k] = x, y, heading
+        return xs, ys, yaws

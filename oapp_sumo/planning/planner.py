@@ -566,9 +566,6 @@ class PFPlanner(Planner):
         first_heading = min(max(first_heading, lo), hi)
         n = round(cfg.horizon_s / cfg.path_dt_s) + 1
         t = np.arange(n) * cfg.path_dt_s
-        xs = np.empty(n)
-        ys = np.empty(n)
-        yaws = np.empty(n)
         ob = inp.obstacles
         # A standing ego still gets a path with distinct waypoints (its geometry at 1 m/s).
         step_m = max(speed_mps, MIN_PATH_SPEED_MPS) * cfg.path_dt_s
@@ -589,15 +586,7 @@ class PFPlanner(Planner):
             inp.ego.width_m,
             cfg.field,
         )
-        corridor = inp.corridor
-        for k in range(n):
-            if k:
-                x += step_m * math.cos(heading)
-                y += step_m * math.sin(heading)
-                road = inp.road if corridor is None else corridor.at(x)
-                target = min(max(field.heading(k, x, y, road), lo), hi)
-                heading += max(-turn_max, min(turn_max, target - heading))
-            xs[k], ys[k], yaws[k] = x, y, heading
+        xs, ys, yaws = field.follow(x, y, heading, step_m, turn_max, lo, hi, inp.road, inp.corridor)
         return LocalPath(t, xs, ys, yaws)
 
     # -- interface ------------------------------------------------------------------------

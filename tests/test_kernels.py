@@ -1,0 +1,227 @@
+"""The compiled kernels (oapp_sumo/core/_kernels.c) give their Python references' floats,
+bit for bit: on random fields and roads, and on whole runs (the same trace.csv bytes)."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from oapp_sumo.core import kernels, potential
+from oapp_sumo.core.potential import FieldParams, Obstacles, RoadCorridor, RoadGeometry
+
+ROOT = Path(__file__).resolve().parents[1]
+
+needs_kernels = pytest.mark.skipif(
+    kernels.compiled is None, reason="the compiled kernels are not loaded"
+)
+
+
+def test_the_kernels_were_built() -> None:
+    """The install command of the README compiles them (a C compiler is on every machine
+    the project supports); without them every run is 2-3x slower per step."""
+    if os.environ.get(kernels.KERNELS_ENV, "").strip().lower() == "python":
+        pytest.skip("OAPP_SUMO_KERNELS=python: the references are asked for")
+    assert kernels.compiled is not None, (
+        "oapp_sumo/core/_kernels.c was not compiled: reinstall with `pip install -e .` on a "
+        "machine with a C compiler and Python's headers, and read pip's output"
+    )
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    return np.asarray(a, dtype=float).view(np.int64)
+
+
+@needs_kernels
+def test_numpy_sum_is_numpys_sum() -> None:
+    """The kernel's sum of a zero-filled force array is np.sum's, signed zeros included."""
+    rng = np.random.default_rng(3)
+    for n in [*range(0, 300), 511, 1025]:
+        for _ in range(8):
+            a = np.zeros(n)
+            if n:
+                k = int(rng.integers(1, min(n, 12) + 1))
+                a[rng.choice(n, k, replace=False)] = rng.normal(size=k) * 10.0 ** rng.integers(
+                    -8, 8, size=k
+                )
+                if rng.random() < 0.3:
+                    a[rng.integers(n)] = -0.0
+            want, got = float(a.sum()), kernels.compiled.numpy_sum(a)
+            assert _bits(np.array([got]))[0] == _bits(np.array([want]))[0], (n, a)
+
+
+def _case(rng: np.random.Generator, n_obst: int, dense: bool):
+    """A random field, road (or corridor) and start of a local path."""
+    params = FieldParams(
+        edge_cutoff_m=None if rng.random() < 0.3 else 0.8,
+        route_force=0.0 if rng.random() < 0.4 else float(rng.uniform(0.1, 1.0)),
+        edge_markings=bool(rng.random() < 0.7),
+        heading_max_rad=float(rng.uniform(0.2, 0.6)),
+    )
+    lanes = int(rng.integers(1, 5))
+    width = float(rng.choice([3.2, 3.5, 3.75]))
+
+    def section() -> RoadGeometry:
+        target = None if rng.random() < 0.5 else float(rng.uniform(0.0, lanes * width))
+        return RoadGeometry(
+            y_lower_m=-0.5 * width,
+            y_upper_m=(lanes - 0.5) * width,
+            lane_width_m=width,
+            open_boundaries=(0,) if rng.random() < 0.3 else (),
+            target_y_m=target,
+            route_pull=0.0 if target is None else float(rng.uniform(0.0, 1.0)),
+        )
+
+    road = section()
+    corridor = None
+    if rng.random() < 0.6:
+        xs = np.sort(rng.uniform(-5.0, 60.0, int(rng.integers(1, 5))))
+        if np.unique(xs).size == xs.size:
+            corridor = RoadCorridor(tuple(xs.tolist()), tuple(section() for _ in xs))
+    spread = 25.0 if dense else 120.0
+    ob = Obstacles(
+        x_m=rng.uniform(-10.0, spread, n_obst),
+        y_m=rng.uniform(-2.0, lanes * width, n_obst),
+        a_x_m=rng.uniform(4.0, 40.0 if dense else 25.0, n_obst),
+        a_y_m=rng.uniform(1.5, 5.0, n_obst),
+        weight_x=rng.choice([1.0, 1.5, 2.0], n_obst),
+        weight_y=rng.choice([1.0, 0.5, 0.2], n_obst),
+    )
+    n = int(rng.integers(2, 42))
+    t = np.arange(n) * 0.1
+    big = np.full(n, 1e3)
+    field = potential.PathField(
+        ob,
+        rng.uniform(-5.0, 5.0, n_obst),
+        rng.normal(0.0, 0.5, n_obst),
+        t,
+        -big,
+        big,
+        -big,
+        big,
+        1.8,
+        params,
+    )
+    turn = math.inf if rng.random() < 0.4 else float(rng.uniform(0.001, 0.05))
+    lo, hi = (-math.inf, math.inf) if rng.random() < 0.6 else (-0.1, float(rng.uniform(0, 0.2)))
+    start = (0.0, float(rng.uniform(-1.0, lanes * width - 1.0)), float(rng.normal(0.0, 0.05)))
+    step_m = float(rng.uniform(0.1, 4.0))
+    return field, (*start, step_m, turn, lo, hi, road, corridor)
+
+
+@needs_kernels
+@pytest.mark.parametrize("dense", [False, True])
+def test_follow_is_the_reference_bit_for_bit(dense: bool, monkeypatch) -> None:
+    """400 random paths: corridors and single sections, open dividers, route pulls, edge
+    cut-offs or none, clipped and free headings, 0-60 obstacles; in dense fields three or
+    more obstacles act at a point (numpy's pairwise sum)."""
+    rng = np.random.default_rng(11 if dense else 12)
+    most = 0
+    real_sums = potential.PathField._sums
+
+    def counting(self, terms):
+        nonlocal most
+        most = max(most, len(terms))
+        return real_sums(self, terms)
+
+    monkeypatch.setattr(potential.PathField, "_sums", counting)
+    for _ in range(200):
+        field, args = _case(rng, int(rng.integers(0, 61)), dense)
+        want = field.follow_reference(*args)
+        got = field.follow(*args)
+        for w, g in zip(want, got, strict=True):
+            np.testing.assert_array_equal(_bits(g), _bits(w))
+    assert most >= (5 if dense else 2)
+
+
+@needs_kernels
+def test_follow_takes_the_section_that_starts_at_the_point() -> None:
+    """A point exactly at a section's start is on that section (bisect_right), as in
+    RoadCorridor.at: point 1 lies at x = 0 + 2 cos(0) = 2.0 exactly."""
+    narrow = RoadGeometry(y_lower_m=-1.75, y_upper_m=1.75)
+    wide = RoadGeometry(y_lower_m=-5.25, y_upper_m=5.25, target_y_m=-3.5, route_pull=1.0)
+    corridor = RoadCorridor((0.0, 2.0), (narrow, wide))
+    field = potential.PathField(
+        Obstacles.empty(),
+        [],
+        [],
+        np.arange(3) * 0.1,
+        *([np.zeros(3)] * 4),
+        1.8,
+        FieldParams(route_force=0.5),
+    )
+    args = (0.0, 0.3, 0.0, 2.0, math.inf, -math.inf, math.inf, narrow, corridor)
+    want = field.follow_reference(*args)
+    assert corridor.at(2.0) is wide
+    assert field.heading(1, 2.0, 0.3, wide) != field.heading(1, 2.0, 0.3, narrow)
+    for w, g in zip(want, field.follow(*args), strict=True):
+        np.testing.assert_array_equal(_bits(g), _bits(w))
+
+
+@needs_kernels
+def test_follow_rejects_inconsistent_arrays() -> None:
+    field, args = _case(np.random.default_rng(0), 5, True)
+    x, y, h, step, turn, lo, hi, road, _ = args
+    good = (
+        np.empty((3, field._start_arr.shape[0] - 1)),
+        field._start_arr,
+        field._packed,
+        field._n,
+        field._kernel_params,
+        np.array([0.0]),
+        np.array([[road.y_lower_m, road.y_upper_m, math.nan, 0.0, 0.0, 0.0]]),
+        np.zeros(0),
+        np.exp,
+        x,
+        y,
+        h,
+        step,
+        turn,
+        lo,
+        hi,
+    )
+    kernels.compiled.follow(*good)
+    for k, bad, err in (
+        (0, np.empty((3, 1)), ValueError),  # a path of another length
+        (4, np.zeros(3), ValueError),  # too few parameters
+        (6, np.array([[0.0, 3.5, math.nan, 0.0, 0.0, 2.0]]), ValueError),  # no such markings
+        (3, 0, ValueError),  # obstacle indices beyond n_obst
+        (1, field._start_arr.astype(np.int32), TypeError),  # not float64
+    ):
+        args_bad = list(good)
+        args_bad[k] = bad
+        with pytest.raises(err):
+            kernels.compiled.follow(*args_bad)
+
+
+def _trace(args: list[str], out: Path, env_kernels: str | None) -> bytes:
+    env = dict(os.environ)
+    env.pop(kernels.KERNELS_ENV, None)
+    if env_kernels is not None:
+        env[kernels.KERNELS_ENV] = env_kernels
+    cmd = [sys.executable, "-m", "oapp_sumo", *args, "--out", str(out), "--quiet"]
+    subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True, env=env)
+    return (out / "trace.csv").read_bytes()
+
+
+@needs_kernels
+@pytest.mark.sumo
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["run", "scenarios/paper-occlusion.yaml", "--planner", "paper-pf-oapp"],
+        ["run", "tests/data/public/flow-i24/i24.sumocfg", "--ego", "ego", "--end", "30"],
+    ],
+    ids=["paper", "i24-traffic"],
+)
+def test_a_run_with_the_kernels_is_the_reference_run(args: list[str], tmp_path: Path) -> None:
+    """The same trace.csv, byte for byte, with the kernels and with OAPP_SUMO_KERNELS=python."""
+    fast = _trace(args, tmp_path / "kernels", None)
+    slow = _trace(args, tmp_path / "reference", "python")
+    assert fast == slow
