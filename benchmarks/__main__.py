@@ -2,7 +2,8 @@
 
 Runs each benchmark of :mod:`benchmarks.suite` (step breakdown, co-simulation vs pure SUMO,
 occlusion and perception scaling, the paper scenario and ``reproduce`` as whole processes,
-study throughput with 1 and 2 workers), prints its Markdown table and writes
+study throughput with 1 and 2 workers, the compiled kernels against their Python
+references in alternate steps of one run), prints its Markdown table and writes
 ``DIR/<name>.json`` and ``DIR/suite.json`` (the machine, the command, the load average
 before and after). ``--quick`` runs every benchmark at a small size (a check that the suite
 works, not figures to quote). Run it under ``nice`` on a shared machine.

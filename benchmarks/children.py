@@ -113,17 +113,19 @@ def pure_sumo_steps(job: tuple[str, int, int]) -> dict[str, Any]:
     return {"wall": wall, "cpu": cpu}
 
 
-def cosim_steps(job: tuple[str, int, int, str]) -> dict[str, Any]:
+def cosim_steps(job: tuple[str, int, int, str] | tuple[str, int, int, str, bool]):
     """``oapp-sumo run CFG --ego ego`` (PF-OAPP) on the configuration: wall and CPU time of
     whole controlled steps ``skip .. skip + steps`` [s], vehicles, the ego's CPU, vehicles in
-    the context subscription and in the sensor's range, and the CPU time of each phase."""
+    the context subscription and in the sensor's range, and the CPU time of each phase; with
+    a fifth item True the steps alternate kernels and references (``compiled``)."""
     from oapp_sumo.config.parameter_sets import resolve_planner
     from oapp_sumo.config.scenario import scenario_from_sumocfg
     from oapp_sumo.sim.callbacks import RunCallback
     from oapp_sumo.sim.runner import Simulation
     from oapp_sumo.sim.timing import PHASES, StepTimer
 
-    cfg, steps, skip, out = job
+    cfg, steps, skip, out = job[:4]
+    alternate = len(job) > 4 and job[4]
     counts: list[int] = []
     sensed: list[int] = []
 
@@ -134,7 +136,7 @@ def cosim_steps(job: tuple[str, int, int, str]) -> dict[str, Any]:
             sensed.append(int(labels.size - np.count_nonzero(labels == 3)))  # not OUT_OF_RANGE
 
     sc = scenario_from_sumocfg(Path(cfg), "ego", "pf-oapp")
-    timer = StepTimer()
+    timer = alternating_timer() if alternate else StepTimer()
     with tempfile.TemporaryDirectory(dir=Path(out).parent) as tmp:
         Simulation(
             sc,
@@ -158,6 +160,7 @@ def cosim_steps(job: tuple[str, int, int, str]) -> dict[str, Any]:
         "ego_cpu_ms": float(np.median(ego_cpu) * 1e3) if ego_cpu.size else 0.0,
         "ego_cpu": ego_cpu.tolist(),
         "phases_cpu": {p: list(timer.cpu_times[p][skip:]) for p in PHASES},
+        "compiled": timer.compiled[skip:] if alternate else None,
     }
 
 
@@ -166,15 +169,47 @@ def _vehicles_in(cfg: str) -> int:
     return text.count("<vehicle ")
 
 
-def timed_study_run(job: tuple[str, bool, float, str]) -> dict[str, Any]:
-    """One density-study run (seed 0) with a StepTimer: per-phase wall and CPU times [s]."""
+def alternating_timer() -> Any:
+    """A StepTimer that runs every other controlled step on the Python references instead of
+    the compiled kernels (oapp_sumo.core.kernels; both give the same floats, so the run is the
+    same run) and remembers which: ``compiled[k]`` of committed step k."""
+    from oapp_sumo.core import kernels
+    from oapp_sumo.sim.timing import StepTimer
+
+    module = kernels.compiled
+    if module is None:
+        raise RuntimeError("the compiled kernels are not loaded: nothing to compare")
+
+    class Alternating(StepTimer):
+        def __init__(self) -> None:
+            super().__init__()
+            self.compiled: list[bool] = []
+            self._on = True
+
+        def start(self) -> None:
+            kernels.compiled = module if self._on else None
+            super().start()
+
+        def commit(self) -> None:
+            super().commit()
+            self.compiled.append(self._on)
+            self._on = not self._on
+
+    return Alternating()
+
+
+def timed_study_run(job: tuple[str, bool, float, str] | tuple[str, bool, float, str, bool]):
+    """One density-study run (seed 0) with a StepTimer: per-phase wall and CPU times [s];
+    with a fifth item True, the steps alternate the kernels and their references
+    (:func:`alternating_timer`) and ``compiled`` says which each step ran."""
     from oapp_sumo.sim.callbacks import RunCallback
     from oapp_sumo.sim.timing import PHASES, StepTimer
     from oapp_sumo.studies.density.run import execute_run
     from oapp_sumo.studies.density.schema import load_study
     from oapp_sumo.studies.density.specs import expand_runs
 
-    study_file, quick, density, planner = job
+    study_file, quick, density, planner = job[:4]
+    alternate = len(job) > 4 and job[4]
     st = load_study(Path(study_file), quick=quick)
     in_range: list[int] = []
 
@@ -192,7 +227,7 @@ def timed_study_run(job: tuple[str, bool, float, str]) -> dict[str, Any]:
             and s.seed_index == 0
             and Path(s.planner).stem == planner
         )
-        timer = StepTimer()
+        timer = alternating_timer() if alternate else StepTimer()
         row = execute_run(spec, extra_callbacks=[Around()], step_timer=timer)
     if row.get("status") != "ok":
         raise RuntimeError(f"the run failed: {row.get('error')}")
@@ -209,4 +244,5 @@ def timed_study_run(job: tuple[str, bool, float, str]) -> dict[str, Any]:
         "ego_own_wall": np.sum([wall[p] for p in own], axis=0).tolist(),
         "ego_own_cpu": np.sum([cpu[p] for p in own], axis=0).tolist(),
         "in_range": in_range,
+        "compiled": getattr(timer, "compiled", None),
     }

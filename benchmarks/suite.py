@@ -198,6 +198,73 @@ def step_breakdown_dense(quick: bool) -> tuple[dict[str, Any], str]:
     return data, head + "\n".join(rows)
 
 
+def _split_by_kernels(phases_cpu: dict[str, list[float]], compiled: list[bool]) -> dict:
+    """Median CPU [ms] of each phase, and of the ego's own pipeline (all but SUMO's step and
+    the study's actors), over the steps with the kernels and those with the references."""
+    on = np.asarray(compiled, dtype=bool)
+    out: dict[str, dict[str, float]] = {}
+    own = [p for p in phases_cpu if p not in ("sumo_step", "actors")]
+    series = {**phases_cpu, "ego pipeline (own)": np.sum([phases_cpu[p] for p in own], axis=0)}
+    for name, values in series.items():
+        v = np.asarray(values) * 1e3
+        ref, ker = float(np.median(v[~on])), float(np.median(v[on]))
+        out[name] = {
+            "reference_ms": ref,
+            "kernels_ms": ker,
+            "ratio": ker / ref if ref > 0 else math.nan,
+        }
+    return out
+
+
+def kernels_ab(quick: bool) -> tuple[dict[str, Any], str]:
+    """The compiled kernels against their Python references in the same run: every other
+    controlled step runs on the references (the same floats, so the same run), and each
+    phase's CPU median is taken over either set of steps. Two runs: the density study at
+    40 veh/km/lane (as step_breakdown) and the dense freeway (as step_breakdown_dense)."""
+    from benchmarks.children import cosim_steps, timed_study_run, write_freeway
+    from oapp_sumo.exec.pool import run_one
+    from oapp_sumo.studies.density.schema import load_study
+
+    study_file = ROOT / "scenarios/density-study.yaml"
+    st = load_study(study_file, quick=quick)
+    density = max(st.densities_veh_per_km_lane)
+    study = run_one(
+        timed_study_run, (str(study_file), quick, density, "pf-oapp", True), env=CHILD_ENV
+    )
+    steps, skip = (20, 5) if quick else (200, 20)
+    with tempfile.TemporaryDirectory(prefix="oapp-bench-kernels-") as tmp:
+        cfg = write_freeway(
+            Path(tmp) / "dense", DENSE_VEHICLES, DENSE_LANES, DENSE_DENSITY, DENSE_SPEED_MPS
+        )
+        dense = run_one(
+            cosim_steps, (str(cfg), steps, skip, str(Path(tmp) / "run"), True), env=CHILD_ENV
+        )
+    data = {
+        "study": _split_by_kernels(study["cpu"], study["compiled"]),
+        "dense": _split_by_kernels(dense["phases_cpu"], dense["compiled"]),
+        "study_steps": len(study["compiled"]),
+        "dense_steps": len(dense["compiled"]),
+        "dense_in_sensor_range_median": dense["in_sensor_range"],
+    }
+    rows = []
+    for name in data["study"]:
+        a, b = data["study"][name], data["dense"][name]
+        label = f"**{name}**" if name.startswith("ego") else name
+        rows.append(
+            f"| {label} | {a['reference_ms']:.3f} | {a['kernels_ms']:.3f} | {a['ratio']:.2f} | "
+            f"{b['reference_ms']:.3f} | {b['kernels_ms']:.3f} | {b['ratio']:.2f} |"
+        )
+    head = (
+        f"CPU medians [ms] over alternate steps of one run: {st.name} at {density:g} "
+        f"veh/km/lane ({data['study_steps']} steps), and the dense freeway "
+        f"({data['dense_steps']} steps, {dense['in_sensor_range']:g} vehicles in the sensor's "
+        "range)\n\n"
+        "| phase | study: references | kernels | ratio | dense: references | kernels | ratio |\n"
+        "|---|---:|---:|---:|---:|---:|---:|\n"
+    )
+    return data, head + "\n".join(rows)
+
+
 # --------------------------------------------------------------- occlusion, perception
 def _boxes_on_road(n: int, rng: np.random.Generator) -> np.ndarray:
     """``n`` cars in four 3.5 m lanes within 250 m of the sensor at (0, 0), not touching."""
@@ -375,4 +442,5 @@ BENCHMARKS = {
     "occlusion": occlusion_scaling,
     "processes": whole_processes,
     "study_throughput": study_throughput,
+    "kernels": kernels_ab,
 }

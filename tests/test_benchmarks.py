@@ -47,6 +47,7 @@ def test_quick_suite_writes_every_benchmark(tmp_path: Path) -> None:
         "occlusion",
         "processes",
         "study_throughput",
+        "kernels",
     }
     for name in suite["benchmarks"]:
         assert f"## {name}" in proc.stdout  # each prints its table
@@ -71,6 +72,13 @@ def test_quick_suite_writes_every_benchmark(tmp_path: Path) -> None:
             assert {"pure_sumo_ms", "cosim_ms", "ratio"} <= entry[clock].keys()
             assert entry[clock]["ratio"] > 0.0
         assert entry["vehicles"] > 0
+
+    ker = json.loads((out / "kernels.json").read_text())
+    for run in ("study", "dense"):
+        assert set(ker[run]) == {*PHASES, "ego pipeline (own)"}
+        for entry in ker[run].values():
+            assert entry["reference_ms"] >= 0.0 and entry["kernels_ms"] >= 0.0
+    assert ker["study_steps"] > 1 and ker["dense_steps"] > 1
 
     occ = json.loads((out / "occlusion.json").read_text())
     assert set(occ["boxes"]) == {"10", "50", "200", "500"}

@@ -1,5 +1,6 @@
 """The compiled kernels (oapp_sumo/core/_kernels.c) give their Python references' floats,
-bit for bit: on random fields and roads, and on whole runs (the same trace.csv bytes)."""
+bit for bit: the local path on random fields and roads, the projection onto road lines, and
+whole runs (the same trace.csv bytes)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import numpy as np
 import pytest
 
 from oapp_sumo.core import kernels, potential
+from oapp_sumo.core.frames import Centerline
 from oapp_sumo.core.potential import FieldParams, Obstacles, RoadCorridor, RoadGeometry
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -197,6 +199,93 @@ def test_follow_rejects_inconsistent_arrays() -> None:
         args_bad[k] = bad
         with pytest.raises(err):
             kernels.compiled.follow(*args_bad)
+
+
+def _lines() -> dict[str, Centerline]:
+    """Lines for the projection: a 5 km winding road of 1 m segments (pruned blocks, the
+    last one short), a 40-segment bend with a node kink (every segment solved), a straight
+    two-point line and an S of 300 uneven segments."""
+    rng = np.random.default_rng(5)
+    s = np.arange(0.0, 5003.0, 1.0)
+    heading = 0.8 * np.sin(s / 300.0) + 0.3 * np.sin(s / 47.0)
+    winding = np.column_stack(
+        (
+            np.concatenate(([0.0], np.cumsum(np.cos(heading[:-1])))),
+            np.concatenate(([0.0], np.cumsum(np.sin(heading[:-1])))),
+        )
+    )
+    a = np.linspace(0.0, 0.9, 41)
+    bend = np.column_stack((300.0 * np.sin(a), 300.0 * (1.0 - np.cos(a))))
+    bend[20:] += [0.0, 0.6]  # a kink where two edges meet
+    steps = rng.uniform(0.5, 30.0, 300)
+    h = 0.6 * np.sin(np.cumsum(steps) / 800.0)
+    s_line = np.column_stack(
+        (
+            np.concatenate(([0.0], np.cumsum(steps * np.cos(h)))),
+            np.concatenate(([0.0], np.cumsum(steps * np.sin(h)))),
+        )
+    )
+    return {
+        "winding": Centerline(winding),
+        "kinked-bend": Centerline(bend),
+        "straight": Centerline([[0.0, 0.0], [500.0, 0.0]]),
+        "s-uneven": Centerline(s_line),
+    }
+
+
+@needs_kernels
+@pytest.mark.parametrize("name", ["winding", "kinked-bend", "straight", "s-uneven"])
+def test_frenet_is_the_reference_bit_for_bit(name: str) -> None:
+    """Points on the road, far from it, beyond both ends, on vertices and exactly on the
+    line's axis: s, d and the heading are the reference's floats, signed zeros included."""
+    from oapp_sumo.core import frames
+
+    line = _lines()[name]
+    rng = np.random.default_rng(len(name))
+    s = rng.uniform(-80.0, line.length_m + 80.0, 3000)
+    d = rng.normal(0.0, 8.0, 3000)
+    x, y, _ = line.to_world(s, d)
+    lo, hi = line.points_xy.min(axis=0) - 150.0, line.points_xy.max(axis=0) + 150.0
+    pts = np.concatenate(
+        [
+            np.column_stack((x, y)),
+            rng.uniform(lo, hi, (600, 2)),
+            line.points_xy[rng.integers(0, line.points_xy.shape[0], 100)],
+            np.column_stack((rng.uniform(-50.0, 550.0, 50), np.zeros(50))),
+        ]
+    )
+    got = line.to_frenet(pts[:, 0], pts[:, 1])
+    small = line.points_xy.shape[0] - 1 <= frames._SMALL_SEGMENTS
+    reference = line._frenet_chunk if small else line._frenet_pruned
+    want = [
+        np.concatenate(c)
+        for c in zip(*(reference(p[:, 0], p[:, 1]) for p in np.array_split(pts, 8)), strict=True)
+    ]
+    for w, g in zip(want, got, strict=True):
+        np.testing.assert_array_equal(_bits(g), _bits(w))
+    grid = line.to_frenet(pts[:12, 0].reshape(3, 4), pts[:12, 1].reshape(3, 4))
+    assert all(a.shape == (3, 4) for a in grid)
+    np.testing.assert_array_equal(grid[0].ravel(), got[0][:12])
+
+
+@needs_kernels
+def test_frenet_rejects_inconsistent_arrays() -> None:
+    line = _lines()["winding"]
+    segments, blocks, scalars = line._kernel_tables
+    px = np.zeros(3)
+    good = [np.empty((5, 3)), px, px, segments, blocks, scalars, np.empty(blocks.shape[1])]
+    kernels.compiled.frenet(*good)
+    for k, bad in (
+        (0, np.empty((5, 2))),
+        (2, np.zeros(4)),
+        (3, segments[:, :-1].copy()[:-1]),
+        (6, np.empty(1)),
+        (5, np.concatenate([scalars[:-2], [0.0, 0.0]])),  # blocks of no segments
+    ):
+        args = list(good)
+        args[k] = bad
+        with pytest.raises(ValueError):
+            kernels.compiled.frenet(*args)
 
 
 def _trace(args: list[str], out: Path, env_kernels: str | None) -> bytes:

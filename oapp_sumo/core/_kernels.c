@@ -7,6 +7,9 @@
  * numpy's own exp (called back, passed in) where the reference calls numpy's. Built with
  * -ffp-contract=off so that no multiply-add is fused.
  *
+ * frenet: the projection of arrays of points onto a road's reference line,
+ * oapp_sumo.core.frames.Centerline._frenet_pruned / _frenet_chunk, up to numpy's arctan2.
+ *
  * Units: road frame, metres (x along, y left), radians counter-clockwise; forces in field
  * units per metre.
  */
@@ -315,6 +318,203 @@ done:
     return result;
 }
 
+/* ------------------------------------------------------------------ world -> Frenet
+ * frenet: Centerline._frenet_pruned (blocks of segments, pruned by their rectangles) and
+ * Centerline._frenet_chunk (every segment) for arrays of points, up to the heading, which
+ * the caller takes with numpy's arctan2 from the normal returned here. */
+
+/* Rows of the segment table (Centerline._kernel_segments) and the block table. */
+enum {
+    G_X0, G_Y0, G_N0X, G_N0Y, G_DNX, G_DNY, G_QA, G_QB0, G_EX, G_EY, G_S0, G_LEN, G_COUNT
+};
+enum { K_OX, K_OY, K_UX, K_UY, K_LO0, K_LO1, K_HI0, K_HI1, K_COUNT };
+/* The line's scalars (Centerline._kernel_scalars). */
+enum {
+    L_X0, L_Y0, L_N0X, L_N0Y, L_X1, L_Y1, L_N1X, L_N1Y, L_LENGTH, L_PRUNE_FACTOR, L_PRUNE_ABS,
+    L_BLOCK, L_ALL, L_COUNT
+};
+
+/* numpy's maximum/minimum of two doubles without NaNs; which zero they return does not
+ * matter where they are used (a square, or a square root that only decides t = inf) */
+static inline double np_max(double a, double b) { return a >= b ? a : b; }
+static inline double np_min(double a, double b) { return a <= b ? a : b; }
+/* np.clip(x, lo, hi): max(x, lo) then min(., hi), the bound where equal (+0.0 for -0.0) */
+static inline double np_clip(double x, double lo, double hi)
+{
+    x = x > lo ? x : lo;
+    return x < hi ? x : hi;
+}
+
+typedef struct {
+    double score, t, nx, ny, d;
+    Py_ssize_t seg;
+} Hit;
+
+/* _pair_terms of one point (px, py) on segment i; the score is |d| where t is valid, else
+ * inf. */
+static inline void solve_pair(const double *g, Py_ssize_t n_seg, Py_ssize_t i, double px,
+                              double py, Hit *h)
+{
+    double wx = px - g[G_X0 * n_seg + i];
+    double wy = py - g[G_Y0 * n_seg + i];
+    double n0x = g[G_N0X * n_seg + i], n0y = g[G_N0Y * n_seg + i];
+    double dnx = g[G_DNX * n_seg + i], dny = g[G_DNY * n_seg + i];
+    double qa = g[G_QA * n_seg + i];
+    double qb = (wx * dny - wy * dnx) + g[G_QB0 * n_seg + i];
+    double qc = wx * n0y - wy * n0x;
+    double disc = sqrt(np_max(qb * qb - 4.0 * qa * qc, 0.0));
+    double denom = disc - qb;
+    double t = denom > 0.0 ? 2.0 * qc / denom : INFINITY;
+    int valid = (t >= -1e-12) & (t <= 1.0 + 1e-12);
+    t = np_clip(valid ? t : 0.0, 0.0, 1.0);
+    double nx = n0x + t * dnx;
+    double ny = n0y + t * dny;
+    double nlen = hypot(nx, ny);
+    nx = nx / nlen;
+    ny = ny / nlen;
+    double d = (wx - t * g[G_EX * n_seg + i]) * nx + (wy - t * g[G_EY * n_seg + i]) * ny;
+    h->score = valid ? fabs(d) : INFINITY;
+    h->t = t;
+    h->nx = nx;
+    h->ny = ny;
+    h->d = d;
+    h->seg = i;
+}
+
+/* The first of the smallest scores over segments lo .. hi - 1 into best (which holds the
+ * earlier candidates; best->seg < 0: none yet). */
+static inline void solve_range(const double *g, Py_ssize_t n_seg, Py_ssize_t lo, Py_ssize_t hi,
+                               double px, double py, Hit *best)
+{
+    Hit h;
+    for (Py_ssize_t i = lo; i < hi; i++) {
+        solve_pair(g, n_seg, i, px, py, &h);
+        if (best->seg < 0 || h.score < best->score)
+            *best = h;
+    }
+}
+
+static inline double block_lb2(const double *k, Py_ssize_t n_blk, Py_ssize_t b, double px,
+                               double py)
+{
+    double wx = px - k[K_OX * n_blk + b];
+    double wy = py - k[K_OY * n_blk + b];
+    double ux = k[K_UX * n_blk + b], uy = k[K_UY * n_blk + b];
+    double along = wx * ux + wy * uy;
+    double across = wy * ux - wx * uy;
+    double da = np_max(np_max(k[K_LO0 * n_blk + b] - along, along - k[K_HI0 * n_blk + b]), 0.0);
+    double dc = np_max(np_max(k[K_LO1 * n_blk + b] - across, across - k[K_HI1 * n_blk + b]), 0.0);
+    return da * da + dc * dc;
+}
+
+PyDoc_STRVAR(frenet_doc,
+"frenet(out, px, py, segments, blocks, scalars, lb2) -> None\n\n"
+"Frenet s, d, the unit normal (nx, ny) and which piece holds each point (0 a segment,\n"
+"1 the start's extension, 2 the end's) into out (5, n) float64 (Centerline.to_frenet;\n"
+"lb2 is scratch of n_blk doubles).");
+
+static PyObject *frenet(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o_out, *o_px, *o_py, *o_g, *o_k, *o_l, *o_lb2;
+    if (!PyArg_ParseTuple(args, "OOOOOOO", &o_out, &o_px, &o_py, &o_g, &o_k, &o_l, &o_lb2))
+        return NULL;
+    Buf out, bpx, bpy, bg, bk, bl, blb;
+    Buf *bufs[] = {&out, &bpx, &bpy, &bg, &bk, &bl, &blb};
+    PyObject *objs[] = {o_out, o_px, o_py, o_g, o_k, o_l, o_lb2};
+    const char *names[] = {"out", "px", "py", "segments", "blocks", "scalars", "lb2"};
+    int got = 0;
+    PyObject *result = NULL;
+    for (; got < 7; got++)
+        if (get_buf(objs[got], bufs[got], "d", 8, got == 0 || got == 6, names[got]) < 0)
+            goto done;
+    Py_ssize_t n = bpx.n;
+    Py_ssize_t n_seg = bg.n / G_COUNT;
+    Py_ssize_t n_blk = bk.n / K_COUNT;
+    const double *L = (const double *)bl.view.buf;
+    if (bpy.n != n || out.n != 5 * n || bg.n != G_COUNT * n_seg || n_seg < 1 ||
+        bk.n != K_COUNT * n_blk || bl.n != L_COUNT || blb.n < n_blk) {
+        PyErr_SetString(PyExc_ValueError, "frenet: inconsistent array sizes");
+        goto done;
+    }
+    Py_ssize_t block = (Py_ssize_t)L[L_BLOCK];
+    int all = L[L_ALL] != 0.0;
+    if (!all && (block < 1 || n_blk < 1 || (n_seg + block - 1) / block != n_blk)) {
+        PyErr_SetString(PyExc_ValueError, "frenet: blocks do not cover the segments");
+        goto done;
+    }
+    const double *px = (const double *)bpx.view.buf, *py = (const double *)bpy.view.buf;
+    const double *g = (const double *)bg.view.buf, *k = (const double *)bk.view.buf;
+    double *lb2 = (double *)blb.view.buf;
+    double *o_s = (double *)out.view.buf, *o_d = o_s + n, *o_nx = o_s + 2 * n;
+    double *o_ny = o_s + 3 * n, *o_use = o_s + 4 * n;
+    double length = L[L_LENGTH];
+    for (Py_ssize_t q = 0; q < n; q++) {
+        double x = px[q], y = py[q];
+        /* Centerline._extensions */
+        double ax = x - L[L_X0], ay = y - L[L_Y0], bx = x - L[L_X1], by = y - L[L_Y1];
+        double s_start = ax * L[L_N0Y] - ay * L[L_N0X];
+        double d_start = ax * L[L_N0X] + ay * L[L_N0Y];
+        double s_end = length + bx * L[L_N1Y] - by * L[L_N1X];
+        double d_end = bx * L[L_N1X] + by * L[L_N1Y];
+        Hit best = {0.0, 0.0, 0.0, 0.0, 0.0, -1};
+        if (all) {
+            solve_range(g, n_seg, 0, n_seg, x, y, &best);
+        } else {
+            Py_ssize_t seed = 0;
+            for (Py_ssize_t b = 0; b < n_blk; b++) {
+                lb2[b] = block_lb2(k, n_blk, b, x, y);
+                if (lb2[b] < lb2[seed])
+                    seed = b;
+            }
+            Py_ssize_t end = (seed + 1) * block < n_seg ? (seed + 1) * block : n_seg;
+            solve_range(g, n_seg, seed * block, end, x, y, &best);
+            double ub = np_min(best.score, s_start < 0.0 ? fabs(d_start) : INFINITY);
+            ub = np_min(ub, s_end > length ? fabs(d_end) : INFINITY);
+            double reach = ub * L[L_PRUNE_FACTOR] + L[L_PRUNE_ABS];
+            double reach2 = reach * reach;
+            int more = 0;
+            for (Py_ssize_t b = 0; b < n_blk && !more; b++)
+                more = b != seed && lb2[b] <= reach2;
+            if (more) { /* every block within reach, the seed again among them, in order */
+                best.seg = -1;
+                for (Py_ssize_t b = 0; b < n_blk; b++)
+                    if (b == seed || lb2[b] <= reach2) {
+                        Py_ssize_t e = (b + 1) * block < n_seg ? (b + 1) * block : n_seg;
+                        solve_range(g, n_seg, b * block, e, x, y, &best);
+                    }
+            }
+        }
+        Py_ssize_t i = best.seg;
+        double s = g[G_S0 * n_seg + i] + best.t * g[G_LEN * n_seg + i];
+        double d = best.d, best_abs = best.score, use = 0.0;
+        /* Centerline._with_extensions */
+        int use_start = (s_start < 0.0) & (fabs(d_start) < best_abs);
+        if (use_start)
+            best_abs = fabs(d_start);
+        int use_end = (s_end > length) & (fabs(d_end) < best_abs);
+        if (use_end) {
+            s = s_end;
+            d = d_end;
+            use = 2.0;
+        } else if (use_start) {
+            s = s_start;
+            d = d_start;
+            use = 1.0;
+        }
+        o_s[q] = s;
+        o_d[q] = d;
+        o_nx[q] = best.nx;
+        o_ny[q] = best.ny;
+        o_use[q] = use;
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    for (int i = 0; i < got; i++)
+        PyBuffer_Release(&bufs[i]->view);
+    return result;
+}
+
 PyDoc_STRVAR(pairwise_doc,
 "numpy_sum(a) -> float\n\nfloat(np.sum(a)) of a float64 array, by numpy's pairwise summation "
 "(for tests).");
@@ -331,6 +531,7 @@ static PyObject *numpy_sum_py(PyObject *Py_UNUSED(self), PyObject *arg)
 
 static PyMethodDef methods[] = {
     {"follow", follow, METH_VARARGS, follow_doc},
+    {"frenet", frenet, METH_VARARGS, frenet_doc},
     {"numpy_sum", numpy_sum_py, METH_O, pairwise_doc},
     {NULL, NULL, 0, NULL},
 };

@@ -24,10 +24,13 @@ map between world (x, y) and Frenet (s, d) coordinates, d positive to the left.
 
 from __future__ import annotations
 
+import functools
 import math
 from bisect import bisect_right
 
 import numpy as np
+
+from oapp_sumo.core import kernels
 
 __all__ = [
     "Centerline",
@@ -600,6 +603,62 @@ class Centerline:
         heading = np.arctan2(-nx[rows, idx], ny[rows, idx])
         return self._with_extensions(px, py, best_abs, s, d_best, heading)
 
+    @functools.cached_property
+    def _kernel_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The segment, block and scalar tables of ``_kernels.frenet`` (its enums G_, K_,
+        L_), the same numbers as the arrays of the reference."""
+        segments = np.stack(
+            [
+                self._ptx[:-1],
+                self._pty[:-1],
+                self._n0x,
+                self._n0y,
+                self._dnx,
+                self._dny,
+                self._qa,
+                self._qb0,
+                self._segx,
+                self._segy,
+                self._s_vtx[:-1],
+                self._seg_len,
+            ]
+        )
+        blocks = np.concatenate([self._blk_o, self._blk_u, self._blk_lo, self._blk_hi])
+        small = self._seg_len.shape[0] <= _SMALL_SEGMENTS
+        scalars = np.array(
+            [
+                *self._ends[0],
+                *self._ends[1],
+                self._length,
+                1.0 + _PRUNE_REL,
+                _PRUNE_ABS_M,
+                self._block,
+                1.0 if small else 0.0,
+            ]
+        )
+        return segments, blocks, scalars
+
+    def _frenet_kernel(self, px: np.ndarray, py: np.ndarray):
+        """:meth:`_frenet_chunk` (lines of at most ``_SMALL_SEGMENTS``) or
+        :meth:`_frenet_pruned` by the compiled kernel, bit for bit; the heading with numpy's
+        arctan2, as theirs."""
+        segments, blocks, scalars = self._kernel_tables
+        out = np.empty((5, px.shape[0]))
+        kernels.compiled.frenet(
+            out,
+            np.ascontiguousarray(px),
+            np.ascontiguousarray(py),
+            segments,
+            blocks,
+            scalars,
+            np.empty(blocks.shape[1]),
+        )
+        s, d, nx, ny, use = out
+        heading = np.arctan2(-nx, ny)
+        h0, h1 = self._end_heading
+        heading = np.where(use == 2.0, h1, np.where(use == 1.0, h0, heading))
+        return s, d, heading
+
     def to_frenet(self, x_m, y_m):
         """World (x, y) [m] → (s [m], d [m, left +], road heading [rad, CCW from +x]).
 
@@ -615,6 +674,9 @@ class Centerline:
         if px.shape[0] == 0:
             return (np.zeros(shape),) * 3
         small = self._seg_len.shape[0] <= _SMALL_SEGMENTS
+        if kernels.compiled is not None:
+            s, d, h = self._frenet_kernel(px, py)
+            return s.reshape(shape), d.reshape(shape), h.reshape(shape)
         solve = self._frenet_chunk if small else self._frenet_pruned
         chunk = max(1, 200_000 // (self._seg_len.shape[0] if small else self._blk_u.shape[1]))
         parts = [solve(px[i : i + chunk], py[i : i + chunk]) for i in range(0, px.shape[0], chunk)]
