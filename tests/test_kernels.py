@@ -1,6 +1,6 @@
 """The compiled kernels (oapp_sumo/core/_kernels.c) give their Python references' floats,
-bit for bit: the local path on random fields and roads, the projection onto road lines, and
-whole runs (the same trace.csv bytes)."""
+bit for bit: the local path on random fields and roads, the projection onto road lines,
+occlusion in road scenes, and whole runs (the same trace.csv bytes)."""
 
 from __future__ import annotations
 
@@ -286,6 +286,64 @@ def test_frenet_rejects_inconsistent_arrays() -> None:
         args[k] = bad
         with pytest.raises(ValueError):
             kernels.compiled.frenet(*args)
+
+
+def _road_scene(rng: np.random.Generator, n: int) -> np.ndarray:
+    """``n`` cars on six lanes within 150 m of a sensor at the origin, some duplicated or
+    bumper to bumper (ties in the union), some touching the sensor."""
+    boxes = np.column_stack(
+        (
+            rng.uniform(-150.0, 150.0, n),
+            rng.integers(-3, 3, n) * 3.5 + rng.normal(0.0, 0.3, n),
+            rng.choice([4.5, 4.5, 12.0], n),
+            rng.choice([1.8, 2.5], n),
+            rng.normal(0.0, 0.05, n),
+        )
+    )
+    if n >= 4:
+        boxes[1] = boxes[0]  # the same box twice
+        boxes[3] = boxes[2] + [boxes[2, 2], 0.0, 0.0, 0.0, 0.0]  # bumper to bumper
+        boxes[3, 4] = boxes[2, 4] = 0.0
+    if n >= 6:
+        boxes[5] = [0.5, 0.2, 4.5, 1.8, 0.0]  # holds the sensor
+    return boxes
+
+
+@needs_kernels
+@pytest.mark.parametrize("n", [0, 1, 2, 10, 45, 95, 96, 200, 500])
+def test_occlusion_is_the_reference_bit_for_bit(n: int, monkeypatch) -> None:
+    """Occluded flags and visible fractions of road scenes, all pairs tested below 96 boxes
+    and the sweep's candidates from there on in the reference; with the far boxes first,
+    hidden intervals start at the same angle (ties that the stable sort orders)."""
+    from oapp_sumo.core import occlusion
+
+    rng = np.random.default_rng(n)
+    for trial in range(20 if n < 200 else 4):
+        boxes = _road_scene(rng, n)
+        if trial % 2:  # far boxes first: a far target (i) hidden by several near boxes (j > i)
+            boxes = boxes[np.argsort(-np.hypot(boxes[:, 0], boxes[:, 1]), kind="stable")]
+        sensor = rng.normal(0.0, 0.5, 2)
+        tol = float(rng.choice([0.0, occlusion.DEFAULT_ANGLE_TOL_RAD, 1e-3]))
+        got = occlusion.compute_occlusion(sensor, boxes, angle_tol_rad=tol)
+        monkeypatch.setattr(kernels, "compiled", None)
+        want = occlusion.compute_occlusion(sensor, boxes, angle_tol_rad=tol)
+        monkeypatch.undo()
+        np.testing.assert_array_equal(got.occluded, want.occluded)
+        np.testing.assert_array_equal(_bits(got.visible_fraction), _bits(want.visible_fraction))
+        np.testing.assert_array_equal(got.contains_sensor, want.contains_sensor)
+        if n >= 45:
+            assert 0 < np.count_nonzero(want.occluded) < n  # some hidden, some seen
+            assert np.any((want.visible_fraction > 0) & (want.visible_fraction < 1))
+
+
+@needs_kernels
+def test_occlusion_union_rejects_inconsistent_arrays() -> None:
+    with pytest.raises(ValueError):
+        kernels.compiled.occlusion_union(np.empty((2, 3)), np.zeros((11, 4)), 6.3, 3.1, 0.0)
+    with pytest.raises(TypeError):
+        kernels.compiled.occlusion_union(
+            np.empty((2, 3)), np.zeros((11, 3), np.float32), 6.3, 3.1, 0.0
+        )
 
 
 def _trace(args: list[str], out: Path, env_kernels: str | None) -> bytes:

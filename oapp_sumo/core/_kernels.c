@@ -10,6 +10,9 @@
  * frenet: the projection of arrays of points onto a road's reference line,
  * oapp_sumo.core.frames.Centerline._frenet_pruned / _frenet_chunk, up to numpy's arctan2.
  *
+ * occlusion_union: the pairs, depth test and union of hidden angular intervals of
+ * oapp_sumo.core.occlusion.compute_occlusion (after its numpy trigonometry).
+ *
  * Units: road frame, metres (x along, y left), radians counter-clockwise; forces in field
  * units per metre.
  */
@@ -321,7 +324,9 @@ done:
 /* ------------------------------------------------------------------ world -> Frenet
  * frenet: Centerline._frenet_pruned (blocks of segments, pruned by their rectangles) and
  * Centerline._frenet_chunk (every segment) for arrays of points, up to the heading, which
- * the caller takes with numpy's arctan2 from the normal returned here. */
+ * the caller takes with numpy's arctan2 from the normal returned here. Which block of equal
+ * bounds seeds the search does not change the answer (every block within the bound is
+ * solved again in order), nor does the pruning's slack except at rounding distance. */
 
 /* Rows of the segment table (Centerline._kernel_segments) and the block table. */
 enum {
@@ -515,6 +520,157 @@ done:
     return result;
 }
 
+/* ------------------------------------------------------------------------ occlusion
+ * occlusion_union: the second half of oapp_sumo.core.occlusion.compute_occlusion
+ * (_hidden_reference): the pairs of boxes whose angular intervals overlap, the depth test
+ * on one ray inside each common interval, and the union of the hidden intervals per target
+ * (a stable sort by key, a running maximum, contributions summed in that order). */
+
+/* Rows of the per-box table (occlusion._hidden_kernel). */
+enum { B_MID, B_HALF, B_LOX, B_LOY, B_HIX, B_HIY, B_VALID, B_C0, B_C1, B_C2, B_C3, B_COUNT };
+
+/* Stable merge sort of idx[0..n) by key[idx] (ties keep their order), tmp of n. */
+static void merge_sort(Py_ssize_t *idx, Py_ssize_t *tmp, Py_ssize_t n, const double *key)
+{
+    if (n < 2)
+        return;
+    Py_ssize_t h = n / 2;
+    merge_sort(idx, tmp, h, key);
+    merge_sort(idx + h, tmp, n - h, key);
+    Py_ssize_t a = 0, b = h, o = 0;
+    while (a < h && b < n)
+        tmp[o++] = key[idx[b]] < key[idx[a]] ? idx[b++] : idx[a++];
+    while (a < h)
+        tmp[o++] = idx[a++];
+    while (b < n)
+        tmp[o++] = idx[b++];
+    memcpy(idx, tmp, (size_t)n * sizeof(Py_ssize_t));
+}
+
+PyDoc_STRVAR(occlusion_union_doc,
+"occlusion_union(out, boxes, two_pi, pi, tol) -> None\n\n"
+"Occluded (1.0/0.0) and visible fraction of each box into out (2, n) float64 from the\n"
+"per-box table boxes (11, n) (occlusion._hidden_kernel).");
+
+static PyObject *occlusion_union(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o_out, *o_b;
+    double two_pi, pi, tol;
+    if (!PyArg_ParseTuple(args, "OOddd", &o_out, &o_b, &two_pi, &pi, &tol))
+        return NULL;
+    Buf out, bb;
+    int got = 0;
+    PyObject *result = NULL;
+    double *ks = NULL, *ke = NULL, *covered = NULL;
+    Py_ssize_t *tg = NULL, *order = NULL, *tmp = NULL;
+    if (get_buf(o_out, &out, "d", 8, 1, "out") < 0)
+        goto done;
+    got = 1;
+    if (get_buf(o_b, &bb, "d", 8, 0, "boxes") < 0)
+        goto done;
+    got = 2;
+    Py_ssize_t n = bb.n / B_COUNT;
+    if (bb.n != B_COUNT * n || out.n != 2 * n) {
+        PyErr_SetString(PyExc_ValueError, "occlusion_union: inconsistent array sizes");
+        goto done;
+    }
+    const double *B = (const double *)bb.view.buf;
+    const double *mid = B + B_MID * n, *half = B + B_HALF * n;
+    const double *lox = B + B_LOX * n, *loy = B + B_LOY * n;
+    const double *hix = B + B_HIX * n, *hiy = B + B_HIY * n;
+    const double *valid = B + B_VALID * n;
+    const double *c0 = B + B_C0 * n, *c1 = B + B_C1 * n, *c2 = B + B_C2 * n, *c3 = B + B_C3 * n;
+    size_t cap = 16, count = 0;
+    ks = PyMem_Malloc(cap * sizeof(double));
+    ke = PyMem_Malloc(cap * sizeof(double));
+    tg = PyMem_Malloc(cap * sizeof(Py_ssize_t));
+    covered = PyMem_Calloc((size_t)n + 1, sizeof(double));
+    if (!ks || !ke || !tg || !covered) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    for (Py_ssize_t i = 0; i < n; i++)
+        for (Py_ssize_t j = i + 1; j < n; j++) {
+            double d = mid[j] - mid[i];
+            double h_i = half[i], h_j = half[j];
+            double ad = fabs(d);
+            if (!(np_min(ad, two_pi - ad) < h_i + h_j))
+                continue;
+            d = d > pi ? d - two_pi : (d <= -pi ? d + two_pi : d);
+            double s = d - h_j, e = d + h_j;
+            int lower_is_j = s > -h_i, upper_is_j = e < h_i;
+            s = lower_is_j ? s : -h_i;
+            e = upper_is_j ? e : h_i;
+            Py_ssize_t b_lo = lower_is_j ? j : i, b_hi = upper_is_j ? j : i;
+            double ux = lox[b_lo] + hix[b_hi];
+            double uy = loy[b_lo] + hiy[b_hi];
+            double m_i = np_min(c0[i] * ux + c1[i] * uy, c2[i] * ux + c3[i] * uy);
+            double m_j = np_min(c0[j] * ux + c1[j] * uy, c2[j] * ux + c3[j] * uy);
+            int i_front = m_i > m_j;
+            Py_ssize_t target = i_front ? j : i;
+            double shift = (i_front ? d : 0.0) - 4.0 * (double)target;
+            if (count == cap) {
+                cap *= 2;
+                double *a = PyMem_Realloc(ks, cap * sizeof(double));
+                if (a)
+                    ks = a;
+                double *b = a ? PyMem_Realloc(ke, cap * sizeof(double)) : NULL;
+                if (b)
+                    ke = b;
+                Py_ssize_t *c = b ? PyMem_Realloc(tg, cap * sizeof(Py_ssize_t)) : NULL;
+                if (!c) {
+                    PyErr_NoMemory();
+                    goto done;
+                }
+                tg = c;
+            }
+            ks[count] = s - shift;
+            ke[count] = e - shift;
+            tg[count] = target;
+            count++;
+        }
+    order = PyMem_Malloc((count + 1) * sizeof(Py_ssize_t));
+    tmp = PyMem_Malloc((count + 1) * sizeof(Py_ssize_t));
+    if (!order || !tmp) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    for (size_t q = 0; q < count; q++)
+        order[q] = (Py_ssize_t)q;
+    merge_sort(order, tmp, (Py_ssize_t)count, ks);
+    double reach = -INFINITY;
+    for (size_t q = 0; q < count; q++) {
+        Py_ssize_t o = order[q], t = tg[o];
+        double floor_t = 4.0 * (double)t - half[t];
+        double contrib = np_max(ke[o] - np_max(np_max(ks[o], reach), floor_t), 0.0);
+        covered[t] += contrib;
+        reach = np_max(reach, ke[o]);
+    }
+    double *occ = (double *)out.view.buf, *frac = occ + n;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        int ok = valid[i] != 0.0;
+        double width = ok ? 2.0 * half[i] : 1.0;
+        double visible = np_max(width - covered[i], 0.0);
+        int hidden = ok && visible <= tol;
+        occ[i] = hidden ? 1.0 : 0.0;
+        frac[i] = hidden ? 0.0 : np_min(visible / width, 1.0);
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    PyMem_Free(ks);
+    PyMem_Free(ke);
+    PyMem_Free(tg);
+    PyMem_Free(covered);
+    PyMem_Free(order);
+    PyMem_Free(tmp);
+    if (got > 1)
+        PyBuffer_Release(&bb.view);
+    if (got > 0)
+        PyBuffer_Release(&out.view);
+    return result;
+}
+
 PyDoc_STRVAR(pairwise_doc,
 "numpy_sum(a) -> float\n\nfloat(np.sum(a)) of a float64 array, by numpy's pairwise summation "
 "(for tests).");
@@ -532,6 +688,7 @@ static PyObject *numpy_sum_py(PyObject *Py_UNUSED(self), PyObject *arg)
 static PyMethodDef methods[] = {
     {"follow", follow, METH_VARARGS, follow_doc},
     {"frenet", frenet, METH_VARARGS, frenet_doc},
+    {"occlusion_union", occlusion_union, METH_VARARGS, occlusion_union_doc},
     {"numpy_sum", numpy_sum_py, METH_O, pairwise_doc},
     {NULL, NULL, 0, NULL},
 };

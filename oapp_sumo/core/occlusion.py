@@ -54,6 +54,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from oapp_sumo.core import kernels
 from oapp_sumo.core.checks import check_fields, finite, in_range, nonnegative, positive
 
 __all__ = [
@@ -322,6 +323,44 @@ def compute_occlusion(
         ]
     )
 
+    fast = kernels.compiled
+    if fast is None:
+        occ, frac = _hidden_reference(mid, half, lo_x, lo_y, hi_x, hi_y, coef, valid, tol)
+    else:
+        occ, frac = _hidden_kernel(fast, mid, half, lo_x, lo_y, hi_x, hi_y, coef, valid, tol)
+    return OcclusionResult(occluded=occ, visible_fraction=frac, contains_sensor=~valid)
+
+
+def _hidden_kernel(
+    fast, mid, half, lo_x, lo_y, hi_x, hi_y, coef, valid, tol
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_hidden_reference` by the compiled kernel (``_kernels.occlusion_union``), bit
+    for bit."""
+    n = mid.shape[0]
+    per_box = np.concatenate(
+        [np.stack([mid, half, lo_x, lo_y, hi_x, hi_y, valid.astype(float)]), coef]
+    )
+    out = np.empty((2, n))
+    fast.occlusion_union(out, per_box, TWO_PI, math.pi, tol)
+    return out[0] != 0.0, out[1]
+
+
+def _hidden_reference(
+    mid: np.ndarray,
+    half: np.ndarray,
+    lo_x: np.ndarray,
+    lo_y: np.ndarray,
+    hi_x: np.ndarray,
+    hi_y: np.ndarray,
+    coef: np.ndarray,
+    valid: np.ndarray,
+    tol: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(occluded, visible fraction) of each box from its angular interval ``mid ± half``
+    [rad], its silhouette directions (``lo_*``, ``hi_*``), depth-test coefficients ``coef``
+    (4, N) and ``valid`` (not containing the sensor): the pairs, depth test and union of
+    :func:`compute_occlusion`."""
+    n = mid.shape[0]
     # --- angular pre-filter over unordered pairs i < j; d = mid_j - mid_i in (-pi, pi]
     i, j, d, h_i, h_j = _overlap_pairs(mid, half)
     d = np.where(d > math.pi, d - TWO_PI, np.where(d <= -math.pi, d + TWO_PI, d))
@@ -353,7 +392,7 @@ def compute_occlusion(
     # the key 4*target + angle (angles lie in (-2, 2)); a running maximum over the flat
     # array then never leaks between targets because later keys are always larger.
     key_s = s - shift
-    order = np.argsort(key_s)
+    order = np.argsort(key_s, kind="stable")
     key_s = key_s.take(order)
     key_e = (e - shift).take(order)
     tgt = target.take(order)
@@ -369,7 +408,7 @@ def compute_occlusion(
     visible = np.maximum(width - covered, 0.0)
     occ = valid & (visible <= tol)
     frac = np.where(occ, 0.0, np.minimum(visible / width, 1.0))
-    return OcclusionResult(occluded=occ, visible_fraction=frac, contains_sensor=~valid)
+    return occ, frac
 
 
 def occluded(
