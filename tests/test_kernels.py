@@ -1,9 +1,11 @@
 """The compiled kernels (oapp_sumo/core/_kernels.c) give their Python references' floats,
 bit for bit: the local path on random fields and roads, the projection onto road lines,
-occlusion in road scenes, and whole runs (the same trace.csv bytes)."""
+occlusion in road scenes, the bicycle model's step, and whole runs (the same trace.csv
+bytes)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import subprocess
@@ -343,6 +345,39 @@ def test_occlusion_union_rejects_inconsistent_arrays() -> None:
     with pytest.raises(TypeError):
         kernels.compiled.occlusion_union(
             np.empty((2, 3)), np.zeros((11, 3), np.float32), 6.3, 3.1, 0.0
+        )
+
+
+@needs_kernels
+@pytest.mark.parametrize("tyre", ["saturated", "linear"])
+def test_bicycle_step_is_the_reference_bit_for_bit(tyre: str) -> None:
+    """2000 random steps: standing, kinematic, blended and dynamic speeds, braking to a stop
+    inside a step, steps that are no multiple of the sub-step, zero steps, headings near pi."""
+    from oapp_sumo.core import dynamics
+
+    rng = np.random.default_rng(7 if tyre == "linear" else 8)
+    params = dynamics.BicycleParams(tyre_model=tyre, friction_mu=float(rng.uniform(0.3, 1.1)))
+    for _ in range(2000):
+        speed = float(
+            rng.choice([0.0, rng.uniform(0.0, 1.0), rng.uniform(1.0, 2.0), 30.0 * rng.random()])
+        )
+        state = dynamics.BicycleState(
+            x_m=float(rng.normal(0.0, 1e3)),
+            y_m=float(rng.normal(0.0, 1e3)),
+            yaw_rad=float(rng.choice([rng.uniform(-math.pi, math.pi), math.pi - 1e-12, -math.pi])),
+            vx_mps=speed,
+            vy_mps=float(rng.normal(0.0, 0.5)),
+            yaw_rate_rps=float(rng.normal(0.0, 0.3)),
+        )
+        u = dynamics.BicycleInput(
+            steer_rad=float(rng.uniform(-0.17, 0.17)),
+            accel_mps2=float(rng.choice([rng.uniform(-9.0, 3.0), -speed / 0.01, 0.0])),
+        )
+        dt = float(rng.choice([0.05, 0.1, 0.0, rng.uniform(0.0, 0.3), 0.0123]))
+        want = dynamics.step_reference(state, u, dt, params)
+        got = dynamics.step(state, u, dt, params)
+        np.testing.assert_array_equal(
+            _bits(np.array(dataclasses.astuple(got))), _bits(np.array(dataclasses.astuple(want)))
         )
 
 

@@ -13,6 +13,8 @@
  * occlusion_union: the pairs, depth test and union of hidden angular intervals of
  * oapp_sumo.core.occlusion.compute_occlusion (after its numpy trigonometry).
  *
+ * bicycle_step: the dynamic bicycle model's RK4 step, oapp_sumo.core.dynamics.step_reference.
+ *
  * Units: road frame, metres (x along, y left), radians counter-clockwise; forces in field
  * units per metre.
  */
@@ -671,6 +673,167 @@ done:
     return result;
 }
 
+/* ------------------------------------------------------------------------- dynamics
+ * bicycle_step: oapp_sumo.core.dynamics.step_reference (the dynamic single-track model with
+ * its low-speed kinematic blend, RK4 sub-steps), the same operations in the same order with
+ * libm, as Python's math module computes them. */
+
+/* The model's constants (dynamics._kernel_params). */
+enum {
+    D_M, D_IZ, D_LF, D_LR, D_CF, D_CR, D_V_HI, D_TAU_Y, D_TAU_R, D_SATURATED, D_FMAX_F,
+    D_FMAX_R, D_SUBSTEP, D_COUNT
+};
+
+typedef struct {
+    double delta, accel, m, iz, lf, lr, cf, cr, v_hi, v_lo, inv_band, inv_tau_y, inv_tau_r;
+    double sin_d, cos_d, tan_d_over_l, fmax_f, fmax_r;
+    int saturated;
+} Model;
+
+/* dynamics._make_deriv's deriv: (dx, dy, dpsi, dvx, dvy, dr) into k. */
+static void deriv(const Model *M, double psi, double vx, double vy, double r, double *k)
+{
+    double c = cos(psi), s = sin(psi);
+    k[0] = vx * c - vy * s;
+    k[1] = vx * s + vy * c;
+    k[2] = r;
+    double w;
+    if (vx >= M->v_hi)
+        w = 1.0;
+    else if (vx <= M->v_lo)
+        w = 0.0;
+    else {
+        double u = (vx - M->v_lo) * M->inv_band;
+        w = u * u * (3.0 - 2.0 * u);
+    }
+    double dvx_d, dvy_d, dr_d;
+    if (w > 0.0) {
+        double vxe = vx > M->v_lo ? vx : M->v_lo;
+        double alpha_f = M->delta - atan((vy + M->lf * r) / vxe);
+        double alpha_r = -atan((vy - M->lr * r) / vxe);
+        double fyf, fyr;
+        if (M->saturated) {
+            fyf = M->fmax_f * tanh(M->cf * alpha_f / M->fmax_f);
+            fyr = M->fmax_r * tanh(M->cr * alpha_r / M->fmax_r);
+        } else {
+            fyf = M->cf * alpha_f;
+            fyr = M->cr * alpha_r;
+        }
+        dvx_d = M->accel + r * vy - fyf * M->sin_d / M->m;
+        dvy_d = -r * vx + (fyf * M->cos_d + fyr) / M->m;
+        dr_d = (M->lf * fyf * M->cos_d - M->lr * fyr) / M->iz;
+        if (w == 1.0) {
+            k[3] = dvx_d;
+            k[4] = dvy_d;
+            k[5] = dr_d;
+            return;
+        }
+    } else {
+        dvx_d = dvy_d = dr_d = 0.0;
+    }
+    double r_kin = vx * M->tan_d_over_l;
+    double dvy_k = (M->lr * r_kin - vy) * M->inv_tau_y;
+    double dr_k = (r_kin - r) * M->inv_tau_r;
+    double kk = 1.0 - w;
+    k[3] = w * dvx_d + kk * M->accel;
+    k[4] = w * dvy_d + kk * dvy_k;
+    k[5] = w * dr_d + kk * dr_k;
+}
+
+/* Python's float a % b (the result takes b's sign). */
+static double py_mod(double a, double b)
+{
+    double mod = fmod(a, b);
+    if (mod != 0.0) {
+        if ((b < 0.0) != (mod < 0.0))
+            mod += b;
+    } else {
+        mod = copysign(0.0, b);
+    }
+    return mod;
+}
+
+PyDoc_STRVAR(bicycle_step_doc,
+"bicycle_step(x, y, psi, vx, vy, r, steer, accel, dt, params) -> (x, y, psi, vx, vy, r)\n\n"
+"The state after dt [s] with the inputs held (dynamics.step_reference; params from\n"
+"dynamics._kernel_params).");
+
+static PyObject *bicycle_step(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    double x, y, psi, vx, vy, r, delta, accel, dt;
+    PyObject *o_p;
+    if (!PyArg_ParseTuple(args, "dddddddddO", &x, &y, &psi, &vx, &vy, &r, &delta, &accel, &dt,
+                          &o_p))
+        return NULL;
+    Buf bp;
+    if (get_buf(o_p, &bp, "d", 8, 0, "params") < 0)
+        return NULL;
+    if (bp.n != D_COUNT) {
+        PyBuffer_Release(&bp.view);
+        PyErr_SetString(PyExc_ValueError, "bicycle_step: params of the wrong length");
+        return NULL;
+    }
+    const double *p = (const double *)bp.view.buf;
+    Model M;
+    M.delta = delta;
+    M.accel = accel;
+    M.m = p[D_M];
+    M.iz = p[D_IZ];
+    M.lf = p[D_LF];
+    M.lr = p[D_LR];
+    M.cf = p[D_CF];
+    M.cr = p[D_CR];
+    double wheelbase = M.lf + M.lr;
+    M.v_hi = p[D_V_HI];
+    M.v_lo = 0.5 * M.v_hi;
+    M.inv_band = 1.0 / (M.v_hi - M.v_lo);
+    M.inv_tau_y = 1.0 / p[D_TAU_Y];
+    M.inv_tau_r = 1.0 / p[D_TAU_R];
+    M.sin_d = sin(delta);
+    M.cos_d = cos(delta);
+    M.tan_d_over_l = tan(delta) / wheelbase;
+    M.saturated = p[D_SATURATED] != 0.0;
+    M.fmax_f = p[D_FMAX_F];
+    M.fmax_r = p[D_FMAX_R];
+    double h_max = p[D_SUBSTEP];
+    PyBuffer_Release(&bp.view);
+    double remaining = dt;
+    double eps = 1e-9 * h_max;
+    double k1[6], k2[6], k3[6], k4[6];
+    while (remaining > eps) {
+        if (vx <= 0.0 && accel <= 0.0) {
+            vx = vy = r = 0.0;
+            break;
+        }
+        double h = remaining > h_max + eps ? h_max : remaining;
+        int stops = 0;
+        if (accel < 0.0 && vx + accel * h <= 0.0) {
+            h = -vx / accel;
+            stops = 1;
+        }
+        deriv(&M, psi, vx, vy, r, k1);
+        double hh = 0.5 * h;
+        deriv(&M, psi + hh * k1[2], vx + hh * k1[3], vy + hh * k1[4], r + hh * k1[5], k2);
+        deriv(&M, psi + hh * k2[2], vx + hh * k2[3], vy + hh * k2[4], r + hh * k2[5], k3);
+        deriv(&M, psi + h * k3[2], vx + h * k3[3], vy + h * k3[4], r + h * k3[5], k4);
+        double h6 = h / 6.0;
+        x += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]);
+        y += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]);
+        psi += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]);
+        vx += h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]);
+        vy += h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]);
+        r += h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]);
+        remaining -= h;
+        if (stops || vx < 0.0)
+            vx = vy = r = 0.0;
+    }
+    double pi = 3.141592653589793;
+    psi = pi - py_mod(pi - psi, 2.0 * pi);
+    if (psi <= -pi)
+        psi += 2.0 * pi;
+    return Py_BuildValue("(dddddd)", x, y, psi, vx, vy, r);
+}
+
 PyDoc_STRVAR(pairwise_doc,
 "numpy_sum(a) -> float\n\nfloat(np.sum(a)) of a float64 array, by numpy's pairwise summation "
 "(for tests).");
@@ -688,6 +851,7 @@ static PyObject *numpy_sum_py(PyObject *Py_UNUSED(self), PyObject *arg)
 static PyMethodDef methods[] = {
     {"follow", follow, METH_VARARGS, follow_doc},
     {"frenet", frenet, METH_VARARGS, frenet_doc},
+    {"bicycle_step", bicycle_step, METH_VARARGS, bicycle_step_doc},
     {"occlusion_union", occlusion_union, METH_VARARGS, occlusion_union_doc},
     {"numpy_sum", numpy_sum_py, METH_O, pairwise_doc},
     {NULL, NULL, 0, NULL},

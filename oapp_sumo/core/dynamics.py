@@ -62,9 +62,13 @@ throughout: for a 6-state system this is far cheaper than numpy.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 
+import numpy as np
+
+from oapp_sumo.core import kernels
 from oapp_sumo.core.checks import check_fields, finite, nonnegative, positive
 
 __all__ = [
@@ -313,8 +317,59 @@ def step(
     """Advance the model by ``dt_s`` [s] with inputs held constant; pure function.
 
     RK4 with sub-steps of ``params.substep_s``; the last sub-step is shorter when ``dt_s``
-    is not a multiple. ``dt_s == 0`` returns ``state`` unchanged.
+    is not a multiple. ``dt_s == 0`` returns ``state`` unchanged. The compiled kernel
+    (:mod:`oapp_sumo.core.kernels`) where built, else :func:`step_reference`: the same floats.
     """
+    fast = kernels.compiled
+    if fast is None:
+        return step_reference(state, inputs, dt_s, params)
+    nonnegative("dt_s", dt_s)
+    return BicycleState(
+        *fast.bicycle_step(
+            state.x_m,
+            state.y_m,
+            state.yaw_rad,
+            state.vx_mps,
+            state.vy_mps,
+            state.yaw_rate_rps,
+            inputs.steer_rad,
+            inputs.accel_mps2,
+            float(dt_s),
+            _kernel_params(params),
+        )
+    )
+
+
+@functools.lru_cache(maxsize=16)
+def _kernel_params(params: BicycleParams) -> np.ndarray:
+    """The model's constants in the order of ``_kernels.c`` (its enum D_...)."""
+    fzf, fzr = params.axle_loads_n
+    tau_y, tau_r = params.lateral_time_constants_s
+    row = np.array(
+        [
+            params.mass_kg,
+            params.yaw_inertia_kgm2,
+            params.lf_m,
+            params.lr_m,
+            params.cornering_stiffness_front_n_per_rad,
+            params.cornering_stiffness_rear_n_per_rad,
+            params.kinematic_below_mps,
+            tau_y,
+            tau_r,
+            1.0 if params.tyre_model == "saturated" else 0.0,
+            params.friction_mu * fzf,
+            params.friction_mu * fzr,
+            params.substep_s,
+        ]
+    )
+    row.setflags(write=False)
+    return row
+
+
+def step_reference(
+    state: BicycleState, inputs: BicycleInput, dt_s: float, params: BicycleParams
+) -> BicycleState:
+    """:func:`step` in Python: the definition the compiled kernel reproduces."""
     nonnegative("dt_s", dt_s)
     f = _make_deriv(inputs, params)
     accel = inputs.accel_mps2
