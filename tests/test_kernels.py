@@ -18,6 +18,7 @@ import pytest
 from oapp_sumo.core import kernels, potential
 from oapp_sumo.core.frames import Centerline
 from oapp_sumo.core.potential import FieldParams, Obstacles, RoadCorridor, RoadGeometry
+from oapp_sumo.planning.planner import _reach_boxes
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -98,24 +99,16 @@ def _case(rng: np.random.Generator, n_obst: int, dense: bool):
     )
     n = int(rng.integers(2, 42))
     t = np.arange(n) * 0.1
-    big = np.full(n, 1e3)
-    field = potential.PathField(
-        ob,
-        rng.uniform(-5.0, 5.0, n_obst),
-        rng.normal(0.0, 0.5, n_obst),
-        t,
-        -big,
-        big,
-        -big,
-        big,
-        1.8,
-        params,
-    )
     turn = math.inf if rng.random() < 0.4 else float(rng.uniform(0.001, 0.05))
     lo, hi = (-math.inf, math.inf) if rng.random() < 0.6 else (-0.1, float(rng.uniform(0, 0.2)))
     start = (0.0, float(rng.uniform(-1.0, lanes * width - 1.0)), float(rng.normal(0.0, 0.05)))
     step_m = float(rng.uniform(0.1, 4.0))
-    return field, (*start, step_m, turn, lo, hi, road, corridor)
+    vx, vy = rng.uniform(-5.0, 5.0, n_obst), rng.normal(0.0, 0.5, n_obst)
+    # the reference culls with the planner's bounds, the kernel tests every obstacle
+    bounds = _reach_boxes(*start, n, step_m, turn, params.heading_max_rad)
+    culled = potential.PathField(ob, vx, vy, t, *bounds, 1.8, params)
+    whole = potential.PathField(ob, vx, vy, t, None, None, None, None, 1.8, params)
+    return culled, whole, (*start, step_m, turn, lo, hi, road, corridor)
 
 
 @needs_kernels
@@ -135,9 +128,10 @@ def test_follow_is_the_reference_bit_for_bit(dense: bool, monkeypatch) -> None:
 
     monkeypatch.setattr(potential.PathField, "_sums", counting)
     for _ in range(200):
-        field, args = _case(rng, int(rng.integers(0, 61)), dense)
-        want = field.follow_reference(*args)
-        got = field.follow(*args)
+        culled, whole, args = _case(rng, int(rng.integers(0, 61)), dense)
+        want = culled.follow_reference(*args)
+        assert [a.tobytes() for a in whole.follow_reference(*args)] == [a.tobytes() for a in want]
+        got = whole.follow(*args)
         for w, g in zip(want, got, strict=True):
             np.testing.assert_array_equal(_bits(g), _bits(w))
     assert most >= (5 if dense else 2)
@@ -169,33 +163,31 @@ def test_follow_takes_the_section_that_starts_at_the_point() -> None:
 
 @needs_kernels
 def test_follow_rejects_inconsistent_arrays() -> None:
-    field, args = _case(np.random.default_rng(0), 5, True)
+    _, field, args = _case(np.random.default_rng(0), 5, True)
     x, y, h, step, turn, lo, hi, road, _ = args
+    n, ob = field._t.shape[0], field._obstacles
+    obst = np.stack(
+        [ob.x_m, ob.y_m, field._vx, field._vy, ob.a_x_m, ob.a_y_m, ob.weight_x, ob.weight_y]
+    )
     good = (
-        np.empty((3, field._start_arr.shape[0] - 1)),
-        field._start_arr,
-        field._packed,
-        field._n,
+        np.empty((3, n)),
+        field._t,
+        obst,
+        5,
         field._kernel_params,
         np.array([0.0]),
         np.array([[road.y_lower_m, road.y_upper_m, math.nan, 0.0, 0.0, 0.0]]),
         np.zeros(0),
         np.exp,
-        x,
-        y,
-        h,
-        step,
-        turn,
-        lo,
-        hi,
+        *(x, y, h, step, turn, lo, hi),
     )
     kernels.compiled.follow(*good)
     for k, bad, err in (
-        (0, np.empty((3, 1)), ValueError),  # a path of another length
+        (0, np.empty((3, n + 1)), ValueError),  # a path of another length than t
         (4, np.zeros(3), ValueError),  # too few parameters
         (6, np.array([[0.0, 3.5, math.nan, 0.0, 0.0, 2.0]]), ValueError),  # no such markings
-        (3, 0, ValueError),  # obstacle indices beyond n_obst
-        (1, field._start_arr.astype(np.int32), TypeError),  # not float64
+        (3, 6, ValueError),  # more obstacles than the table has
+        (1, field._t.astype(np.float32), TypeError),  # not float64
     ):
         args_bad = list(good)
         args_bad[k] = bad

@@ -111,9 +111,8 @@ static double edge_du(double d, const double *p)
 /* theta_des of Eq. 6 at (x, y) at path point k, on road section sec
  * (potential.PathField.heading). Returns -1 with a Python error set on failure. */
 static int field_heading(double x, double y, const double *sec, const double *marks,
-                         const double *start, Py_ssize_t k, const double *near, Py_ssize_t kk,
-                         Py_ssize_t n_obst, const double *p, PyObject *np_exp, double *fox,
-                         double *foy, double *out)
+                         double t_k, const double *obst, Py_ssize_t n_obst, const double *p,
+                         PyObject *np_exp, double *fox, double *foy, double *out)
 {
     double half_w = 0.5 * p[P_EGO_WIDTH];
     double du_l = edge_du(y - sec[S_LOWER] - half_w, p);
@@ -135,15 +134,18 @@ static int field_heading(double x, double y, const double *sec, const double *ma
         fx = p[P_FA];
         fy = f_edge + f_div + f_route;
     } else {
-        const double *ox = near, *oy = near + kk, *ax = near + 2 * kk, *ay = near + 3 * kk;
-        const double *wx = near + 4 * kk, *wy = near + 5 * kk, *jj = near + 6 * kk;
+        const double *x0 = obst, *y0 = obst + n_obst, *vx = obst + 2 * n_obst;
+        const double *vy = obst + 3 * n_obst, *ax = obst + 4 * n_obst, *ay = obst + 5 * n_obst;
+        const double *wx = obst + 6 * n_obst, *wy = obst + 7 * n_obst;
         double eps = p[P_EPS], k_exp = p[P_K_EXP], scale = p[P_SCALE];
         int count = 0;
         double t0x = 0.0, t0y = 0.0, t1x = 0.0, t1y = 0.0;
         Py_ssize_t first_j = -1;
-        for (Py_ssize_t i = (Py_ssize_t)start[k]; i < (Py_ssize_t)start[k + 1]; i++) {
-            double dx = x - ox[i];
-            double dy = y - oy[i];
+        /* Every obstacle: those the reference culls lie outside their ellipse (q >= 1 + 2e-9
+         * at least), where q's test skips them here too. */
+        for (Py_ssize_t i = 0; i < n_obst; i++) {
+            double dx = x - (x0[i] + vx[i] * t_k);
+            double dy = y - (y0[i] + vy[i] * t_k);
             double qx = dx / ax[i];
             double qy = dy / ay[i];
             double q = qx * qx + qy * qy;
@@ -166,7 +168,7 @@ static int field_heading(double x, double y, const double *sec, const double *ma
             double gx = common * dx / (ax[i] * ax[i]);
             double gy = common * dy / (ay[i] * ay[i]);
             double tx = -wx[i] * gx, ty = -wy[i] * gy;
-            Py_ssize_t j = (Py_ssize_t)jj[i];
+            Py_ssize_t j = i;
             if (count == 0) {
                 t0x = tx;
                 t0y = ty;
@@ -199,10 +201,9 @@ static int field_heading(double x, double y, const double *sec, const double *ma
             sy = numpy_sum(foy, n_obst);
         }
         if (count >= 2) /* back to zeros for the next point */
-            for (Py_ssize_t i = (Py_ssize_t)start[k]; i < (Py_ssize_t)start[k + 1]; i++) {
-                Py_ssize_t j = (Py_ssize_t)jj[i];
-                fox[j] = 0.0;
-                foy[j] = 0.0;
+            for (Py_ssize_t i = 0; i < n_obst; i++) {
+                fox[i] = 0.0;
+                foy[i] = 0.0;
             }
         fx = p[P_FA] + sx;
         fy = f_edge + f_div + f_route + sy;
@@ -213,31 +214,31 @@ static int field_heading(double x, double y, const double *sec, const double *ma
 }
 
 PyDoc_STRVAR(follow_doc,
-"follow(out, start, near, n_obst, params, sec_x, sec, marks, np_exp, x, y, heading, step_m,\n"
+"follow(out, t, obst, n_obst, params, sec_x, sec, marks, np_exp, x, y, heading, step_m,\n"
 "       turn_max, lo, hi) -> None\n\n"
 "The local path's points into out (3, n) float64: x [m], y [m], heading [rad] (see\n"
 "PathField.follow_reference; the arrays are packed by PathField.follow).");
 
 static PyObject *follow(PyObject *Py_UNUSED(self), PyObject *args)
 {
-    PyObject *o_out, *o_start, *o_near, *o_params, *o_sec_x, *o_sec, *o_marks, *np_exp;
+    PyObject *o_out, *o_t, *o_obst, *o_params, *o_sec_x, *o_sec, *o_marks, *np_exp;
     Py_ssize_t n_obst;
     double x, y, heading, step_m, turn_max, lo, hi;
-    if (!PyArg_ParseTuple(args, "OOOnOOOOOddddddd", &o_out, &o_start, &o_near, &n_obst,
+    if (!PyArg_ParseTuple(args, "OOOnOOOOOddddddd", &o_out, &o_t, &o_obst, &n_obst,
                           &o_params, &o_sec_x, &o_sec, &o_marks, &np_exp, &x, &y, &heading,
                           &step_m, &turn_max, &lo, &hi))
         return NULL;
-    Buf out, start, near, params, sec_x, sec, marks;
+    Buf out, tb, obst, params, sec_x, sec, marks;
     int got = 0;
     PyObject *result = NULL;
     double *fox = NULL;
     if (get_buf(o_out, &out, "d", 8, 1, "out") < 0)
         goto done;
     got = 1;
-    if (get_buf(o_start, &start, "d", 8, 0, "start") < 0)
+    if (get_buf(o_t, &tb, "d", 8, 0, "t") < 0)
         goto done;
     got = 2;
-    if (get_buf(o_near, &near, "d", 8, 0, "near") < 0)
+    if (get_buf(o_obst, &obst, "d", 8, 0, "obst") < 0)
         goto done;
     got = 3;
     if (get_buf(o_params, &params, "d", 8, 0, "params") < 0)
@@ -253,32 +254,17 @@ static PyObject *follow(PyObject *Py_UNUSED(self), PyObject *args)
         goto done;
     got = 7;
     Py_ssize_t n = out.n / 3;
-    Py_ssize_t kk = near.n / 7;
     Py_ssize_t m = sec_x.n;
-    if (out.n != 3 * n || start.n != n + 1 || near.n != 7 * kk || params.n != P_COUNT ||
-        m < 1 || sec.n != S_COUNT * m || n_obst < 0) {
+    if (out.n != 3 * n || tb.n != n || n_obst < 0 || obst.n != 8 * n_obst ||
+        params.n != P_COUNT || m < 1 || sec.n != S_COUNT * m) {
         PyErr_SetString(PyExc_ValueError, "follow: inconsistent array sizes");
         goto done;
     }
-    const double *st = (const double *)start.view.buf;
-    for (Py_ssize_t k = 0; k <= n; k++)
-        if (!(st[k] >= 0.0 && st[k] <= (double)kk && (k == 0 || st[k] >= st[k - 1]))) {
-            PyErr_SetString(PyExc_ValueError, "follow: start must rise within near");
-            goto done;
-        }
     const double *sc = (const double *)sec.view.buf;
     for (Py_ssize_t i = 0; i < m; i++) {
         double a = sc[i * S_COUNT + S_MARK_LO], b = sc[i * S_COUNT + S_MARK_HI];
         if (!(a >= 0.0 && a <= b && b <= (double)marks.n)) {
             PyErr_SetString(PyExc_ValueError, "follow: marking indices out of range");
-            goto done;
-        }
-    }
-    const double *nr = (const double *)near.view.buf;
-    for (Py_ssize_t i = 0; i < kk; i++) {
-        double j = nr[6 * kk + i];
-        if (!(j >= 0.0 && j < (double)n_obst)) {
-            PyErr_SetString(PyExc_ValueError, "follow: obstacle index out of range");
             goto done;
         }
     }
@@ -302,9 +288,9 @@ static PyObject *follow(PyObject *Py_UNUSED(self), PyObject *args)
                 i++;
             i = i > 0 ? i - 1 : 0;
             double field;
-            if (field_heading(x, y, sc + i * S_COUNT, (const double *)marks.view.buf, st, k, nr,
-                              kk, n_obst, p, np_exp, fox, fox ? fox + n_obst : NULL,
-                              &field) < 0)
+            if (field_heading(x, y, sc + i * S_COUNT, (const double *)marks.view.buf,
+                              ((const double *)tb.view.buf)[k], (const double *)obst.view.buf,
+                              n_obst, p, np_exp, fox, fox ? fox + n_obst : NULL, &field) < 0)
                 goto done;
             double target = py_min(py_max(field, lo), hi);
             heading += py_max(-turn_max, py_min(turn_max, target - heading));
@@ -317,7 +303,7 @@ static PyObject *follow(PyObject *Py_UNUSED(self), PyObject *args)
     Py_INCREF(result);
 done:
     PyMem_Free(fox);
-    Buf *bufs[] = {&out, &start, &near, &params, &sec_x, &sec, &marks};
+    Buf *bufs[] = {&out, &tb, &obst, &params, &sec_x, &sec, &marks};
     for (int i = 0; i < got; i++)
         PyBuffer_Release(&bufs[i]->view);
     return result;

@@ -596,16 +596,18 @@ class PathField:
     An obstacle's potential (Eq. 4) is exactly zero outside its RSS ellipse, so the field at
     point k needs only the obstacles whose ellipse at ``t_s[k]`` can reach the box
     ``[x_lo[k], x_hi[k]] x [y_lo[k], y_hi[k]]`` that holds point k (the caller's bound on
-    where the path can go). The test of every (point, obstacle) pair is one vectorised call
-    here; at each point only the few obstacles left are evaluated, and only those whose
-    ellipse holds the point contribute (in the order and with the rounding of
-    :func:`net_force`, which sums over all obstacles, the others adding exact zeros).
+    where the path can go; None: every obstacle everywhere). The test of every (point,
+    obstacle) pair is one vectorised call here; at each point only the few obstacles left
+    are evaluated, and only those whose ellipse holds the point contribute (in the order and
+    with the rounding of :func:`net_force`, which sums over all obstacles, the others adding
+    exact zeros). The compiled :meth:`follow` needs no bounds: it tests every obstacle at
+    every point, which costs it less than the culling.
 
     Args:
         obstacles: the obstacles at time 0 (ellipses and weights).
         vx_mps, vy_mps: their velocities along / across the road (N,) [m/s].
         t_s: times of the path's points (K,) [s].
-        x_lo_m, x_hi_m, y_lo_m, y_hi_m: (K,) bounds of each point's position [m].
+        x_lo_m, x_hi_m, y_lo_m, y_hi_m: (K,) bounds of each point's position [m], or None.
         ego_width_m: the ego's width [m] (road edges, Eq. 2).
         params: the field's gains.
     """
@@ -616,60 +618,70 @@ class PathField:
         vx_mps: ArrayLike,
         vy_mps: ArrayLike,
         t_s: ArrayLike,
-        x_lo_m: ArrayLike,
-        x_hi_m: ArrayLike,
-        y_lo_m: ArrayLike,
-        y_hi_m: ArrayLike,
+        x_lo_m: ArrayLike | None,
+        x_hi_m: ArrayLike | None,
+        y_lo_m: ArrayLike | None,
+        y_hi_m: ArrayLike | None,
         ego_width_m: float,
         params: FieldParams,
     ) -> None:
         self.params = params
         self.ego_width_m = ego_width_m
-        self._n = n = len(obstacles)
-        t = np.asarray(t_s, dtype=float)
-        # Per point k, the obstacles that pass the reach test: columns _start[k]:_start[k + 1]
-        # of the rows of _packed (x, y, a_x, a_y, w_x, w_y, index), float64.
-        self._start_arr = np.zeros(t.shape[0] + 1)
-        self._packed = np.zeros((7, 0))
+        self._n = len(obstacles)
+        self._obstacles = obstacles
+        self._vx = np.asarray(vx_mps, dtype=float)
+        self._vy = np.asarray(vy_mps, dtype=float)
+        self._t = np.asarray(t_s, dtype=float)
+        bounds = (x_lo_m, x_hi_m, y_lo_m, y_hi_m)
+        self._bounds = None if any(b is None for b in bounds) else bounds
         self._markings: dict[int, tuple[RoadGeometry, tuple[float, ...]]] = {}
-        if not n:
-            return
-        ax, ay = obstacles.a_x_m, obstacles.a_y_m
+
+    @functools.cached_property
+    def _culled(self) -> tuple[np.ndarray, np.ndarray]:
+        """(start, packed): per point k, the obstacles that pass the reach test are columns
+        ``start[k]:start[k + 1]`` of the rows of ``packed`` (x, y, a_x, a_y, w_x, w_y, index),
+        float64; without bounds every obstacle at every point."""
+        t = self._t
+        start = np.zeros(t.shape[0] + 1)
+        if not self._n:
+            return start, np.zeros((7, 0))
+        ob = self._obstacles
+        ax, ay = ob.a_x_m, ob.a_y_m
         # The obstacles at every point's time, as net_force gets them: x + v t.
-        ox = obstacles.x_m + np.asarray(vx_mps, dtype=float) * t[:, None]
-        oy = obstacles.y_m + np.asarray(vy_mps, dtype=float) * t[:, None]
-        rx = ax * (1.0 + _REACH_REL) + _REACH_ABS_M
-        ry = ay * (1.0 + _REACH_REL) + _REACH_ABS_M
-        reach = (
-            (ox - rx <= np.asarray(x_hi_m, dtype=float)[:, None])
-            & (ox + rx >= np.asarray(x_lo_m, dtype=float)[:, None])
-            & (oy - ry <= np.asarray(y_hi_m, dtype=float)[:, None])
-            & (oy + ry >= np.asarray(y_lo_m, dtype=float)[:, None])
-        )
+        ox = ob.x_m + self._vx * t[:, None]
+        oy = ob.y_m + self._vy * t[:, None]
+        if self._bounds is None:
+            reach = np.ones(ox.shape, bool)
+        else:
+            x_lo, x_hi, y_lo, y_hi = (np.asarray(b, dtype=float)[:, None] for b in self._bounds)
+            rx = ax * (1.0 + _REACH_REL) + _REACH_ABS_M
+            ry = ay * (1.0 + _REACH_REL) + _REACH_ABS_M
+            reach = (ox - rx <= x_hi) & (ox + rx >= x_lo) & (oy - ry <= y_hi) & (oy + ry >= y_lo)
         kk, jj = np.nonzero(reach)  # by point, then obstacle
         if not kk.size:
-            return
-        self._start_arr = np.searchsorted(kk, np.arange(t.shape[0] + 1)).astype(float)
-        self._packed = np.stack(
+            return start, np.zeros((7, 0))
+        start = np.searchsorted(kk, np.arange(t.shape[0] + 1)).astype(float)
+        packed = np.stack(
             [
                 ox[kk, jj],
                 oy[kk, jj],
                 ax.take(jj),
                 ay.take(jj),
-                obstacles.weight_x.take(jj),
-                obstacles.weight_y.take(jj),
+                ob.weight_x.take(jj),
+                ob.weight_y.take(jj),
                 jj.astype(float),
             ]
         )
+        return start, packed
 
     @functools.cached_property
     def _start(self) -> list[int]:
-        return [int(v) for v in self._start_arr.tolist()]
+        return [int(v) for v in self._culled[0].tolist()]
 
     @functools.cached_property
     def _near(self) -> tuple[list, ...]:
-        """The rows of ``_packed`` as lists of Python floats (the index row as ints)."""
-        rows = self._packed.tolist()
+        """The rows of the culled table as lists of Python floats (the index row as ints)."""
+        rows = self._culled[1].tolist()
         return (*rows[:6], [int(j) for j in rows[6]])
 
     def candidates(self, k: int) -> int:
@@ -784,11 +796,14 @@ class PathField:
                 )
             )
             marks.extend(m)
-        out = np.empty((3, self._start_arr.shape[0] - 1))
+        ob = self._obstacles
+        out = np.empty((3, self._t.shape[0]))
         fast.follow(
             out,
-            self._start_arr,
-            self._packed,
+            self._t,
+            np.stack(
+                [ob.x_m, ob.y_m, self._vx, self._vy, ob.a_x_m, ob.a_y_m, ob.weight_x, ob.weight_y]
+            ).reshape(8, self._n),
             self._n,
             self._kernel_params,
             np.array((0.0,) if corridor is None else corridor.x_m, dtype=float),
@@ -843,7 +858,7 @@ class PathField:
         corridor: RoadCorridor | None = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """:meth:`follow` in Python: the definition the compiled kernel reproduces."""
-        n = self._start_arr.shape[0] - 1
+        n = self._t.shape[0]
         xs, ys, yaws = np.empty(n), np.empty(n), np.empty(n)
         x, y, heading = x_m, y_m, heading_rad
         lo, hi, turn_max = heading_lo_rad, heading_hi_rad, turn_max_rad

@@ -29,7 +29,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from oapp_sumo.core import oapp, potential, rss
+from oapp_sumo.core import kernels, oapp, potential, rss
 from oapp_sumo.core.blame import lateral_tolerance_mps
 from oapp_sumo.core.perception import Label
 from oapp_sumo.core.potential import (
@@ -577,14 +577,14 @@ class PFPlanner(Planner):
             x, y, heading = inp.ego.x_m, inp.ego.y_m, inp.ego.yaw_rad
             turn_max = a_lat / max(speed_mps, 5.0) ** 2 * step_m
             heading += max(-turn_max, min(turn_max, first_heading - heading))
+        # The compiled field tests every obstacle at every point; the Python one culls.
+        bounds = (
+            (None,) * 4
+            if kernels.compiled is not None
+            else _reach_boxes(x, y, heading, n, step_m, turn_max, cfg.field.heading_max_rad)
+        )
         field = potential.PathField(
-            obstacles,
-            ob.vx_mps,
-            ob.vy_mps,
-            t,
-            *_reach_boxes(x, y, heading, n, step_m, turn_max, cfg.field.heading_max_rad),
-            inp.ego.width_m,
-            cfg.field,
+            obstacles, ob.vx_mps, ob.vy_mps, t, *bounds, inp.ego.width_m, cfg.field
         )
         xs, ys, yaws = field.follow(x, y, heading, step_m, turn_max, lo, hi, inp.road, inp.corridor)
         return LocalPath(t, xs, ys, yaws)
