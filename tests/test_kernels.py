@@ -1,7 +1,7 @@
 """The compiled kernels (oapp_sumo/core/_kernels.c) give their Python references' floats,
 bit for bit: the local path on random fields and roads, the projection onto road lines,
-occlusion in road scenes, the bicycle model's step, and whole runs (the same trace.csv
-bytes)."""
+occlusion in road scenes, the bicycle model's step, the RSS state, and whole runs (the same
+trace.csv bytes)."""
 
 from __future__ import annotations
 
@@ -371,6 +371,75 @@ def test_bicycle_step_is_the_reference_bit_for_bit(tyre: str) -> None:
         np.testing.assert_array_equal(
             _bits(np.array(dataclasses.astuple(got))), _bits(np.array(dataclasses.astuple(want)))
         )
+
+
+@needs_kernels
+def test_rss_state_is_the_reference_bit_for_bit(monkeypatch) -> None:
+    """One ego against 1-60 obstacles: ahead and behind (and level), left, right and beside
+    at the same y, standing cars, two parameter sets; and the same errors for bad input."""
+    from oapp_sumo.core import rss
+
+    rng = np.random.default_rng(21)
+    for trial in range(300):
+        n = int(rng.integers(1, 61))
+        params = (
+            rss.RSSParams() if trial % 2 else rss.RSSParams(response_time_s=0.5, lat_margin_m=0.3)
+        )
+        ex, ey = float(rng.normal(0.0, 50.0)), float(rng.choice([0.0, 3.5]))
+        ox = ex + rng.normal(0.0, 60.0, n)
+        ox[: n // 5] = ex  # level with the ego
+        oy = rng.choice([0.0, 3.5, 7.0, ey], n) + rng.choice([0.0, 0.3], n)
+        ovx = np.where(rng.random(n) < 0.1, 0.0, rng.uniform(0.0, 40.0, n))
+        args = (
+            ex,
+            float(rng.choice([0.0, rng.uniform(0, 35)])),
+            ey,
+            float(rng.normal(0, 1)),
+            ox,
+            ovx,
+            oy,
+            rng.normal(0.0, 1.0, n),
+        )
+        sizes = dict(
+            ego_length_m=4.5,
+            ego_width_m=1.8,
+            ob_length_m=rng.choice([4.5, 12.0], n),
+            ob_width_m=rng.choice([1.8, 2.5], n),
+            params=params,
+        )
+        got = rss.rss_state(*args, **sizes)
+        monkeypatch.setattr(kernels, "compiled", None)
+        want = rss.rss_state(*args, **sizes)
+        monkeypatch.undo()
+        for g, w in zip(got, want, strict=True):
+            assert g.dtype == w.dtype and g.shape == w.shape
+            np.testing.assert_array_equal(
+                _bits(g) if g.dtype == float else g, _bits(w) if w.dtype == float else w
+            )
+    bad = np.array([1.0, -2.0])
+    for kw in ({"ob_vx_mps": bad}, {"ob_y_m": np.array([0.0, np.nan])}, {"ob_width_m": bad}):
+        call = dict(
+            ego_x_m=0.0,
+            ego_vx_mps=20.0,
+            ego_y_m=0.0,
+            ego_vy_mps=0.0,
+            ob_x_m=np.array([10.0, 20.0]),
+            ob_vx_mps=np.array([20.0, 20.0]),
+            ob_y_m=np.zeros(2),
+            ob_vy_mps=np.zeros(2),
+            ego_length_m=4.5,
+            ego_width_m=1.8,
+            ob_length_m=np.full(2, 4.5),
+            ob_width_m=np.full(2, 1.8),
+        )
+        call.update(kw)
+        with pytest.raises(ValueError) as fast_error:
+            rss.rss_state(**call)
+        monkeypatch.setattr(kernels, "compiled", None)
+        with pytest.raises(ValueError) as slow_error:
+            rss.rss_state(**call)
+        monkeypatch.undo()
+        assert str(fast_error.value) == str(slow_error.value)
 
 
 def _trace(args: list[str], out: Path, env_kernels: str | None) -> bytes:

@@ -15,6 +15,8 @@
  *
  * bicycle_step: the dynamic bicycle model's RK4 step, oapp_sumo.core.dynamics.step_reference.
  *
+ * rss_state: the RSS state of one ego against arrays of obstacles, rss.rss_state.
+ *
  * Units: road frame, metres (x along, y left), radians counter-clockwise; forces in field
  * units per metre.
  */
@@ -820,6 +822,114 @@ static PyObject *bicycle_step(PyObject *Py_UNUSED(self), PyObject *args)
     return Py_BuildValue("(dddddd)", x, y, psi, vx, vy, r);
 }
 
+/* ------------------------------------------------------------------------------ RSS
+ * rss_state: oapp_sumo.core.rss.rss_state for one ego (scalars) and N obstacles (arrays):
+ * the side-aware safe distances (_side_aware with _lon and _lat), the gaps and the unsafe
+ * flags, in the reference's order of operations. */
+
+/* The RSS constants (rss._kernel_constants). */
+enum {
+    R_RHO, R_RHO_A, R_HALF_A_RHO2, R_TWO_BMIN, R_TWO_BMAX, R_RHO_ALAT, R_HALF_ALAT_RHO2,
+    R_TWO_LAT_BMIN, R_MU, R_COUNT
+};
+/* Rows of the obstacles' table. */
+enum { O_X, O_VX, O_Y, O_VY, O_LEN, O_WID, O_COUNT };
+
+static inline double rss_lon(double v_rear, double v_front, const double *c)
+{
+    double v_rho = v_rear + c[R_RHO_A];
+    double d = v_rear * c[R_RHO] + c[R_HALF_A_RHO2] + v_rho * v_rho / c[R_TWO_BMIN] -
+               v_front * v_front / c[R_TWO_BMAX];
+    return np_max(d, 0.0);
+}
+
+static inline double rss_g_lat(double u, const double *c)
+{
+    double u_rho = np_max(u + c[R_RHO_ALAT], 0.0);
+    return u * c[R_RHO] + c[R_HALF_ALAT_RHO2] + u_rho * u_rho / c[R_TWO_LAT_BMIN];
+}
+
+static inline double rss_lat(double u1, double u2, const double *c)
+{
+    return c[R_MU] + np_max(rss_g_lat(u1, c) + rss_g_lat(u2, c), 0.0);
+}
+
+PyDoc_STRVAR(rss_state_doc,
+"rss_state(out, obstacles, ex, evx, ey, evy, ego_length, ego_width, constants) -> bool\n\n"
+"gap_x, gap_y, sigma_x, sigma_y, lon_unsafe, lat_unsafe, violation (1.0/0.0) into out\n"
+"(7, n) from the obstacles' table (6, n): x, vx, y, vy, length, width. False (nothing\n"
+"written) where an input is not finite or a speed or size is negative: the reference then\n"
+"names it.");
+
+static PyObject *rss_state_py(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o_out, *o_ob, *o_c;
+    double ex, evx, ey, evy, le, we;
+    if (!PyArg_ParseTuple(args, "OOddddddO", &o_out, &o_ob, &ex, &evx, &ey, &evy, &le, &we,
+                          &o_c))
+        return NULL;
+    Buf out, ob, cb;
+    int got = 0;
+    PyObject *result = NULL;
+    if (get_buf(o_out, &out, "d", 8, 1, "out") < 0)
+        goto done;
+    got = 1;
+    if (get_buf(o_ob, &ob, "d", 8, 0, "obstacles") < 0)
+        goto done;
+    got = 2;
+    if (get_buf(o_c, &cb, "d", 8, 0, "constants") < 0)
+        goto done;
+    got = 3;
+    Py_ssize_t n = ob.n / O_COUNT;
+    if (ob.n != O_COUNT * n || out.n != 7 * n || cb.n != R_COUNT) {
+        PyErr_SetString(PyExc_ValueError, "rss_state: inconsistent array sizes");
+        goto done;
+    }
+    const double *T = (const double *)ob.view.buf, *c = (const double *)cb.view.buf;
+    const double *ox = T + O_X * n, *ovx = T + O_VX * n, *oy = T + O_Y * n;
+    const double *ovy = T + O_VY * n, *lo = T + O_LEN * n, *wo = T + O_WID * n;
+    int ok = isfinite(ex) && isfinite(evx) && evx >= 0.0 && isfinite(ey) && isfinite(evy) &&
+             isfinite(le) && le >= 0.0 && isfinite(we) && we >= 0.0;
+    for (Py_ssize_t i = 0; i < n && ok; i++)
+        ok = isfinite(ox[i]) && isfinite(ovx[i]) && ovx[i] >= 0.0 && isfinite(oy[i]) &&
+             isfinite(ovy[i]) && isfinite(lo[i]) && lo[i] >= 0.0 && isfinite(wo[i]) &&
+             wo[i] >= 0.0;
+    if (!ok) {
+        result = Py_False;
+        Py_INCREF(result);
+        goto done;
+    }
+    double *o = (double *)out.view.buf;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        int ahead = ox[i] >= ex;
+        double v_rear = ahead ? evx : ovx[i], v_front = ahead ? ovx[i] : evx;
+        double sigma_x = rss_lon(v_rear, v_front, c);
+        double left = rss_lat(evy, -ovy[i], c), right = rss_lat(-evy, ovy[i], c);
+        double dy = oy[i] - ey;
+        double sigma_y = dy > 0 ? left : (dy < 0 ? right : np_max(left, right));
+        double gap_x = np_max(fabs(ox[i] - ex) - 0.5 * (le + lo[i]), 0.0);
+        double gap_y = np_max(fabs(oy[i] - ey) - 0.5 * (we + wo[i]), 0.0);
+        int lon_unsafe = gap_x <= sigma_x, lat_unsafe = gap_y <= sigma_y;
+        o[i] = gap_x;
+        o[n + i] = gap_y;
+        o[2 * n + i] = sigma_x;
+        o[3 * n + i] = sigma_y;
+        o[4 * n + i] = lon_unsafe ? 1.0 : 0.0;
+        o[5 * n + i] = lat_unsafe ? 1.0 : 0.0;
+        o[6 * n + i] = lon_unsafe && lat_unsafe ? 1.0 : 0.0;
+    }
+    result = Py_True;
+    Py_INCREF(result);
+done:
+    if (got > 2)
+        PyBuffer_Release(&cb.view);
+    if (got > 1)
+        PyBuffer_Release(&ob.view);
+    if (got > 0)
+        PyBuffer_Release(&out.view);
+    return result;
+}
+
 PyDoc_STRVAR(pairwise_doc,
 "numpy_sum(a) -> float\n\nfloat(np.sum(a)) of a float64 array, by numpy's pairwise summation "
 "(for tests).");
@@ -837,6 +947,7 @@ static PyObject *numpy_sum_py(PyObject *Py_UNUSED(self), PyObject *arg)
 static PyMethodDef methods[] = {
     {"follow", follow, METH_VARARGS, follow_doc},
     {"frenet", frenet, METH_VARARGS, frenet_doc},
+    {"rss_state", rss_state_py, METH_VARARGS, rss_state_doc},
     {"bicycle_step", bicycle_step, METH_VARARGS, bicycle_step_doc},
     {"occlusion_union", occlusion_union, METH_VARARGS, occlusion_union_doc},
     {"numpy_sum", numpy_sum_py, METH_O, pairwise_doc},

@@ -39,11 +39,13 @@ numpy rules and give arrays. Non-finite inputs and negative longitudinal speeds 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
 
+from oapp_sumo.core import kernels
 from oapp_sumo.core.checks import check_fields, finite, nonnegative, positive
 
 __all__ = [
@@ -239,7 +241,22 @@ def rss_state(
 
     Arguments as in :func:`safe_distances`; positions are vehicle centres, lengths and widths
     in metres (>= 0). A violation needs both the longitudinal and the lateral gap to be unsafe.
+    One ego (floats) against 1-D float64 arrays of obstacles runs the compiled kernel
+    (:mod:`oapp_sumo.core.kernels`) where built: the same floats.
     """
+    fast = kernels.compiled
+    if fast is not None:
+        ego = (ego_x_m, ego_vx_mps, ego_y_m, ego_vy_mps, ego_length_m, ego_width_m)
+        obs = (ob_x_m, ob_vx_mps, ob_y_m, ob_vy_mps, ob_length_m, ob_width_m)
+        if all(type(v) is float for v in ego) and all(
+            type(a) is np.ndarray and a.dtype == np.float64 and a.ndim == 1 for a in obs
+        ):
+            n = obs[0].shape[0]
+            if n and all(a.shape[0] == n for a in obs):
+                out = np.empty((7, n))
+                if fast.rss_state(out, np.stack(obs), *ego, _kernel_constants(params)):
+                    flags = out[4:] != 0.0
+                    return RSSState(out[0], out[1], out[2], out[3], flags[0], flags[1], flags[2])
     ex, evx, ey, evy, ox, ovx, oy, ovy = _check_kinematics(
         ego_x_m, ego_vx_mps, ego_y_m, ego_vy_mps, ob_x_m, ob_vx_mps, ob_y_m, ob_vy_mps
     )
@@ -255,6 +272,28 @@ def rss_state(
     checked = (ex, evx, ey, evy, ox, ovx, oy, ovy, le, we, lo, wo)  # the inputs' shapes
     results = (gap_x, gap_y, sigma_x, sigma_y, lon_unsafe, lat_unsafe, lon_unsafe & lat_unsafe)
     return RSSState(*_outs(results, checked))
+
+
+@functools.lru_cache(maxsize=16)
+def _kernel_constants(p: RSSParams) -> np.ndarray:
+    """The constants of _lon and _g_lat as they compute them, in the order of ``_kernels.c``
+    (its enum R_...)."""
+    rho, a, a_lat = p.response_time_s, p.accel_max_mps2, p.lat_accel_max_mps2
+    row = np.array(
+        [
+            rho,
+            rho * a,
+            0.5 * a * rho**2,
+            2.0 * p.brake_min_mps2,
+            2.0 * p.brake_max_mps2,
+            rho * a_lat,
+            0.5 * a_lat * rho**2,
+            2.0 * p.lat_brake_min_mps2,
+            p.lat_margin_m,
+        ]
+    )
+    row.setflags(write=False)
+    return row
 
 
 def max_safe_speed(gap_m, v_front_mps, params: RSSParams = DEFAULT_RSS_PARAMS):
