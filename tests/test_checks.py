@@ -112,3 +112,27 @@ def test_check_fields() -> None:
         checks.check_fields(Owner(b=-2), checks.positive, ("a", "b"))
     with pytest.raises(ValueError, match=r"^Owner\.a must be in \[0, 1\], got 1\.5$"):
         checks.check_fields(Owner(a=1.5), checks.in_range, ("a", "b"), lo=0, hi=1)
+
+
+@pytest.mark.parametrize("check", [checks.finite, checks.positive, checks.nonnegative])
+def test_check_fields_lets_through_exactly_the_floats_the_validator_takes(check) -> None:
+    """check_fields skips the validator's call for floats that pass: the same floats pass and
+    the same ones are refused, with the validator's message."""
+
+    @dataclass
+    class Owner:
+        a: float
+
+    floats = [math.nan, math.inf, -math.inf, 0.0, -0.0, 5e-324, -5e-324, 1.0, -1.0, 1e308]
+    for value in floats:
+        try:
+            check("Owner.a", value)
+        except ValueError as e:
+            with pytest.raises(ValueError) as got:
+                checks.check_fields(Owner(value), check, ("a",))
+            assert str(got.value) == str(e)
+        else:
+            checks.check_fields(Owner(value), check, ("a",))
+    with pytest.raises(ValueError, match=r"^Owner\.a must be > 0, got 0\.0$"):
+        checks.check_fields(Owner(0.0), checks.positive, ("a",), allow_inf=True)
+    checks.check_fields(Owner(math.inf), checks.positive, ("a",), allow_inf=True)

@@ -108,14 +108,28 @@ def in_range(
     return v
 
 
+#: what a float that passes the validator without options satisfies (the same answer as the
+#: validator: NaN fails every comparison; a float is never a bool)
+_FLOAT_PASSES: dict[Callable[..., object], Callable[[float], bool]] = {
+    finite: math.isfinite,
+    positive: lambda v: 0.0 < v < math.inf,
+    nonnegative: lambda v: 0.0 <= v < math.inf,
+}
+
+
 def check_fields(
     obj: object, check: Callable[..., object], names: Iterable[str], **options: object
 ) -> None:
     """Apply ``check`` (one of the validators above) to the fields ``names`` of ``obj``.
 
     Each field is reported as ``TypeName.field``; ``options`` go to ``check``
-    (e.g. ``lo=0, hi=1`` for :func:`in_range`).
+    (e.g. ``lo=0, hi=1`` for :func:`in_range`). A float that passes is let through without
+    the call (dataclasses of floats are built every step; the name is only needed to refuse).
     """
+    passes = None if options else _FLOAT_PASSES.get(check)
     owner = type(obj).__name__
     for name in names:
-        check(f"{owner}.{name}", getattr(obj, name), **options)
+        value = getattr(obj, name)
+        if passes is not None and type(value) is float and passes(value):
+            continue
+        check(f"{owner}.{name}", value, **options)
