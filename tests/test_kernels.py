@@ -1,7 +1,7 @@
 """The compiled kernels (oapp_sumo/core/_kernels.c) give their Python references' floats,
 bit for bit: the local path on random fields and roads, the projection onto road lines,
-occlusion in road scenes, the bicycle model's step, the RSS state, and whole runs (the same
-trace.csv bytes)."""
+occlusion in road scenes, the bicycle model's step, the RSS state, the box collision test,
+and whole runs (the same trace.csv bytes)."""
 
 from __future__ import annotations
 
@@ -440,6 +440,37 @@ def test_rss_state_is_the_reference_bit_for_bit(monkeypatch) -> None:
             rss.rss_state(**call)
         monkeypatch.undo()
         assert str(fast_error.value) == str(slow_error.value)
+
+
+@needs_kernels
+@pytest.mark.parametrize("margin_m", [0.0, 0.3, -0.5])
+def test_boxes_overlap_is_the_reference(margin_m: float) -> None:
+    """The ego's box against 3000 boxes around it, many touching or nearly (side by side,
+    nose to tail, turned), with margins: the same answers."""
+    from oapp_sumo.core.geometry import boxes_overlap, boxes_overlap_reference
+
+    rng = np.random.default_rng(int(10 * margin_m) + 5)
+    for _ in range(30):
+        ego = np.array([rng.normal(0, 100), rng.normal(0, 10), 4.5, 1.8, rng.normal(0, 0.5)])
+        n = 100
+        c, s = math.cos(ego[4]), math.sin(ego[4])
+        along = rng.choice([0.0, 4.5, -4.5, 2.0], n) + rng.normal(0.0, 0.05, n)
+        across = rng.choice([0.0, 1.8, -1.8, 3.5], n) + rng.normal(0.0, 0.05, n)
+        boxes = np.column_stack(
+            (
+                ego[0] + along * c - across * s,
+                ego[1] + along * s + across * c,
+                rng.choice([4.5, 12.0], n),
+                rng.choice([1.8, 2.5], n),
+                ego[4] + rng.choice([0.0, 0.1, math.pi / 2], n),
+            )
+        )
+        want = boxes_overlap_reference(ego, boxes, margin_m)
+        got = boxes_overlap(ego, boxes, margin_m)
+        assert got.dtype == bool
+        np.testing.assert_array_equal(got, want)
+        assert 0 < np.count_nonzero(want) < n
+    assert boxes_overlap(ego, np.zeros((0, 5))).shape == (0,)
 
 
 def _trace(args: list[str], out: Path, env_kernels: str | None) -> bytes:

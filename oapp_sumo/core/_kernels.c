@@ -17,6 +17,8 @@
  *
  * rss_state: the RSS state of one ego against arrays of obstacles, rss.rss_state.
  *
+ * boxes_overlap: our collision check of oriented boxes, geometry.boxes_overlap_reference.
+ *
  * Units: road frame, metres (x along, y left), radians counter-clockwise; forces in field
  * units per metre.
  */
@@ -930,6 +932,72 @@ done:
     return result;
 }
 
+/* ------------------------------------------------------------------------- geometry
+ * boxes_overlap: oapp_sumo.core.geometry.boxes_overlap_reference (the circumradius
+ * pre-filter, then the separating-axis test on the four edge normals), with the cosines and
+ * sines from numpy. */
+
+PyDoc_STRVAR(boxes_overlap_doc,
+"boxes_overlap(out, boxes_t, cos_b, sin_b, ax, ay, al, aw, ca, sa, margin) -> None\n\n"
+"1.0 where box a overlaps boxes_t[:, i] (5, n) by more than margin [m], else 0.0, into\n"
+"out (n,); cos_b, sin_b of the boxes' headings, ca, sa of a's (geometry.boxes_overlap).");
+
+static PyObject *boxes_overlap(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o_out, *o_b, *o_c, *o_s;
+    double ax, ay, al, aw, ca, sa, margin;
+    if (!PyArg_ParseTuple(args, "OOOOddddddd", &o_out, &o_b, &o_c, &o_s, &ax, &ay, &al, &aw,
+                          &ca, &sa, &margin))
+        return NULL;
+    Buf out, bb, bc, bs;
+    Buf *bufs[] = {&out, &bb, &bc, &bs};
+    PyObject *objs[] = {o_out, o_b, o_c, o_s};
+    const char *names[] = {"out", "boxes_t", "cos_b", "sin_b"};
+    int got = 0;
+    PyObject *result = NULL;
+    for (; got < 4; got++)
+        if (get_buf(objs[got], bufs[got], "d", 8, got == 0, names[got]) < 0)
+            goto done;
+    Py_ssize_t n = out.n;
+    if (bb.n != 5 * n || bc.n != n || bs.n != n) {
+        PyErr_SetString(PyExc_ValueError, "boxes_overlap: inconsistent array sizes");
+        goto done;
+    }
+    const double *B = (const double *)bb.view.buf;
+    const double *bx = B, *by = B + n, *bl = B + 2 * n, *bw = B + 3 * n;
+    const double *cbv = (const double *)bc.view.buf, *sbv = (const double *)bs.view.buf;
+    double *o = (double *)out.view.buf;
+    double ra_circ = hypot(al, aw);
+    double widen = np_max(-margin, 0.0);
+    double half_la = 0.5 * al, half_wa = 0.5 * aw;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double reach = 0.5 * (ra_circ + hypot(bl[i], bw[i])) * (1.0 + 1e-9) + 1e-9;
+        reach = reach + widen;
+        double dx = bx[i] - ax, dy = by[i] - ay;
+        if (!(dx * dx + dy * dy <= reach * reach)) {
+            o[i] = 0.0;
+            continue;
+        }
+        double cb = cbv[i], sb = sbv[i];
+        double half_lb = 0.5 * bl[i], half_wb = 0.5 * bw[i];
+        double axes[4][2] = {{ca, sa}, {-sa, ca}, {cb, sb}, {-sb, cb}};
+        int apart = 0;
+        for (int k = 0; k < 4; k++) {
+            double ux = axes[k][0], uy = axes[k][1];
+            double ra = half_la * fabs(ux * ca + uy * sa) + half_wa * fabs(ux * -sa + uy * ca);
+            double rb = half_lb * fabs(ux * cb + uy * sb) + half_wb * fabs(ux * -sb + uy * cb);
+            apart |= !(fabs(ux * dx + uy * dy) < ra + rb - margin);
+        }
+        o[i] = apart ? 0.0 : 1.0;
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    for (int i = 0; i < got; i++)
+        PyBuffer_Release(&bufs[i]->view);
+    return result;
+}
+
 PyDoc_STRVAR(pairwise_doc,
 "numpy_sum(a) -> float\n\nfloat(np.sum(a)) of a float64 array, by numpy's pairwise summation "
 "(for tests).");
@@ -947,6 +1015,7 @@ static PyObject *numpy_sum_py(PyObject *Py_UNUSED(self), PyObject *arg)
 static PyMethodDef methods[] = {
     {"follow", follow, METH_VARARGS, follow_doc},
     {"frenet", frenet, METH_VARARGS, frenet_doc},
+    {"boxes_overlap", boxes_overlap, METH_VARARGS, boxes_overlap_doc},
     {"rss_state", rss_state_py, METH_VARARGS, rss_state_doc},
     {"bicycle_step", bicycle_step, METH_VARARGS, bicycle_step_doc},
     {"occlusion_union", occlusion_union, METH_VARARGS, occlusion_union_doc},
