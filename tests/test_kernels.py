@@ -5,6 +5,7 @@ and whole runs (the same trace.csv bytes)."""
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 import os
@@ -38,8 +39,82 @@ def test_the_kernels_were_built() -> None:
     )
 
 
+def test_a_module_of_other_source_is_not_used(monkeypatch, tmp_path: Path) -> None:
+    """An ABI of its own, a missing kernel or a source newer than the build: a warning, and
+    the references run."""
+    import types
+
+    import oapp_sumo.core
+
+    old = tmp_path / "_kernels.so"
+    old.write_bytes(b"")
+    os.utime(old, (1.0, 1.0))  # built before the source was last changed
+    good = {name: (lambda *a: None) for name in kernels.FUNCTIONS}
+    cases = {
+        "its ABI is 1": dict(good, ABI=1),
+        "it has no boxes_overlap": {
+            **{k: v for k, v in good.items() if k != "boxes_overlap"},
+            "ABI": kernels.ABI,
+        },
+        "is newer than": dict(good, ABI=kernels.ABI, __file__=str(old)),
+    }
+    for why, attrs in cases.items():
+        fake = types.ModuleType("oapp_sumo.core._kernels")
+        fake.__dict__.update(attrs)
+        assert why in (kernels.stale_reason(fake) or "")
+        monkeypatch.setattr(oapp_sumo.core, "_kernels", fake, raising=False)
+        monkeypatch.setitem(sys.modules, "oapp_sumo.core._kernels", fake)
+        monkeypatch.delenv(kernels.KERNELS_ENV, raising=False)
+        with pytest.warns(RuntimeWarning, match=r"compiled kernels are not used .*pip install"):
+            assert kernels._load() is None
+        monkeypatch.undo()
+    if kernels.compiled is not None:
+        assert kernels.stale_reason(kernels.compiled) is None
+
+
+def test_a_bad_kernels_setting_is_a_one_line_error(monkeypatch, capsys) -> None:
+    from oapp_sumo.cli.main import main
+
+    monkeypatch.setenv(kernels.KERNELS_ENV, "fast")
+    with pytest.raises(SystemExit) as exit_:
+        main(["--help"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        "oapp-sumo: error: environment OAPP_SUMO_KERNELS='fast': expected one of compiled, python"
+    )
+    for fine in ("python", "compiled", "", " Python "):
+        monkeypatch.setenv(kernels.KERNELS_ENV, fine)
+        assert kernels.env_error() is None
+
+
 def _bits(a: np.ndarray) -> np.ndarray:
     return np.asarray(a, dtype=float).view(np.int64)
+
+
+class _Spy:
+    """The compiled module, counting the calls of each kernel (a test that compares a kernel
+    with its reference must see the kernel run)."""
+
+    def __init__(self, module) -> None:
+        self._module = module
+        self.calls: collections.Counter[str] = collections.Counter()
+
+    def __getattr__(self, name: str):
+        f = getattr(self._module, name)
+
+        def counted(*args, **kwargs):
+            self.calls[name] += 1
+            return f(*args, **kwargs)
+
+        return counted
+
+
+@pytest.fixture
+def spy(monkeypatch) -> _Spy:
+    s = _Spy(kernels.compiled)
+    monkeypatch.setattr(kernels, "compiled", s)
+    return s
 
 
 @needs_kernels
@@ -113,7 +188,7 @@ def _case(rng: np.random.Generator, n_obst: int, dense: bool):
 
 @needs_kernels
 @pytest.mark.parametrize("dense", [False, True])
-def test_follow_is_the_reference_bit_for_bit(dense: bool, monkeypatch) -> None:
+def test_follow_is_the_reference_bit_for_bit(dense: bool, monkeypatch, spy) -> None:
     """400 random paths: corridors and single sections, open dividers, route pulls, edge
     cut-offs or none, clipped and free headings, 0-60 obstacles; in dense fields three or
     more obstacles act at a point (numpy's pairwise sum)."""
@@ -127,14 +202,16 @@ def test_follow_is_the_reference_bit_for_bit(dense: bool, monkeypatch) -> None:
         return real_sums(self, terms)
 
     monkeypatch.setattr(potential.PathField, "_sums", counting)
-    for _ in range(200):
-        culled, whole, args = _case(rng, int(rng.integers(0, 61)), dense)
+    for trial in range(200):
+        n_obst = int(rng.integers(0, 61)) if trial % 10 else int(rng.integers(129, 200))
+        culled, whole, args = _case(rng, n_obst, dense)
         want = culled.follow_reference(*args)
         assert [a.tobytes() for a in whole.follow_reference(*args)] == [a.tobytes() for a in want]
         got = whole.follow(*args)
         for w, g in zip(want, got, strict=True):
             np.testing.assert_array_equal(_bits(g), _bits(w))
     assert most >= (5 if dense else 2)
+    assert spy.calls["follow"] == 200
 
 
 @needs_kernels
@@ -159,6 +236,36 @@ def test_follow_takes_the_section_that_starts_at_the_point() -> None:
     assert field.heading(1, 2.0, 0.3, wide) != field.heading(1, 2.0, 0.3, narrow)
     for w, g in zip(want, field.follow(*args), strict=True):
         np.testing.assert_array_equal(_bits(g), _bits(w))
+
+
+@needs_kernels
+def test_follow_where_the_reference_fails_or_broadcasts() -> None:
+    """A NaN start on a corridor (bisect_right puts it on the last section), an infinite
+    heading with a turn limit (cos(inf): the reference raises), a zero semi-axis (a division
+    by zero), times that are a strided view and scalar velocities: what the reference does."""
+    corridor = RoadCorridor(
+        (0.0, 2.0), (RoadGeometry(), RoadGeometry(y_lower_m=-5.25, y_upper_m=5.25))
+    )
+    t = np.arange(40)[::2] * 0.1
+    ob = Obstacles(*(np.array([v]) for v in (30.0, 0.5, 20.0, 2.0, 1.0, 1.0)))
+    field = potential.PathField(ob, 25.0, 0.0, t, None, None, None, None, 1.8, FieldParams())
+    for start in ((math.nan, 0.3, 0.0), (0.0, 0.3, 0.01)):
+        args = (*start, 2.0, math.inf, -math.inf, math.inf, RoadGeometry(), corridor)
+        want, got = field.follow_reference(*args), field.follow(*args)
+        for w, g in zip(want, got, strict=True):
+            np.testing.assert_array_equal(_bits(g), _bits(w))
+    args = (0.0, 0.3, math.inf, 2.0, 0.01, -math.inf, math.inf, RoadGeometry(), None)
+    with pytest.raises(ValueError, match="math domain error"):
+        field.follow_reference(*args)
+    with pytest.raises(ValueError, match="math domain error"):
+        field.follow(*args)
+    flat = Obstacles(*(np.array([v]) for v in (30.0, 0.3, 0.0, 2.0, 1.0, 1.0)))
+    bad = potential.PathField(flat, 25.0, 0.0, t, None, None, None, None, 1.8, FieldParams())
+    args = (0.0, 0.3, 0.0, 2.0, math.inf, -math.inf, math.inf, RoadGeometry(), None)
+    with pytest.raises(ZeroDivisionError):
+        bad.follow_reference(*args)
+    with pytest.raises(ZeroDivisionError):
+        bad.follow(*args)
 
 
 @needs_kernels
@@ -229,7 +336,7 @@ def _lines() -> dict[str, Centerline]:
 
 @needs_kernels
 @pytest.mark.parametrize("name", ["winding", "kinked-bend", "straight", "s-uneven"])
-def test_frenet_is_the_reference_bit_for_bit(name: str) -> None:
+def test_frenet_is_the_reference_bit_for_bit(name: str, spy) -> None:
     """Points on the road, far from it, beyond both ends, on vertices and exactly on the
     line's axis: s, d and the heading are the reference's floats, signed zeros included."""
     from oapp_sumo.core import frames
@@ -245,6 +352,7 @@ def test_frenet_is_the_reference_bit_for_bit(name: str) -> None:
             np.column_stack((x, y)),
             rng.uniform(lo, hi, (600, 2)),
             line.points_xy[rng.integers(0, line.points_xy.shape[0], 100)],
+            line.points_xy[:: line._block],  # the vertices where blocks meet: ties across them
             np.column_stack((rng.uniform(-50.0, 550.0, 50), np.zeros(50))),
         ]
     )
@@ -260,6 +368,7 @@ def test_frenet_is_the_reference_bit_for_bit(name: str) -> None:
     grid = line.to_frenet(pts[:12, 0].reshape(3, 4), pts[:12, 1].reshape(3, 4))
     assert all(a.shape == (3, 4) for a in grid)
     np.testing.assert_array_equal(grid[0].ravel(), got[0][:12])
+    assert spy.calls["frenet"] == 2
 
 
 @needs_kernels
@@ -318,7 +427,10 @@ def test_occlusion_is_the_reference_bit_for_bit(n: int, monkeypatch) -> None:
             boxes = boxes[np.argsort(-np.hypot(boxes[:, 0], boxes[:, 1]), kind="stable")]
         sensor = rng.normal(0.0, 0.5, 2)
         tol = float(rng.choice([0.0, occlusion.DEFAULT_ANGLE_TOL_RAD, 1e-3]))
+        spy = _Spy(kernels.compiled)
+        monkeypatch.setattr(kernels, "compiled", spy)
         got = occlusion.compute_occlusion(sensor, boxes, angle_tol_rad=tol)
+        assert spy.calls["occlusion_union"] == (1 if n else 0)  # no boxes: nothing to test
         monkeypatch.setattr(kernels, "compiled", None)
         want = occlusion.compute_occlusion(sensor, boxes, angle_tol_rad=tol)
         monkeypatch.undo()
@@ -342,7 +454,7 @@ def test_occlusion_union_rejects_inconsistent_arrays() -> None:
 
 @needs_kernels
 @pytest.mark.parametrize("tyre", ["saturated", "linear"])
-def test_bicycle_step_is_the_reference_bit_for_bit(tyre: str) -> None:
+def test_bicycle_step_is_the_reference_bit_for_bit(tyre: str, spy) -> None:
     """2000 random steps: standing, kinematic, blended and dynamic speeds, braking to a stop
     inside a step, steps that are no multiple of the sub-step, zero steps, headings near pi."""
     from oapp_sumo.core import dynamics
@@ -371,6 +483,14 @@ def test_bicycle_step_is_the_reference_bit_for_bit(tyre: str) -> None:
         np.testing.assert_array_equal(
             _bits(np.array(dataclasses.astuple(got))), _bits(np.array(dataclasses.astuple(want)))
         )
+    assert spy.calls["bicycle_step"] == 2000
+    # a state that overflows: the reference's error
+    huge = dynamics.BicycleState(1.79e308, 0.0, 0.0, 1e307, 0.0, 0.0)
+    with pytest.raises(ValueError) as slow:
+        dynamics.step_reference(huge, dynamics.BicycleInput(), 0.1, params)
+    with pytest.raises(ValueError) as fast:
+        dynamics.step(huge, dynamics.BicycleInput(), 0.1, params)
+    assert str(fast.value) == str(slow.value)
 
 
 @needs_kernels
@@ -407,7 +527,10 @@ def test_rss_state_is_the_reference_bit_for_bit(monkeypatch) -> None:
             ob_width_m=rng.choice([1.8, 2.5], n),
             params=params,
         )
+        spy = _Spy(kernels.compiled)
+        monkeypatch.setattr(kernels, "compiled", spy)
         got = rss.rss_state(*args, **sizes)
+        assert spy.calls["rss_state"] == 1
         monkeypatch.setattr(kernels, "compiled", None)
         want = rss.rss_state(*args, **sizes)
         monkeypatch.undo()
@@ -444,7 +567,7 @@ def test_rss_state_is_the_reference_bit_for_bit(monkeypatch) -> None:
 
 @needs_kernels
 @pytest.mark.parametrize("margin_m", [0.0, 0.3, -0.5])
-def test_boxes_overlap_is_the_reference(margin_m: float) -> None:
+def test_boxes_overlap_is_the_reference(margin_m: float, spy) -> None:
     """The ego's box against 3000 boxes around it, many touching or nearly (side by side,
     nose to tail, turned), with margins: the same answers."""
     from oapp_sumo.core.geometry import boxes_overlap, boxes_overlap_reference
@@ -470,6 +593,7 @@ def test_boxes_overlap_is_the_reference(margin_m: float) -> None:
         assert got.dtype == bool
         np.testing.assert_array_equal(got, want)
         assert 0 < np.count_nonzero(want) < n
+    assert spy.calls["boxes_overlap"] == 30
     assert boxes_overlap(ego, np.zeros((0, 5))).shape == (0,)
 
 

@@ -48,6 +48,7 @@ def test_the_wheel_ships_the_data(wheel: Path) -> None:
         assert needed in names, needed
     # the compiled kernels (oapp_sumo/core/kernels.py), for this platform
     assert any(n.startswith("oapp_sumo/core/_kernels.") for n in names), sorted(names)
+    assert "oapp_sumo/core/_kernels.c" not in names  # its source: the sdist's, not the wheel's
 
 
 @pytest.mark.sumo

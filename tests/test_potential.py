@@ -309,8 +309,10 @@ def test_road_corridor_validation_and_lookup() -> None:
         pf.RoadCorridor((0.0, 10.0), (a,))
     with pytest.raises(ValueError, match=r"^RoadCorridor needs one x_m per section"):
         pf.RoadCorridor((), ())
-    with pytest.raises(ValueError, match=r"^RoadCorridor\.x_m must increase$"):
+    with pytest.raises(ValueError, match=r"^RoadCorridor\.x_m must be finite and increase, got"):
         pf.RoadCorridor((0.0, 0.0), (a, b))
+    with pytest.raises(ValueError, match=r"^RoadCorridor\.x_m must be finite and increase, got"):
+        pf.RoadCorridor((0.0, math.nan), (a, b))
     c = pf.RoadCorridor((0.0, 10.0), (a, b))
     assert c.at(-5.0) is a and c.at(9.99) is a and c.at(10.0) is b and c.at(50.0) is b
 

@@ -16,6 +16,7 @@ import click
 
 from oapp_sumo.cli.options import out_option, quiet_option, workers_option
 from oapp_sumo.config.loader import UserError
+from oapp_sumo.core import kernels
 from oapp_sumo.sim.faults import PlannerError
 from oapp_sumo.sim.interrupt import RunInterrupted, interrupt_handlers
 
@@ -384,6 +385,9 @@ def main(argv: list[str] | None = None) -> None:
     could not be written (a full disk), or an internal error; 130/143: interrupted."""
     debug = _debug(argv)
     try:
+        problem = kernels.env_error()
+        if problem is not None:
+            raise UserError(problem)
         cli.main(args=argv, prog_name="oapp-sumo", standalone_mode=False)
     except UserError as exc:
         if debug:

@@ -5,7 +5,9 @@
  * Eqs. 2-4 of the road and the obstacles), bit for bit: the same operations in the same
  * order in IEEE double precision, libm where the reference calls Python's math module, and
  * numpy's own exp (called back, passed in) where the reference calls numpy's. Built with
- * -ffp-contract=off so that no multiply-add is fused.
+ * -ffp-contract=off (no multiply-add is fused), -fno-fast-math, and sin and cos as plain
+ * calls (-fno-builtin-sin/-cos: the compiler would merge a pair into sincos, whose results
+ * the C library need not make those of sin and cos).
  *
  * frenet: the projection of arrays of points onto a road's reference line,
  * oapp_sumo.core.frames.Centerline._frenet_pruned / _frenet_chunk, up to numpy's arctan2.
@@ -43,11 +45,24 @@ static int get_buf(PyObject *obj, Buf *b, const char *fmt, Py_ssize_t itemsize, 
         f++;
     if (b->view.itemsize != itemsize || strcmp(f, fmt) != 0) {
         PyErr_Format(PyExc_TypeError, "%s: a contiguous buffer of '%s' (%zd bytes) expected, got "
-                     "'%s' (%zd bytes)", name, fmt, itemsize, b->view.format, b->view.itemsize);
+                     "'%s' (%zd bytes)", name, fmt, itemsize, f, b->view.itemsize);
         PyBuffer_Release(&b->view);
         return -1;
     }
     b->n = b->view.len / itemsize;
+    return 0;
+}
+
+/* get_buf of a table: two dimensions, ``rows`` rows (a transposed table is refused). */
+static int get_table(PyObject *obj, Buf *b, Py_ssize_t rows, const char *name)
+{
+    if (get_buf(obj, b, "d", 8, 0, name) < 0)
+        return -1;
+    if (b->view.ndim != 2 || b->view.shape == NULL || b->view.shape[0] != rows) {
+        PyErr_Format(PyExc_ValueError, "%s: a table of %zd rows expected", name, rows);
+        PyBuffer_Release(&b->view);
+        return -1;
+    }
     return 0;
 }
 
@@ -242,7 +257,7 @@ static PyObject *follow(PyObject *Py_UNUSED(self), PyObject *args)
     if (get_buf(o_t, &tb, "d", 8, 0, "t") < 0)
         goto done;
     got = 2;
-    if (get_buf(o_obst, &obst, "d", 8, 0, "obst") < 0)
+    if (get_table(o_obst, &obst, 8, "obst") < 0)
         goto done;
     got = 3;
     if (get_buf(o_params, &params, "d", 8, 0, "params") < 0)
@@ -288,7 +303,7 @@ static PyObject *follow(PyObject *Py_UNUSED(self), PyObject *args)
             y += step_m * sin(heading);
             /* RoadCorridor.at: bisect_right(x_m, x) - 1, at least 0 */
             Py_ssize_t i = 0;
-            while (i < m && sx[i] <= x)
+            while (i < m && !(x < sx[i])) /* bisect_right's test: NaN goes to the end */
                 i++;
             i = i > 0 ? i - 1 : 0;
             double field;
@@ -421,9 +436,14 @@ static PyObject *frenet(PyObject *Py_UNUSED(self), PyObject *args)
     const char *names[] = {"out", "px", "py", "segments", "blocks", "scalars", "lb2"};
     int got = 0;
     PyObject *result = NULL;
-    for (; got < 7; got++)
-        if (get_buf(objs[got], bufs[got], "d", 8, got == 0 || got == 6, names[got]) < 0)
+    for (; got < 7; got++) {
+        int r = got == 3   ? get_table(objs[got], bufs[got], G_COUNT, names[got])
+                : got == 4 ? get_table(objs[got], bufs[got], K_COUNT, names[got])
+                           : get_buf(objs[got], bufs[got], "d", 8, got == 0 || got == 6,
+                                     names[got]);
+        if (r < 0)
             goto done;
+    }
     Py_ssize_t n = bpx.n;
     Py_ssize_t n_seg = bg.n / G_COUNT;
     Py_ssize_t n_blk = bk.n / K_COUNT;
@@ -558,7 +578,7 @@ static PyObject *occlusion_union(PyObject *Py_UNUSED(self), PyObject *args)
     if (get_buf(o_out, &out, "d", 8, 1, "out") < 0)
         goto done;
     got = 1;
-    if (get_buf(o_b, &bb, "d", 8, 0, "boxes") < 0)
+    if (get_table(o_b, &bb, B_COUNT, "boxes") < 0)
         goto done;
     got = 2;
     Py_ssize_t n = bb.n / B_COUNT;
@@ -876,7 +896,7 @@ static PyObject *rss_state_py(PyObject *Py_UNUSED(self), PyObject *args)
     if (get_buf(o_out, &out, "d", 8, 1, "out") < 0)
         goto done;
     got = 1;
-    if (get_buf(o_ob, &ob, "d", 8, 0, "obstacles") < 0)
+    if (get_table(o_ob, &ob, O_COUNT, "obstacles") < 0)
         goto done;
     got = 2;
     if (get_buf(o_c, &cb, "d", 8, 0, "constants") < 0)
@@ -955,9 +975,12 @@ static PyObject *boxes_overlap(PyObject *Py_UNUSED(self), PyObject *args)
     const char *names[] = {"out", "boxes_t", "cos_b", "sin_b"};
     int got = 0;
     PyObject *result = NULL;
-    for (; got < 4; got++)
-        if (get_buf(objs[got], bufs[got], "d", 8, got == 0, names[got]) < 0)
+    for (; got < 4; got++) {
+        int r = got == 1 ? get_table(objs[got], bufs[got], 5, names[got])
+                         : get_buf(objs[got], bufs[got], "d", 8, got == 0, names[got]);
+        if (r < 0)
             goto done;
+    }
     Py_ssize_t n = out.n;
     if (bb.n != 5 * n || bc.n != n || bs.n != n) {
         PyErr_SetString(PyExc_ValueError, "boxes_overlap: inconsistent array sizes");
@@ -1029,4 +1052,16 @@ static struct PyModuleDef module = {
     -1, methods,
 };
 
-PyMODINIT_FUNC PyInit__kernels(void) { return PyModule_Create(&module); }
+/* The interface's version: oapp_sumo/core/kernels.py loads a module of its own ABI only
+ * (raise both when an argument list or table layout changes). */
+#define KERNELS_ABI 2
+
+PyMODINIT_FUNC PyInit__kernels(void)
+{
+    PyObject *m = PyModule_Create(&module);
+    if (m != NULL && PyModule_AddIntConstant(m, "ABI", KERNELS_ABI) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}

@@ -324,20 +324,21 @@ def step(
     if fast is None:
         return step_reference(state, inputs, dt_s, params)
     nonnegative("dt_s", dt_s)
-    return BicycleState(
-        *fast.bicycle_step(
-            state.x_m,
-            state.y_m,
-            state.yaw_rad,
-            state.vx_mps,
-            state.vy_mps,
-            state.yaw_rate_rps,
-            inputs.steer_rad,
-            inputs.accel_mps2,
-            float(dt_s),
-            _kernel_params(params),
-        )
+    out = fast.bicycle_step(
+        state.x_m,
+        state.y_m,
+        state.yaw_rad,
+        state.vx_mps,
+        state.vy_mps,
+        state.yaw_rate_rps,
+        inputs.steer_rad,
+        inputs.accel_mps2,
+        float(dt_s),
+        _kernel_params(params),
     )
+    if not all(math.isfinite(v) for v in out):  # diverged: the reference's error, as it says it
+        return step_reference(state, inputs, dt_s, params)
+    return BicycleState(*out)
 
 
 @functools.lru_cache(maxsize=16)

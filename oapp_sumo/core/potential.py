@@ -228,8 +228,10 @@ class RoadCorridor:
     def __post_init__(self) -> None:
         if not self.sections or len(self.x_m) != len(self.sections):
             raise ValueError("RoadCorridor needs one x_m per section and at least one section")
-        if any(b <= a for a, b in itertools.pairwise(self.x_m)):
-            raise ValueError("RoadCorridor.x_m must increase")
+        if not all(math.isfinite(x) for x in self.x_m) or any(
+            b <= a for a, b in itertools.pairwise(self.x_m)
+        ):
+            raise ValueError(f"RoadCorridor.x_m must be finite and increase, got {self.x_m!r}")
 
     def at(self, x_m: float) -> RoadGeometry:
         """The cross-section at X [m]."""
@@ -766,19 +768,15 @@ class PathField:
         The compiled kernel (:mod:`oapp_sumo.core.kernels`) where built, else
         :meth:`follow_reference`; the same floats either way.
         """
+        args = (x_m, y_m, heading_rad, step_m, turn_max_rad, heading_lo_rad, heading_hi_rad)
         fast = kernels.compiled
-        if fast is None:
-            return self.follow_reference(
-                x_m,
-                y_m,
-                heading_rad,
-                step_m,
-                turn_max_rad,
-                heading_lo_rad,
-                heading_hi_rad,
-                road,
-                corridor,
-            )
+        ob = self._obstacles
+        if (
+            fast is None
+            or not all(math.isfinite(v) for v in args[:4])
+            or (self._n and not (ob.a_x_m.min() > 0.0 and ob.a_y_m.min() > 0.0))
+        ):  # what the reference refuses (a division by zero, cos(inf)) it refuses itself
+            return self.follow_reference(*args, road, corridor)
         sections = (road,) if corridor is None else corridor.sections
         marks: list[float] = []
         rows = []
@@ -796,28 +794,33 @@ class PathField:
                 )
             )
             marks.extend(m)
-        ob = self._obstacles
+        n = self._n
         out = np.empty((3, self._t.shape[0]))
         fast.follow(
             out,
-            self._t,
-            np.stack(
-                [ob.x_m, ob.y_m, self._vx, self._vy, ob.a_x_m, ob.a_y_m, ob.weight_x, ob.weight_y]
-            ).reshape(8, self._n),
-            self._n,
+            np.ascontiguousarray(self._t),
+            np.stack(  # the velocities may be scalars, as the reference's broadcast allows
+                [
+                    ob.x_m,
+                    ob.y_m,
+                    np.broadcast_to(self._vx, (n,)),
+                    np.broadcast_to(self._vy, (n,)),
+                    ob.a_x_m,
+                    ob.a_y_m,
+                    ob.weight_x,
+                    ob.weight_y,
+                ]
+            ).reshape(8, n),
+            n,
             self._kernel_params,
             np.array((0.0,) if corridor is None else corridor.x_m, dtype=float),
             np.array(rows, dtype=float),
             np.array(marks, dtype=float),
             np.exp,
-            x_m,
-            y_m,
-            heading_rad,
-            step_m,
-            turn_max_rad,
-            heading_lo_rad,
-            heading_hi_rad,
+            *args,
         )
+        if not np.isfinite(out).all():  # the reference's NaNs and errors, as it makes them
+            return self.follow_reference(*args, road, corridor)
         return out[0], out[1], out[2]
 
     @functools.cached_property
