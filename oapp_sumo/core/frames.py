@@ -711,7 +711,8 @@ class Centerline:
             return self._world_scalar(float(s_m), float(d_m))
         s, d = np.broadcast_arrays(np.asarray(s_m, dtype=float), np.asarray(d_m, dtype=float))
         n_seg = self._seg_len.shape[0]
-        i = np.clip(np.searchsorted(self._s_vtx, s, side="right") - 1, 0, n_seg - 1)
+        # integers: np.minimum(np.maximum()) is np.clip, without its Python-level overhead
+        i = np.minimum(np.maximum(np.searchsorted(self._s_vtx, s, side="right") - 1, 0), n_seg - 1)
         before = s < 0.0
         after = s > self._length
         t = np.where(before, 0.0, np.where(after, 1.0, (s - self._s_vtx[i]) / self._seg_len[i]))

@@ -478,8 +478,10 @@ class ForcedLaneChanges(Actor):
         a = r.around
         s, d = r.around_s_m, r.around_d_m
         n_lanes = road.lane_count
-        lane = np.clip(
-            np.floor((d - road.y_lower_m) / road.lane_width_m).astype(int), 0, n_lanes - 1
+        # np.minimum(np.maximum()) is np.clip for integers, without its Python-level overhead
+        lane = np.minimum(
+            np.maximum(np.floor((d - road.y_lower_m) / road.lane_width_m).astype(int), 0),
+            n_lanes - 1,
         )
         centre = road.y_lower_m + (lane + 0.5) * road.lane_width_m
         ds = s - r.s_m
@@ -554,8 +556,8 @@ class ForcedLaneChanges(Actor):
         for step in (-2, 2):
             target = lane + step
             ok = (target >= 0) & (target < n_lanes)
-            mid = np.clip(lane + step // 2, 0, n_lanes - 1)
-            tgt = np.clip(target, 0, n_lanes - 1)
+            mid = np.minimum(np.maximum(lane + step // 2, 0), n_lanes - 1)
+            tgt = np.minimum(np.maximum(target, 0), n_lanes - 1)
             ok &= ~blocked[rows, mid] & ~blocked[rows, tgt]
             clear[rows[ok], tgt[ok]] = True
         return clear
