@@ -212,6 +212,8 @@ def _split_by_kernels(phases_cpu: dict[str, list[float]], compiled: list[bool]) 
             "reference_ms": ref,
             "kernels_ms": ker,
             "ratio": ker / ref if ref > 0 else math.nan,
+            "reference_p95_ms": float(np.percentile(v[~on], 95)),
+            "kernels_p95_ms": float(np.percentile(v[on], 95)),
         }
     return out
 
@@ -254,6 +256,12 @@ def kernels_ab(quick: bool) -> tuple[dict[str, Any], str]:
             f"| {label} | {a['reference_ms']:.3f} | {a['kernels_ms']:.3f} | {a['ratio']:.2f} | "
             f"{b['reference_ms']:.3f} | {b['kernels_ms']:.3f} | {b['ratio']:.2f} |"
         )
+    a, b = data["study"]["ego pipeline (own)"], data["dense"]["ego pipeline (own)"]
+    rows.append(
+        f"| ego pipeline (own), p95 | {a['reference_p95_ms']:.3f} | {a['kernels_p95_ms']:.3f} | "
+        f"{a['kernels_p95_ms'] / a['reference_p95_ms']:.2f} | {b['reference_p95_ms']:.3f} | "
+        f"{b['kernels_p95_ms']:.3f} | {b['kernels_p95_ms'] / b['reference_p95_ms']:.2f} |"
+    )
     head = (
         f"CPU medians [ms] over alternate steps of one run: {st.name} at {density:g} "
         f"veh/km/lane ({data['study_steps']} steps), and the dense freeway "

@@ -78,6 +78,7 @@ def test_quick_suite_writes_every_benchmark(tmp_path: Path) -> None:
         assert set(ker[run]) == {*PHASES, "ego pipeline (own)"}
         for entry in ker[run].values():
             assert entry["reference_ms"] >= 0.0 and entry["kernels_ms"] >= 0.0
+            assert entry["reference_p95_ms"] >= 0.0 and entry["kernels_p95_ms"] >= 0.0
     assert ker["study_steps"] > 1 and ker["dense_steps"] > 1
 
     occ = json.loads((out / "occlusion.json").read_text())
