@@ -66,6 +66,13 @@ static int get_table(PyObject *obj, Buf *b, Py_ssize_t rows, const char *name)
     return 0;
 }
 
+/* Release the first ``got`` of ``bufs`` (those a function has taken so far). */
+static void release(Buf **bufs, int got)
+{
+    for (int i = 0; i < got; i++)
+        PyBuffer_Release(&bufs[i]->view);
+}
+
 /* Python's max(a, b) and min(a, b) for floats: the first argument unless the second
  * compares greater (smaller). */
 static inline double py_max(double a, double b) { return b > a ? b : a; }
@@ -323,8 +330,7 @@ static PyObject *follow(PyObject *Py_UNUSED(self), PyObject *args)
 done:
     PyMem_Free(fox);
     Buf *bufs[] = {&out, &tb, &obst, &params, &sec_x, &sec, &marks};
-    for (int i = 0; i < got; i++)
-        PyBuffer_Release(&bufs[i]->view);
+    release(bufs, got);
     return result;
 }
 
@@ -527,8 +533,7 @@ static PyObject *frenet(PyObject *Py_UNUSED(self), PyObject *args)
     result = Py_None;
     Py_INCREF(result);
 done:
-    for (int i = 0; i < got; i++)
-        PyBuffer_Release(&bufs[i]->view);
+    release(bufs, got);
     return result;
 }
 
@@ -676,10 +681,7 @@ done:
     PyMem_Free(covered);
     PyMem_Free(order);
     PyMem_Free(tmp);
-    if (got > 1)
-        PyBuffer_Release(&bb.view);
-    if (got > 0)
-        PyBuffer_Release(&out.view);
+    release((Buf *[]){&out, &bb}, got);
     return result;
 }
 
@@ -943,12 +945,7 @@ static PyObject *rss_state_py(PyObject *Py_UNUSED(self), PyObject *args)
     result = Py_True;
     Py_INCREF(result);
 done:
-    if (got > 2)
-        PyBuffer_Release(&cb.view);
-    if (got > 1)
-        PyBuffer_Release(&ob.view);
-    if (got > 0)
-        PyBuffer_Release(&out.view);
+    release((Buf *[]){&out, &ob, &cb}, got);
     return result;
 }
 
@@ -1016,8 +1013,7 @@ static PyObject *boxes_overlap(PyObject *Py_UNUSED(self), PyObject *args)
     result = Py_None;
     Py_INCREF(result);
 done:
-    for (int i = 0; i < got; i++)
-        PyBuffer_Release(&bufs[i]->view);
+    release(bufs, got);
     return result;
 }
 
