@@ -30,7 +30,7 @@ needs_kernels = pytest.mark.skipif(
 
 def test_the_kernels_were_built() -> None:
     """The install command of the README compiles them (a C compiler is on every machine
-    the project supports); without them every run is 2-3x slower per step."""
+    the project supports); without them a step costs about 1.4x the CPU time."""
     if os.environ.get(kernels.KERNELS_ENV, "").strip().lower() == "python":
         pytest.skip("OAPP_SUMO_KERNELS=python: the references are asked for")
     assert kernels.compiled is not None, (
@@ -239,21 +239,31 @@ def test_follow_takes_the_section_that_starts_at_the_point() -> None:
 
 
 @needs_kernels
-def test_follow_where_the_reference_fails_or_broadcasts() -> None:
+def test_follow_where_the_reference_fails_or_broadcasts(spy) -> None:
     """A NaN start on a corridor (bisect_right puts it on the last section), an infinite
     heading with a turn limit (cos(inf): the reference raises), a zero semi-axis (a division
     by zero), times that are a strided view and scalar velocities: what the reference does."""
     corridor = RoadCorridor(
         (0.0, 2.0), (RoadGeometry(), RoadGeometry(y_lower_m=-5.25, y_upper_m=5.25))
     )
-    t = np.arange(40)[::2] * 0.1
+    t = (np.arange(40) * 0.1)[::2]  # a strided view
+    assert not t.flags.c_contiguous
     ob = Obstacles(*(np.array([v]) for v in (30.0, 0.5, 20.0, 2.0, 1.0, 1.0)))
     field = potential.PathField(ob, 25.0, 0.0, t, None, None, None, None, 1.8, FieldParams())
-    for start in ((math.nan, 0.3, 0.0), (0.0, 0.3, 0.01)):
+    for start, kernel_runs in (((math.nan, 0.3, 0.0), 0), ((0.0, 0.3, 0.01), 1)):
         args = (*start, 2.0, math.inf, -math.inf, math.inf, RoadGeometry(), corridor)
+        calls = spy.calls["follow"]
         want, got = field.follow_reference(*args), field.follow(*args)
+        assert spy.calls["follow"] == calls + kernel_runs
         for w, g in zip(want, got, strict=True):
             np.testing.assert_array_equal(_bits(g), _bits(w))
+    # a finite start whose heading the bounds send to inf: the kernel's NaNs, then the
+    # reference's own error
+    args = (0.0, 0.3, 0.0, 2.0, math.inf, math.inf, math.inf, RoadGeometry(), None)
+    calls = spy.calls["follow"]
+    with pytest.raises(ValueError, match="math domain error"):
+        field.follow(*args)
+    assert spy.calls["follow"] == calls + 1
     args = (0.0, 0.3, math.inf, 2.0, 0.01, -math.inf, math.inf, RoadGeometry(), None)
     with pytest.raises(ValueError, match="math domain error"):
         field.follow_reference(*args)
@@ -266,6 +276,21 @@ def test_follow_where_the_reference_fails_or_broadcasts() -> None:
         bad.follow_reference(*args)
     with pytest.raises(ZeroDivisionError):
         bad.follow(*args)
+    # squares that underflow: a tiny semi-axis, a tiny d_min (the reference divides by them)
+    tiny = Obstacles(*(np.array([v]) for v in (-1e-171, 0.3, 1e-170, 2.0, 1.0, 1.0)))
+    near = potential.PathField(tiny, 0.0, 0.0, t, None, None, None, None, 1.8, FieldParams())
+    args = (-2.0, 0.3, 0.0, 2.0, math.inf, -math.inf, math.inf, RoadGeometry(), None)
+    with pytest.raises(ZeroDivisionError):
+        near.follow_reference(*args)
+    with pytest.raises(ZeroDivisionError):
+        near.follow(*args)
+    params = FieldParams(edge_min_clearance_m=1e-200)
+    edge = potential.PathField(Obstacles.empty(), [], [], t, None, None, None, None, 1.8, params)
+    args = (0.0, -1.85, 0.0, 2.0, math.inf, -math.inf, math.inf, RoadGeometry(), None)
+    with pytest.raises(ZeroDivisionError):
+        edge.follow_reference(*args)
+    with pytest.raises(ZeroDivisionError):
+        edge.follow(*args)
 
 
 @needs_kernels
@@ -295,6 +320,7 @@ def test_follow_rejects_inconsistent_arrays() -> None:
         (6, np.array([[0.0, 3.5, math.nan, 0.0, 0.0, 2.0]]), ValueError),  # no such markings
         (3, 6, ValueError),  # more obstacles than the table has
         (1, field._t.astype(np.float32), TypeError),  # not float64
+        (2, np.ascontiguousarray(obst.T), ValueError),  # the table transposed
     ):
         args_bad = list(good)
         args_bad[k] = bad

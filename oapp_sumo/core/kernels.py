@@ -15,7 +15,8 @@ kernel gives bit for bit the result of its reference (``tests/test_kernels.py``)
 (``compiled``, the default, uses them). A module built from other source (an editable
 install after ``git pull`` without ``pip install -e .``: its ABI differs, a function is
 missing, or ``_kernels.c`` is newer than it) is not used: a warning says so and the
-references run.
+references run. The last test goes by the files' times, so a checkout that rewrites
+``_kernels.c`` unchanged also asks for the rebuild.
 """
 
 from __future__ import annotations
@@ -54,11 +55,11 @@ def stale_reason(module: ModuleType) -> str | None:
     missing = [f for f in FUNCTIONS if not callable(getattr(module, f, None))]
     if missing:
         return f"it has no {', '.join(missing)}"
-    built = Path(getattr(module, "__file__", "") or "")
+    built = getattr(module, "__file__", None)
     source = Path(__file__).with_name("_kernels.c")
     try:
-        if source.stat().st_mtime > built.stat().st_mtime:
-            return f"{source.name} is newer than {built.name}"
+        if built and source.stat().st_mtime > Path(built).stat().st_mtime:
+            return f"{source.name} is newer than {Path(built).name}"
     except OSError:  # an installed wheel ships no source: nothing to compare
         pass
     return None

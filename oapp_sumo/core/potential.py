@@ -770,12 +770,8 @@ class PathField:
         """
         args = (x_m, y_m, heading_rad, step_m, turn_max_rad, heading_lo_rad, heading_hi_rad)
         fast = kernels.compiled
-        ob = self._obstacles
-        if (
-            fast is None
-            or not all(math.isfinite(v) for v in args[:4])
-            or (self._n and not (ob.a_x_m.min() > 0.0 and ob.a_y_m.min() > 0.0))
-        ):  # what the reference refuses (a division by zero, cos(inf)) it refuses itself
+        if fast is None or not self._kernel_takes or not all(math.isfinite(v) for v in args[:4]):
+            # what the reference refuses (a division by zero, cos(inf)) it refuses itself
             return self.follow_reference(*args, road, corridor)
         sections = (road,) if corridor is None else corridor.sections
         marks: list[float] = []
@@ -794,7 +790,7 @@ class PathField:
                 )
             )
             marks.extend(m)
-        n = self._n
+        ob, n = self._obstacles, self._n
         out = np.empty((3, self._t.shape[0]))
         fast.follow(
             out,
@@ -822,6 +818,20 @@ class PathField:
         if not np.isfinite(out).all():  # the reference's NaNs and errors, as it makes them
             return self.follow_reference(*args, road, corridor)
         return out[0], out[1], out[2]
+
+    @functools.cached_property
+    def _kernel_takes(self) -> bool:
+        """The kernel computes what the reference does: every square it divides by is > 0
+        (semi-axes, the edge's d_min; the reference raises ZeroDivisionError where one
+        underflows, C would divide by zero) and the velocities broadcast to the obstacles."""
+        ob, n = self._obstacles, self._n
+        d_min = self.params.edge_min_clearance_m
+        if not d_min * d_min > 0.0:
+            return False
+        if any(np.shape(v) not in ((), (1,), (n,)) for v in (self._vx, self._vy)):
+            return False
+        smallest = [float(a.min()) for a in (ob.a_x_m, ob.a_y_m)] if n else []
+        return all(m * m > 0.0 for m in smallest)
 
     @functools.cached_property
     def _kernel_params(self) -> FloatArray:
