@@ -19,7 +19,6 @@ import pytest
 from oapp_sumo.core import kernels, potential
 from oapp_sumo.core.frames import Centerline
 from oapp_sumo.core.potential import FieldParams, Obstacles, RoadCorridor, RoadGeometry
-from oapp_sumo.planning.planner import _reach_boxes
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -179,11 +178,8 @@ def _case(rng: np.random.Generator, n_obst: int, dense: bool):
     start = (0.0, float(rng.uniform(-1.0, lanes * width - 1.0)), float(rng.normal(0.0, 0.05)))
     step_m = float(rng.uniform(0.1, 4.0))
     vx, vy = rng.uniform(-5.0, 5.0, n_obst), rng.normal(0.0, 0.5, n_obst)
-    # the reference culls with the planner's bounds, the kernel tests every obstacle
-    bounds = _reach_boxes(*start, n, step_m, turn, params.heading_max_rad)
-    culled = potential.PathField(ob, vx, vy, t, *bounds, 1.8, params)
-    whole = potential.PathField(ob, vx, vy, t, None, None, None, None, 1.8, params)
-    return culled, whole, (*start, step_m, turn, lo, hi, road, corridor)
+    field = potential.PathField(ob, vx, vy, t, 1.8, params)
+    return field, (*start, step_m, turn, lo, hi, road, corridor)
 
 
 @needs_kernels
@@ -204,10 +200,11 @@ def test_follow_is_the_reference_bit_for_bit(dense: bool, monkeypatch, spy) -> N
     monkeypatch.setattr(potential.PathField, "_sums", counting)
     for trial in range(200):
         n_obst = int(rng.integers(0, 61)) if trial % 10 else int(rng.integers(129, 200))
-        culled, whole, args = _case(rng, n_obst, dense)
-        want = culled.follow_reference(*args)
-        assert [a.tobytes() for a in whole.follow_reference(*args)] == [a.tobytes() for a in want]
-        got = whole.follow(*args)
+        field, args = _case(rng, n_obst, dense)
+        want = field.follow_reference(*args)  # culled by its reach boxes
+        whole = field.follow_reference(*args, cull=False)  # every obstacle at every point
+        assert [a.tobytes() for a in whole] == [a.tobytes() for a in want]
+        got = field.follow(*args)
         for w, g in zip(want, got, strict=True):
             np.testing.assert_array_equal(_bits(g), _bits(w))
     assert most >= (5 if dense else 2)
@@ -226,7 +223,6 @@ def test_follow_takes_the_section_that_starts_at_the_point() -> None:
         [],
         [],
         np.arange(3) * 0.1,
-        *([np.zeros(3)] * 4),
         1.8,
         FieldParams(route_force=0.5),
     )
@@ -249,7 +245,7 @@ def test_follow_where_the_reference_fails_or_broadcasts(spy) -> None:
     t = (np.arange(40) * 0.1)[::2]  # a strided view
     assert not t.flags.c_contiguous
     ob = Obstacles(*(np.array([v]) for v in (30.0, 0.5, 20.0, 2.0, 1.0, 1.0)))
-    field = potential.PathField(ob, 25.0, 0.0, t, None, None, None, None, 1.8, FieldParams())
+    field = potential.PathField(ob, 25.0, 0.0, t, 1.8, FieldParams())
     for start, kernel_runs in (((math.nan, 0.3, 0.0), 0), ((0.0, 0.3, 0.01), 1)):
         args = (*start, 2.0, math.inf, -math.inf, math.inf, RoadGeometry(), corridor)
         calls = spy.calls["follow"]
@@ -270,7 +266,7 @@ def test_follow_where_the_reference_fails_or_broadcasts(spy) -> None:
     with pytest.raises(ValueError, match="math domain error"):
         field.follow(*args)
     flat = Obstacles(*(np.array([v]) for v in (30.0, 0.3, 0.0, 2.0, 1.0, 1.0)))
-    bad = potential.PathField(flat, 25.0, 0.0, t, None, None, None, None, 1.8, FieldParams())
+    bad = potential.PathField(flat, 0.0, 0.0, t, 1.8, FieldParams())  # standing on the path
     args = (0.0, 0.3, 0.0, 2.0, math.inf, -math.inf, math.inf, RoadGeometry(), None)
     with pytest.raises(ZeroDivisionError):
         bad.follow_reference(*args)
@@ -278,14 +274,14 @@ def test_follow_where_the_reference_fails_or_broadcasts(spy) -> None:
         bad.follow(*args)
     # squares that underflow: a tiny semi-axis, a tiny d_min (the reference divides by them)
     tiny = Obstacles(*(np.array([v]) for v in (-1e-171, 0.3, 1e-170, 2.0, 1.0, 1.0)))
-    near = potential.PathField(tiny, 0.0, 0.0, t, None, None, None, None, 1.8, FieldParams())
+    near = potential.PathField(tiny, 0.0, 0.0, t, 1.8, FieldParams())
     args = (-2.0, 0.3, 0.0, 2.0, math.inf, -math.inf, math.inf, RoadGeometry(), None)
     with pytest.raises(ZeroDivisionError):
         near.follow_reference(*args)
     with pytest.raises(ZeroDivisionError):
         near.follow(*args)
     params = FieldParams(edge_min_clearance_m=1e-200)
-    edge = potential.PathField(Obstacles.empty(), [], [], t, None, None, None, None, 1.8, params)
+    edge = potential.PathField(Obstacles.empty(), [], [], t, 1.8, params)
     args = (0.0, -1.85, 0.0, 2.0, math.inf, -math.inf, math.inf, RoadGeometry(), None)
     with pytest.raises(ZeroDivisionError):
         edge.follow_reference(*args)
@@ -295,7 +291,7 @@ def test_follow_where_the_reference_fails_or_broadcasts(spy) -> None:
 
 @needs_kernels
 def test_follow_rejects_inconsistent_arrays() -> None:
-    _, field, args = _case(np.random.default_rng(0), 5, True)
+    field, args = _case(np.random.default_rng(0), 5, True)
     x, y, h, step, turn, lo, hi, road, _ = args
     n, ob = field._t.shape[0], field._obstacles
     obst = np.stack(

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from oapp_sumo.core import potential
 from oapp_sumo.core.perception import Label
 from oapp_sumo.core.potential import RoadGeometry
 from oapp_sumo.planning import planner as pl
@@ -76,8 +77,6 @@ def test_oapp_reweights_only_emerged_obstacles() -> None:
 def test_local_path_predicts_obstacles_at_constant_velocity() -> None:
     # A car crossing to the right ahead: each waypoint's heading is the field's heading there,
     # with the obstacle moved to where constant velocity puts it at that waypoint's time.
-    from oapp_sumo.core import potential
-
     planner = pl.pf_cs()
     ob = _obstacles(40.0, 3.5, 27.0, -3.0, Label.VISIBLE)
     out = planner.plan(_input(ob))
@@ -206,8 +205,6 @@ def test_the_yaml_planner_section_mirrors_the_config() -> None:
 
 def _reference_path(planner: pl.PFPlanner, inp: pl.PlannerInput) -> pl.LocalPath:
     """The local path by its definition: every obstacle in the field at every point."""
-    from oapp_sumo.core import potential
-
     cfg = planner.config
     out = planner.plan(inp)  # for the ellipses, weights and speed of this input
     ob, d = inp.obstacles, out.diagnostics
@@ -414,8 +411,8 @@ def _reach_boxes_numpy(x0, y0, h0, n, step, turn, h_max):
     """The reach boxes as the array code before the float loop computed them (reference)."""
     k = np.arange(n)
     turned = k * turn if math.isfinite(turn) else np.where(k, math.inf, 0.0)
-    lo = np.maximum(h0 - turned, min(h0, -h_max)) - pl._REACH_HEADING_RAD
-    hi = np.minimum(h0 + turned, max(h0, h_max)) + pl._REACH_HEADING_RAD
+    lo = np.maximum(h0 - turned, min(h0, -h_max)) - potential._BOX_HEADING_RAD
+    hi = np.minimum(h0 + turned, max(h0, h_max)) + potential._BOX_HEADING_RAD
     tame = (lo >= -0.5 * math.pi) & (hi <= 0.5 * math.pi)
     c_lo, c_hi, s_lo, s_hi = np.cos(lo), np.cos(hi), np.sin(lo), np.sin(hi)
     ranges = (
@@ -425,7 +422,7 @@ def _reach_boxes_numpy(x0, y0, h0, n, step, turn, h_max):
         np.where(tame, s_hi, 1.0),
     )
     start = (x0, x0, y0, y0)
-    slack = pl._REACH_ABS_M + pl._REACH_REL * (abs(x0) + abs(y0) + n * step)
+    slack = potential._BOX_ABS_M + potential._BOX_REL * (abs(x0) + abs(y0) + n * step)
     signs = (-1.0, 1.0, -1.0, 1.0)
     return [
         s + step * np.concatenate(([0.0], np.cumsum(r[:-1]))) + sign * slack
@@ -445,7 +442,7 @@ def test_reach_boxes_hold_every_path_the_field_can_steer(seed) -> None:
         h0 = rng.uniform(-1.2 * h_max, 1.2 * h_max)
         n, step = int(rng.integers(2, 30)), rng.uniform(0.05, 4.0)
         turn = math.inf if rng.random() < 0.3 else rng.uniform(0.0, 0.2)
-        boxes = pl._reach_boxes(x0, y0, h0, n, step, turn, h_max)
+        boxes = potential.reach_boxes(x0, y0, h0, n, step, turn, h_max)
         for got, want in zip(
             boxes, _reach_boxes_numpy(x0, y0, h0, n, step, turn, h_max), strict=True
         ):

@@ -587,29 +587,84 @@ def net_force(
 _REACH_REL = 1e-9
 _REACH_ABS_M = 1e-9
 _OUTSIDE_Q = 1.0 + 1e-9
+#: [rad] slack on the heading bounds of :func:`reach_boxes` and [m] on its position bounds
+#: (per metre of path and absolute): far above the rounding of the path's recurrence
+_BOX_HEADING_RAD = 1e-9
+_BOX_REL = 1e-9
+_BOX_ABS_M = 1e-6
+
+#: per point of a path, the obstacles that may act there: (start, near), point k's being
+#: entries start[k]:start[k + 1] of each list of near (x, y, a_x, a_y, w_x, w_y, index)
+_Candidates = tuple[list[int], tuple[list, ...]]
+
+
+def reach_boxes(
+    x0_m: float,
+    y0_m: float,
+    heading0_rad: float,
+    n: int,
+    step_m: float,
+    turn_max_rad: float,
+    heading_max_rad: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(x_lo, x_hi, y_lo, y_hi) (n,) [m]: a box that holds point k of :meth:`PathField.follow`.
+
+    Point 0 is (x0, y0) with heading h_0 = ``heading0_rad``; point k lies ``step_m`` from
+    point k-1 along h_(k-1), and h_k turns from h_(k-1) towards the field's heading (within
+    +-``heading_max_rad``, Eq. 6) by at most ``turn_max_rad`` (inf: all the way). So h_k
+    stays in [lo_k, hi_k] with lo_k = max(lo_(k-1) - turn, min(lo_(k-1), -heading_max)) and
+    likewise hi_k, and the boxes add up step * [min, max] of cos and sin over those ranges.
+    """
+    # Python floats: n is about 20, where numpy's per-call overhead is most of the cost.
+    half_pi = 0.5 * math.pi
+    floor = min(heading0_rad, -heading_max_rad)
+    ceil = max(heading0_rad, heading_max_rad)
+    finite_turn = math.isfinite(turn_max_rad)
+    slack = _BOX_ABS_M + _BOX_REL * (abs(x0_m) + abs(y0_m) + n * step_m)
+    out = np.empty((4, n))
+    x_lo = x_hi = x0_m
+    y_lo = y_hi = y0_m
+    for k in range(n):
+        out[0, k], out[1, k] = x_lo - slack, x_hi + slack
+        out[2, k], out[3, k] = y_lo - slack, y_hi + slack
+        turned = k * turn_max_rad if finite_turn else (math.inf if k else 0.0)
+        lo = max(heading0_rad - turned, floor) - _BOX_HEADING_RAD
+        hi = min(heading0_rad + turned, ceil) + _BOX_HEADING_RAD
+        if lo >= -half_pi and hi <= half_pi:  # cos and sin are easy on [-pi/2, pi/2]
+            c_lo, c_hi = math.cos(lo), math.cos(hi)
+            cos_min = min(c_lo, c_hi)
+            cos_max = max(c_lo, c_hi) if (lo > 0.0 or hi < 0.0) else 1.0
+            sin_min, sin_max = math.sin(lo), math.sin(hi)
+        else:
+            cos_min, cos_max, sin_min, sin_max = -1.0, 1.0, -1.0, 1.0
+        # Point k + 1 moves along h_k: running sums of the ranges.
+        x_lo += step_m * cos_min
+        x_hi += step_m * cos_max
+        y_lo += step_m * sin_min
+        y_hi += step_m * sin_max
+    return out[0], out[1], out[2], out[3]
 
 
 class PathField:
     """theta_des of Eq. 6 at the points of a local path, with the obstacles moving at
     constant velocity: ``heading(k, x, y, road)`` equals
     ``net_force(x, y, road, ego_width_m, moved_k, params).heading_rad`` bit for bit, where
-    ``moved_k`` holds the obstacles at ``t_s[k]``.
+    ``moved_k`` holds the obstacles at ``t_s[k]``; :meth:`follow` steps the local path
+    along it.
 
     An obstacle's potential (Eq. 4) is exactly zero outside its RSS ellipse, so the field at
-    point k needs only the obstacles whose ellipse at ``t_s[k]`` can reach the box
-    ``[x_lo[k], x_hi[k]] x [y_lo[k], y_hi[k]]`` that holds point k (the caller's bound on
-    where the path can go; None: every obstacle everywhere). The test of every (point,
-    obstacle) pair is one vectorised call here; at each point only the few obstacles left
-    are evaluated, and only those whose ellipse holds the point contribute (in the order and
-    with the rounding of :func:`net_force`, which sums over all obstacles, the others adding
-    exact zeros). The compiled :meth:`follow` needs no bounds: it tests every obstacle at
-    every point, which costs it less than the culling.
+    point k of a path needs only the obstacles whose ellipse at ``t_s[k]`` can reach the box
+    that holds point k (:func:`reach_boxes` of the path's start). The Python
+    :meth:`follow_reference` tests every (point, obstacle) pair against those boxes in one
+    vectorised call and evaluates at each point only the few obstacles left, and only those
+    whose ellipse holds the point contribute (in the order and with the rounding of
+    :func:`net_force`, which sums over all obstacles, the others adding exact zeros). The
+    compiled :meth:`follow` tests every obstacle at every point, which costs it less.
 
     Args:
         obstacles: the obstacles at time 0 (ellipses and weights).
         vx_mps, vy_mps: their velocities along / across the road (N,) [m/s].
         t_s: times of the path's points (K,) [s].
-        x_lo_m, x_hi_m, y_lo_m, y_hi_m: (K,) bounds of each point's position [m], or None.
         ego_width_m: the ego's width [m] (road edges, Eq. 2).
         params: the field's gains.
     """
@@ -620,10 +675,6 @@ class PathField:
         vx_mps: ArrayLike,
         vy_mps: ArrayLike,
         t_s: ArrayLike,
-        x_lo_m: ArrayLike | None,
-        x_hi_m: ArrayLike | None,
-        y_lo_m: ArrayLike | None,
-        y_hi_m: ArrayLike | None,
         ego_width_m: float,
         params: FieldParams,
     ) -> None:
@@ -634,61 +685,42 @@ class PathField:
         self._vx = np.asarray(vx_mps, dtype=float)
         self._vy = np.asarray(vy_mps, dtype=float)
         self._t = np.asarray(t_s, dtype=float)
-        bounds = (x_lo_m, x_hi_m, y_lo_m, y_hi_m)
-        self._bounds = None if any(b is None for b in bounds) else bounds
         self._markings: dict[int, tuple[RoadGeometry, tuple[float, ...]]] = {}
 
-    @functools.cached_property
-    def _culled(self) -> tuple[np.ndarray, np.ndarray]:
-        """(start, packed): per point k, the obstacles that pass the reach test are columns
-        ``start[k]:start[k + 1]`` of the rows of ``packed`` (x, y, a_x, a_y, w_x, w_y, index),
-        float64; without bounds every obstacle at every point."""
+    def _tables(self, bounds: tuple[np.ndarray, ...] | None) -> _Candidates:
+        """Per point k, the obstacles that pass the reach test against ``bounds`` (x_lo,
+        x_hi, y_lo, y_hi (K,) [m]; None: every obstacle at every point)."""
         t = self._t
-        start = np.zeros(t.shape[0] + 1)
         if not self._n:
-            return start, np.zeros((7, 0))
+            return [0] * (t.shape[0] + 1), ([],) * 7
         ob = self._obstacles
         ax, ay = ob.a_x_m, ob.a_y_m
         # The obstacles at every point's time, as net_force gets them: x + v t.
         ox = ob.x_m + self._vx * t[:, None]
         oy = ob.y_m + self._vy * t[:, None]
-        if self._bounds is None:
+        if bounds is None:
             reach = np.ones(ox.shape, bool)
         else:
-            x_lo, x_hi, y_lo, y_hi = (np.asarray(b, dtype=float)[:, None] for b in self._bounds)
+            x_lo, x_hi, y_lo, y_hi = (np.asarray(b, dtype=float)[:, None] for b in bounds)
             rx = ax * (1.0 + _REACH_REL) + _REACH_ABS_M
             ry = ay * (1.0 + _REACH_REL) + _REACH_ABS_M
             reach = (ox - rx <= x_hi) & (ox + rx >= x_lo) & (oy - ry <= y_hi) & (oy + ry >= y_lo)
         kk, jj = np.nonzero(reach)  # by point, then obstacle
-        if not kk.size:
-            return start, np.zeros((7, 0))
-        start = np.searchsorted(kk, np.arange(t.shape[0] + 1)).astype(float)
-        packed = np.stack(
-            [
-                ox[kk, jj],
-                oy[kk, jj],
-                ax.take(jj),
-                ay.take(jj),
-                ob.weight_x.take(jj),
-                ob.weight_y.take(jj),
-                jj.astype(float),
-            ]
+        start = np.searchsorted(kk, np.arange(t.shape[0] + 1)).tolist()
+        near = (
+            ox[kk, jj].tolist(),
+            oy[kk, jj].tolist(),
+            ax.take(jj).tolist(),
+            ay.take(jj).tolist(),
+            ob.weight_x.take(jj).tolist(),
+            ob.weight_y.take(jj).tolist(),
+            jj.tolist(),
         )
-        return start, packed
+        return start, near
 
     @functools.cached_property
-    def _start(self) -> list[int]:
-        return [int(v) for v in self._culled[0].tolist()]
-
-    @functools.cached_property
-    def _near(self) -> tuple[list, ...]:
-        """The rows of the culled table as lists of Python floats (the index row as ints)."""
-        rows = self._culled[1].tolist()
-        return (*rows[:6], [int(j) for j in rows[6]])
-
-    def candidates(self, k: int) -> int:
-        """How many obstacles may act at point ``k`` (passed the reach test)."""
-        return self._start[k + 1] - self._start[k]
+    def _every(self) -> _Candidates:
+        return self._tables(None)
 
     def _road_markings(self, road: RoadGeometry) -> tuple[float, ...]:
         hit = self._markings.get(id(road))
@@ -697,8 +729,16 @@ class PathField:
             self._markings[id(road)] = hit
         return hit[1]
 
-    def heading(self, k: int, x_m: float, y_m: float, road: RoadGeometry) -> float:
-        """theta_des [rad] at point ``k`` at (x_m, y_m) [m], on the cross-section ``road``."""
+    def heading(
+        self,
+        k: int,
+        x_m: float,
+        y_m: float,
+        road: RoadGeometry,
+        candidates: _Candidates | None = None,
+    ) -> float:
+        """theta_des [rad] at point ``k`` at (x_m, y_m) [m], on the cross-section ``road``,
+        of the obstacles in ``candidates`` (of :meth:`_tables`; None: every obstacle)."""
         p = self.params
         fa = p.attractive_force
         f_edge = -_edge_pair(y_m, road, self.ego_width_m, p)[1]
@@ -710,8 +750,9 @@ class PathField:
         k_exp = -math.log(eps)
         scale = p.obstacle_amplitude / (1.0 - eps)
         terms: list[tuple[int, float, float]] = []
-        a, b = self._start[k], self._start[k + 1]
-        for ox, oy, ax, ay, wx, wy, j in zip(*(c[a:b] for c in self._near), strict=True):
+        start, near = self._every if candidates is None else candidates
+        a, b = start[k], start[k + 1]
+        for ox, oy, ax, ay, wx, wy, j in zip(*(c[a:b] for c in near), strict=True):
             dx = x_m - ox
             dy = y_m - oy
             qx = dx / ax
@@ -869,9 +910,17 @@ class PathField:
         heading_hi_rad: float,
         road: RoadGeometry,
         corridor: RoadCorridor | None = None,
+        *,
+        cull: bool = True,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """:meth:`follow` in Python: the definition the compiled kernel reproduces."""
+        """:meth:`follow` in Python: the definition the compiled kernel reproduces. The field
+        at each point takes the obstacles that can reach the point's :func:`reach_boxes` box
+        (``cull=False``: every obstacle; the same path, more slowly)."""
         n = self._t.shape[0]
+        bounds = reach_boxes(
+            x_m, y_m, heading_rad, n, step_m, turn_max_rad, self.params.heading_max_rad
+        )
+        candidates = self._tables(bounds if cull else None)
         xs, ys, yaws = np.empty(n), np.empty(n), np.empty(n)
         x, y, heading = x_m, y_m, heading_rad
         lo, hi, turn_max = heading_lo_rad, heading_hi_rad, turn_max_rad
@@ -880,7 +929,7 @@ class PathField:
                 x += step_m * math.cos(heading)
                 y += step_m * math.sin(heading)
                 here = road if corridor is None else corridor.at(x)
-                target = min(max(self.heading(k, x, y, here), lo), hi)
+                target = min(max(self.heading(k, x, y, here, candidates), lo), hi)
                 heading += max(-turn_max, min(turn_max, target - heading))
             xs[k], ys[k], yaws[k] = x, y, heading
         return xs, ys, yaws

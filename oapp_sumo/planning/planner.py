@@ -29,7 +29,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from oapp_sumo.core import kernels, oapp, potential, rss
+from oapp_sumo.core import oapp, potential, rss
 from oapp_sumo.core.blame import lateral_tolerance_mps
 from oapp_sumo.core.perception import Label
 from oapp_sumo.core.potential import (
@@ -228,60 +228,6 @@ class Planner(ABC):
     @abstractmethod
     def plan(self, inp: PlannerInput) -> PlannerOutput:
         """Plan from a frozen perception snapshot."""
-
-
-#: [rad] slack on the heading bounds of :func:`_reach_boxes` and [m] on its position bounds
-#: (per metre of path and absolute): far above the rounding of the path's recurrence
-_REACH_HEADING_RAD = 1e-9
-_REACH_REL = 1e-9
-_REACH_ABS_M = 1e-6
-
-
-def _reach_boxes(
-    x0_m: float,
-    y0_m: float,
-    heading0_rad: float,
-    n: int,
-    step_m: float,
-    turn_max_rad: float,
-    heading_max_rad: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(x_lo, x_hi, y_lo, y_hi) (n,) [m]: a box that holds point k of :meth:`PFPlanner._path`.
-
-    Point 0 is (x0, y0) with heading h_0 = ``heading0_rad``; point k lies ``step_m`` from
-    point k-1 along h_(k-1), and h_k turns from h_(k-1) towards the field's heading (within
-    +-``heading_max_rad``, Eq. 6) by at most ``turn_max_rad`` (inf: all the way). So h_k
-    stays in [lo_k, hi_k] with lo_k = max(lo_(k-1) - turn, min(lo_(k-1), -heading_max)) and
-    likewise hi_k, and the boxes add up step * [min, max] of cos and sin over those ranges.
-    """
-    # Python floats: n is about 20, where numpy's per-call overhead is most of the cost.
-    half_pi = 0.5 * math.pi
-    floor = min(heading0_rad, -heading_max_rad)
-    ceil = max(heading0_rad, heading_max_rad)
-    finite_turn = math.isfinite(turn_max_rad)
-    slack = _REACH_ABS_M + _REACH_REL * (abs(x0_m) + abs(y0_m) + n * step_m)
-    out = np.empty((4, n))
-    x_lo = x_hi = x0_m
-    y_lo = y_hi = y0_m
-    for k in range(n):
-        out[0, k], out[1, k] = x_lo - slack, x_hi + slack
-        out[2, k], out[3, k] = y_lo - slack, y_hi + slack
-        turned = k * turn_max_rad if finite_turn else (math.inf if k else 0.0)
-        lo = max(heading0_rad - turned, floor) - _REACH_HEADING_RAD
-        hi = min(heading0_rad + turned, ceil) + _REACH_HEADING_RAD
-        if lo >= -half_pi and hi <= half_pi:  # cos and sin are easy on [-pi/2, pi/2]
-            c_lo, c_hi = math.cos(lo), math.cos(hi)
-            cos_min = min(c_lo, c_hi)
-            cos_max = max(c_lo, c_hi) if (lo > 0.0 or hi < 0.0) else 1.0
-            sin_min, sin_max = math.sin(lo), math.sin(hi)
-        else:
-            cos_min, cos_max, sin_min, sin_max = -1.0, 1.0, -1.0, 1.0
-        # Point k + 1 moves along h_k: running sums of the ranges.
-        x_lo += step_m * cos_min
-        x_hi += step_m * cos_max
-        y_lo += step_m * sin_min
-        y_hi += step_m * sin_max
-    return out[0], out[1], out[2], out[3]
 
 
 SpeedRefMode = Literal["constant", "field"]
@@ -577,15 +523,7 @@ class PFPlanner(Planner):
             x, y, heading = inp.ego.x_m, inp.ego.y_m, inp.ego.yaw_rad
             turn_max = a_lat / max(speed_mps, 5.0) ** 2 * step_m
             heading += max(-turn_max, min(turn_max, first_heading - heading))
-        # The compiled field tests every obstacle at every point; the Python one culls.
-        bounds = (
-            (None,) * 4
-            if kernels.compiled is not None
-            else _reach_boxes(x, y, heading, n, step_m, turn_max, cfg.field.heading_max_rad)
-        )
-        field = potential.PathField(
-            obstacles, ob.vx_mps, ob.vy_mps, t, *bounds, inp.ego.width_m, cfg.field
-        )
+        field = potential.PathField(obstacles, ob.vx_mps, ob.vy_mps, t, inp.ego.width_m, cfg.field)
         xs, ys, yaws = field.follow(x, y, heading, step_m, turn_max, lo, hi, inp.road, inp.corridor)
         return LocalPath(t, xs, ys, yaws)
 
