@@ -645,3 +645,105 @@ def test_a_run_with_the_kernels_is_the_reference_run(args: list[str], tmp_path: 
     fast = _trace(args, tmp_path / "kernels", None)
     slow = _trace(args, tmp_path / "reference", "python")
     assert fast == slow
+
+
+def _exact_threshold(duration_s: float, tol_s: float) -> float:
+    """A threshold x with ``x - tol_s == duration_s`` in floating point."""
+    x = duration_s + tol_s
+    for _ in range(64):
+        if x - tol_s == duration_s:
+            return float(x)
+        x = np.nextafter(x, np.inf if x - tol_s < duration_s else -np.inf)
+    raise AssertionError(f"no threshold meets {duration_s} s exactly")
+
+
+@needs_kernels
+@pytest.mark.parametrize("seed", range(6))
+def test_perception_labels_are_the_reference_bit_for_bit(seed: int, monkeypatch) -> None:
+    """Two trackers, one on the kernel and one on the reference, fed the same random
+    sequence (vehicles coming, going and reordered; runs in and out of range and of the
+    blind area; RSS-safe and closing flags; repeated times): the same labels, fractions,
+    emergences and state after every update. The geometry is drawn, not computed (its
+    kernels have their own tests)."""
+    from oapp_sumo.core import perception as per
+    from oapp_sumo.core.occlusion import OcclusionResult
+
+    rng = np.random.default_rng(seed)
+    steps = [0.0, 0.05, 0.1, 0.1, 0.1]
+    params = per.PerceptionParams(
+        emerged_clear_after_s=float(rng.choice([0.0, 0.3, 1.0])),
+        min_occluded_s=float(rng.choice([0.0, 0.1, 0.3])),
+        hidden_until_detected=bool(seed % 2),
+    )
+    if seed >= 4:  # durations that meet the thresholds exactly (binary times)
+        steps = [0.0, 0.125, 0.25]
+        params = dataclasses.replace(
+            params,
+            min_occluded_s=_exact_threshold(0.25, per.TIME_TOL_S),
+            emerged_clear_after_s=_exact_threshold(0.25, per.TIME_TOL_S),
+        )
+    pool = [f"v{i}" for i in range(40)]
+    in_range = dict.fromkeys(pool, True)
+    occluded = dict.fromkeys(pool, False)
+    draws: dict[str, object] = {}
+    monkeypatch.setattr(per, "in_sensor_range", lambda *a: draws["in_range"])
+    monkeypatch.setattr(per, "compute_occlusion", lambda *a, **k: draws["geo"])
+    trackers = {True: per.Perception(params=params), False: per.Perception(params=params)}
+    t, ids, seen = 0.0, tuple(pool[:20]), collections.Counter()
+    for _step in range(400):
+        t += float(rng.choice(steps))
+        if rng.random() < 0.2:  # some leave, some come, the order changes
+            keep = [v for v in ids if rng.random() < 0.9]
+            come = [v for v in pool if v not in keep and rng.random() < 0.05]
+            ids = tuple(rng.permutation(keep + come).tolist())
+        for v in ids:  # runs: flip each flag now and then
+            if rng.random() < 0.05:
+                in_range[v] = not in_range[v]
+            if rng.random() < 0.1:
+                occluded[v] = not occluded[v]
+        n = len(ids)
+        draws["in_range"] = np.array([in_range[v] for v in ids], bool)
+        frac = np.where(rng.random(n) < 0.3, rng.random(n), 1.0)
+        draws["geo"] = OcclusionResult(
+            np.array([occluded[v] for v in ids], bool), frac, np.zeros(n, bool)
+        )
+        safe = rng.random(n) < 0.7
+        closing = rng.random(n) < 0.2
+        boxes = np.zeros((n, 5))
+        frames = {}
+        for compiled, tracker in trackers.items():
+            spy = _Spy(kernels.compiled if compiled else None)
+            with monkeypatch.context() as m:
+                m.setattr(kernels, "compiled", spy if compiled else None)
+                frames[compiled] = tracker.update(t, (0.0, 0.0), 0.0, ids, boxes, safe, closing)
+            assert spy.calls["perception_labels"] == (1 if compiled else 0)
+        got, want = frames[True], frames[False]
+        np.testing.assert_array_equal(got.labels, want.labels)
+        assert got.labels.dtype == want.labels.dtype == np.int8
+        np.testing.assert_array_equal(_bits(got.visible_fraction), _bits(want.visible_fraction))
+        assert got.emerged_now == want.emerged_now
+        a, b = trackers[True], trackers[False]
+        np.testing.assert_array_equal(a._label, b._label)
+        np.testing.assert_array_equal(a._held, b._held)
+        for name in ("_occ_since", "_safe_since"):
+            np.testing.assert_array_equal(_bits(getattr(a, name)), _bits(getattr(b, name)))
+        seen.update(int(x) for x in want.labels)
+        seen["emerged"] += len(want.emerged_now)
+    assert trackers[True].events == trackers[False].events
+    assert all(seen[k] > 0 for k in (0, 1, 2, 3, "emerged")), seen  # every label was hit
+
+
+@needs_kernels
+def test_perception_labels_rejects_inconsistent_arrays() -> None:
+    z, b = np.zeros(3), np.zeros(3, bool)
+    args = [np.zeros(4, np.int8), np.zeros(4), np.zeros(4), np.zeros(4, bool), z, b, b, b, z]
+    state = [np.arange(3), np.zeros(2, np.int8), np.zeros(2), np.zeros(2), np.zeros(2, bool), b]
+    codes = (0, 1, 2, 3, -1)
+    with pytest.raises(IndexError):  # row 2 of a state of two entries
+        kernels.compiled.perception_labels(*args, *state, 0.0, 0, 0.1, 1.0, codes)
+    state[0] = np.array([0, 1, -1])
+    assert kernels.compiled.perception_labels(*args, *state, 0.0, 0, 0.1, 1.0, codes) == 0
+    with pytest.raises(ValueError, match="inconsistent"):
+        kernels.compiled.perception_labels(*args[:-1], z[:2], *state, 0.0, 0, 0.1, 1.0, codes)
+    with pytest.raises(TypeError):  # labels of another type
+        kernels.compiled.perception_labels(np.zeros(4), *args[1:], *state, 0.0, 0, 0.1, 1.0, codes)

@@ -21,6 +21,8 @@
  *
  * boxes_overlap: our collision check of oriented boxes, geometry.boxes_overlap_reference.
  *
+ * perception_labels: one update of perception.Perception's label state machine.
+ *
  * Units: road frame, metres (x along, y left), radians counter-clockwise; forces in field
  * units per metre.
  */
@@ -72,6 +74,9 @@ static void release(Buf **bufs, int got)
     for (int i = 0; i < got; i++)
         PyBuffer_Release(&bufs[i]->view);
 }
+
+/* numpy's np.nan: the positive quiet NaN (Py_NAN is not that on every Python). */
+#define QNAN ((double)NAN)
 
 /* Python's max(a, b) and min(a, b) for floats: the first argument unless the second
  * compares greater (smaller). */
@@ -1017,6 +1022,114 @@ done:
     return result;
 }
 
+/* ---------------------------------------------------------------- perception_labels */
+PyDoc_STRVAR(perception_labels_doc,
+"perception_labels(label, occ_since, safe_since, held, vis, emerge, in_range, occluded, frac,\n"
+"    rows, prev_label, prev_occ, prev_safe, prev_held, safe, t, hidden_until_detected,\n"
+"    min_occluded, clear_after, codes) -> int\n\n"
+"One update of perception.Perception's labels (rules 1-6), _advance_reference bit for bit:\n"
+"label (int8, n + 1), occ_since, safe_since (n + 1), held (bool, n + 1), vis (n) and emerge\n"
+"(bool, n) are written; rows (intp, n) index the previous state arrays (m; -1 the last);\n"
+"min_occluded and clear_after [s] already less the time tolerance; codes the labels\n"
+"(VISIBLE, OCCLUDED, EMERGED, OUT_OF_RANGE, new). Returns how many emerged.");
+
+static PyObject *perception_labels(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o[15];
+    double t, min_occ, clear_after;
+    int hud, c_vis, c_occ, c_emg, c_out, c_new;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOOOOdidd(iiiii)", &o[0], &o[1], &o[2], &o[3],
+                          &o[4], &o[5], &o[6], &o[7], &o[8], &o[9], &o[10], &o[11], &o[12],
+                          &o[13], &o[14], &t, &hud, &min_occ, &clear_after, &c_vis, &c_occ,
+                          &c_emg, &c_out, &c_new))
+        return NULL;
+    static const char *names[] = {"label", "occ_since", "safe_since", "held", "vis", "emerge",
+                                  "in_range", "occluded", "frac", "rows", "prev_label",
+                                  "prev_occ", "prev_safe", "prev_held", "safe"};
+    static const char *fmts[] = {"b", "d", "d", "?", "d", "?", "?", "?", "d", "l", "b", "d",
+                                 "d", "?", "?"};
+    static const Py_ssize_t sizes[] = {1, 8, 8, 1, 8, 1, 1, 1, 8, sizeof(Py_ssize_t), 1, 8, 8,
+                                       1, 1};
+    Buf b[15];
+    Buf *bufs[15];
+    int got = 0;
+    PyObject *result = NULL;
+    for (; got < 15; got++) {
+        bufs[got] = &b[got];
+        if (get_buf(o[got], &b[got], fmts[got], sizes[got], got < 6, names[got]) < 0)
+            goto done;
+    }
+    Py_ssize_t n = b[4].n, m = b[10].n;
+    if (b[0].n != n + 1 || b[1].n != n + 1 || b[2].n != n + 1 || b[3].n != n + 1 ||
+        b[5].n != n || b[6].n != n || b[7].n != n || b[8].n != n || b[9].n != n ||
+        b[11].n != m || b[12].n != m || b[13].n != m || b[14].n != n) {
+        PyErr_SetString(PyExc_ValueError, "perception_labels: inconsistent array sizes");
+        goto done;
+    }
+    signed char *label = (signed char *)b[0].view.buf;
+    double *occ_since = (double *)b[1].view.buf, *safe_since = (double *)b[2].view.buf;
+    char *held = (char *)b[3].view.buf;
+    double *vis = (double *)b[4].view.buf;
+    char *emerge = (char *)b[5].view.buf;
+    const char *in_range = (const char *)b[6].view.buf, *occluded = (const char *)b[7].view.buf;
+    const double *frac = (const double *)b[8].view.buf;
+    const Py_ssize_t *rows = (const Py_ssize_t *)b[9].view.buf;
+    const signed char *prev_label = (const signed char *)b[10].view.buf;
+    const double *prev_occ = (const double *)b[11].view.buf;
+    const double *prev_safe = (const double *)b[12].view.buf;
+    const char *prev_held = (const char *)b[13].view.buf, *safe = (const char *)b[14].view.buf;
+    long emerged = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        Py_ssize_t r = rows[i] < 0 ? rows[i] + m : rows[i];
+        if (r < 0 || r >= m) {
+            PyErr_Format(PyExc_IndexError, "perception_labels: row %zd of %zd", rows[i], m);
+            goto done;
+        }
+    }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        Py_ssize_t r = rows[i] < 0 ? rows[i] + m : rows[i];
+        int pl = prev_label[r];
+        double po = prev_occ[r], ps = prev_safe[r];
+        int ph = prev_held[r] != 0, inr = in_range[i] != 0, occ = occluded[i] != 0;
+        int sf = safe[i] != 0;
+        int was_occ = pl == c_occ, was_em = pl == c_emg;
+        int hidden = inr && occ;
+        if (hud)
+            hidden = hidden || (!inr && (occ || was_occ));
+        int shown = inr && !occ;
+        int long_enough = t - po >= min_occ;
+        int em = shown && was_occ && long_enough;
+        int resume = shown && was_occ && !long_enough && ph;
+        held[i] = hidden && (was_em || (was_occ && ph));
+        int still_em = shown && was_em;
+        double run = isnan(ps) ? t : ps;
+        int starts = em || resume;
+        double ss = ((still_em || starts) && sf) ? (still_em ? run : t) : QNAN;
+        int cleared = still_em && sf && (t - ss >= clear_after);
+        safe_since[i] = cleared ? QNAN : ss;
+        occ_since[i] = hidden ? (was_occ ? po : t) : QNAN;
+        int lab = c_vis;
+        if (hidden)
+            lab = c_occ;
+        if (starts || (still_em && !cleared))
+            lab = c_emg;
+        if (!inr && !hidden)
+            lab = c_out;
+        label[i] = (signed char)lab;
+        vis[i] = shown ? frac[i] : 0.0;
+        emerge[i] = (char)em;
+        emerged += em;
+    }
+    label[n] = (signed char)c_new;
+    occ_since[n] = QNAN;
+    safe_since[n] = QNAN;
+    held[n] = 0;
+    result = PyLong_FromLong(emerged);
+done:
+    release(bufs, got);
+    return result;
+}
+
 PyDoc_STRVAR(pairwise_doc,
 "numpy_sum(a) -> float\n\nfloat(np.sum(a)) of a float64 array, by numpy's pairwise summation "
 "(for tests).");
@@ -1038,6 +1151,7 @@ static PyMethodDef methods[] = {
     {"rss_state", rss_state_py, METH_VARARGS, rss_state_doc},
     {"bicycle_step", bicycle_step, METH_VARARGS, bicycle_step_doc},
     {"occlusion_union", occlusion_union, METH_VARARGS, occlusion_union_doc},
+    {"perception_labels", perception_labels, METH_VARARGS, perception_labels_doc},
     {"numpy_sum", numpy_sum_py, METH_O, pairwise_doc},
     {NULL, NULL, 0, NULL},
 };
@@ -1050,7 +1164,7 @@ static struct PyModuleDef module = {
 
 /* The interface's version: oapp_sumo/core/kernels.py loads a module of its own ABI only
  * (raise both when an argument list or table layout changes). */
-#define KERNELS_ABI 2
+#define KERNELS_ABI 3
 
 PyMODINIT_FUNC PyInit__kernels(void)
 {

@@ -30,8 +30,16 @@ from types import ModuleType
 KERNELS_ENV = "OAPP_SUMO_KERNELS"
 KERNELS_CHOICES = ("compiled", "python")
 #: the interface's version, KERNELS_ABI of _kernels.c
-ABI = 2
-FUNCTIONS = ("follow", "frenet", "occlusion_union", "bicycle_step", "rss_state", "boxes_overlap")
+ABI = 3
+FUNCTIONS = (
+    "follow",
+    "frenet",
+    "occlusion_union",
+    "bicycle_step",
+    "rss_state",
+    "boxes_overlap",
+    "perception_labels",
+)
 
 
 def env_choice() -> str:

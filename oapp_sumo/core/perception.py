@@ -61,6 +61,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from oapp_sumo.core import kernels
 from oapp_sumo.core.checks import check_fields, finite, nonnegative
 from oapp_sumo.core.occlusion import (
     DEFAULT_ANGLE_TOL_RAD,
@@ -96,6 +97,8 @@ _VIS = np.int8(Label.VISIBLE)
 _OCC = np.int8(Label.OCCLUDED)
 _EMG = np.int8(Label.EMERGED)
 _OUT = np.int8(Label.OUT_OF_RANGE)
+#: the labels as the compiled kernel takes them
+_CODES = (int(_VIS), int(_OCC), int(_EMG), int(_OUT), int(_NEW))
 
 
 @dataclass(frozen=True)
@@ -245,6 +248,55 @@ class Perception:
         self._held = np.array([False])  # OCCLUDED, and EMERGED before this occluded period
         self._events.clear()
 
+    def _advance_reference(
+        self,
+        t: float,
+        rows: np.ndarray,
+        in_range: np.ndarray,
+        occluded: np.ndarray,
+        visible_fraction: np.ndarray,
+        safe: np.ndarray,
+    ) -> tuple[np.ndarray, ...]:
+        """Rules 1-6 for the ``n`` vehicles at rows ``rows`` of the previous state: (label,
+        occ_since, safe_since, held) of ``n + 1`` entries (the last the sentinel), the visible
+        fractions and the ``emerge`` mask; ``_kernels.perception_labels`` bit for bit."""
+        p = self._params
+        n = rows.shape[0]
+        prev_label = self._label[rows]
+        prev_occ = self._occ_since[rows]
+        prev_safe = self._safe_since[rows]
+        prev_held = self._held[rows]
+
+        was_occ = prev_label == _OCC
+        hidden = in_range & occluded  # rule 2
+        if p.hidden_until_detected:  # out of range, still hidden until first detected
+            hidden = hidden | (~in_range & (occluded | was_occ))
+        shown = in_range & ~occluded
+        was_em = prev_label == _EMG
+        long_enough = t - prev_occ >= p.min_occluded_s - TIME_TOL_S
+        emerge = shown & was_occ & long_enough  # rule 3
+        resume = shown & was_occ & ~long_enough & prev_held  # rule 4
+        held = np.zeros(n + 1, bool)
+        held[:n] = hidden & (was_em | (was_occ & prev_held))
+        still_em = shown & was_em  # rule 5
+        run = np.where(np.isnan(prev_safe), t, prev_safe)
+        safe_since = np.full(n + 1, np.nan)
+        starts = emerge | resume
+        safe_since[:n] = np.where((still_em | starts) & safe, np.where(still_em, run, t), np.nan)
+        cleared = still_em & safe & (t - safe_since[:n] >= p.emerged_clear_after_s - TIME_TOL_S)
+        safe_since[:n][cleared] = np.nan
+        occ_since = np.full(n + 1, np.nan)
+        occ_since[:n] = np.where(hidden, np.where(was_occ, prev_occ, t), np.nan)
+
+        label = np.full(n + 1, _VIS, dtype=np.int8)  # rule 6
+        label[:n][hidden] = _OCC
+        label[:n][starts | (still_em & ~cleared)] = _EMG
+        label[:n][~in_range & ~hidden] = _OUT  # rule 1 (hidden is in range unless the option)
+        label[n] = _NEW
+
+        vis = np.where(shown, visible_fraction, 0.0)
+        return label, occ_since, safe_since, held, vis, emerge
+
     def update(
         self,
         time_s: float,
@@ -307,39 +359,41 @@ class Perception:
         else:
             get = self._row.get
             rows = np.array([get(v, -1) for v in ids], dtype=np.intp)
-        prev_label = self._label[rows]
-        prev_occ = self._occ_since[rows]
-        prev_safe = self._safe_since[rows]
-        prev_held = self._held[rows]
+        fast = kernels.compiled
+        if fast is None:
+            label, occ_since, safe_since, held, vis, emerge = self._advance_reference(
+                t, rows, in_range, geo.occluded, geo.visible_fraction, safe
+            )
+            any_emerged = bool(emerge.any())
+        else:
+            label = np.empty(n + 1, np.int8)
+            occ_since, safe_since, vis = np.empty(n + 1), np.empty(n + 1), np.empty(n)
+            held, emerge = np.empty(n + 1, bool), np.empty(n, bool)
+            count = fast.perception_labels(
+                label,
+                occ_since,
+                safe_since,
+                held,
+                vis,
+                emerge,
+                in_range,
+                geo.occluded,
+                geo.visible_fraction,
+                rows,
+                self._label,
+                self._occ_since,
+                self._safe_since,
+                self._held,
+                safe,
+                t,
+                int(bool(p.hidden_until_detected)),
+                p.min_occluded_s - TIME_TOL_S,
+                p.emerged_clear_after_s - TIME_TOL_S,
+                _CODES,
+            )
+            any_emerged = count > 0
 
-        was_occ = prev_label == _OCC
-        hidden = in_range & geo.occluded  # rule 2
-        if p.hidden_until_detected:  # out of range, still hidden until first detected
-            hidden = hidden | (~in_range & (geo.occluded | was_occ))
-        shown = in_range & ~geo.occluded
-        was_em = prev_label == _EMG
-        long_enough = t - prev_occ >= p.min_occluded_s - TIME_TOL_S
-        emerge = shown & was_occ & long_enough  # rule 3
-        resume = shown & was_occ & ~long_enough & prev_held  # rule 4
-        held = np.zeros(n + 1, bool)
-        held[:n] = hidden & (was_em | (was_occ & prev_held))
-        still_em = shown & was_em  # rule 5
-        run = np.where(np.isnan(prev_safe), t, prev_safe)
-        safe_since = np.full(n + 1, np.nan)
-        starts = emerge | resume
-        safe_since[:n] = np.where((still_em | starts) & safe, np.where(still_em, run, t), np.nan)
-        cleared = still_em & safe & (t - safe_since[:n] >= p.emerged_clear_after_s - TIME_TOL_S)
-        safe_since[:n][cleared] = np.nan
-        occ_since = np.full(n + 1, np.nan)
-        occ_since[:n] = np.where(hidden, np.where(was_occ, prev_occ, t), np.nan)
-
-        label = np.full(n + 1, _VIS, dtype=np.int8)  # rule 6
-        label[:n][hidden] = _OCC
-        label[:n][starts | (still_em & ~cleared)] = _EMG
-        label[:n][~in_range & ~hidden] = _OUT  # rule 1 (hidden is in range unless the option)
-        label[n] = _NEW
-
-        emerged_now = tuple(ids[k] for k in np.flatnonzero(emerge)) if emerge.any() else ()
+        emerged_now = tuple(ids[k] for k in np.flatnonzero(emerge)) if any_emerged else ()
         self._events.extend(EmergenceEvent(t, v) for v in emerged_now)
         self._time = t
         if ids != self._ids:
@@ -351,7 +405,6 @@ class Perception:
         self._safe_since = safe_since
         self._held = held
 
-        vis = np.where(shown, geo.visible_fraction, 0.0)
         return PerceptionFrame(
             time_s=t,
             ids=ids,
