@@ -6,6 +6,7 @@ and whole runs (the same trace.csv bytes)."""
 from __future__ import annotations
 
 import collections
+import copy
 import dataclasses
 import math
 import os
@@ -747,3 +748,111 @@ def test_perception_labels_rejects_inconsistent_arrays() -> None:
         kernels.compiled.perception_labels(*args[:-1], z[:2], *state, 0.0, 0, 0.1, 1.0, codes)
     with pytest.raises(TypeError):  # labels of another type
         kernels.compiled.perception_labels(np.zeros(4), *args[1:], *state, 0.0, 0, 0.1, 1.0, codes)
+
+
+#: networks of tests/test_road_model.py and routes along them: lane drops, ramps, a merge,
+#: a bend, node kinks, a bus lane
+_ROAD_CASES = {
+    "accel": ["A", "B", "C"],
+    "merge": ["A", "B", "C"],
+    "drop": ["A", "B"],
+    "onramp": ["O", "H2", "H3"],
+    "bus_lane": ["E1", "E2"],
+    "straight": ["E1", "E2"],
+}
+
+
+@needs_kernels
+@pytest.mark.parametrize("name", sorted(_ROAD_CASES))
+def test_road_rows_are_the_reference_bit_for_bit(name: str, monkeypatch, tmp_path) -> None:
+    """Every column of the cross-section, the rows that change (route_view's sections) and
+    the float columns alone, at random s, grid points, half-way points, both zeros and
+    beyond either end; a non-finite s leaves the query to the reference (its error)."""
+    from oapp_sumo.core import route_road
+    from oapp_sumo.sim.road_model import RouteRoad
+
+    road = RouteRoad.from_net(
+        ROOT / "tests/data/road_nets" / f"{name}.net.xml", _ROAD_CASES[name], cache_dir=None
+    )
+    grid = road.grid_s_m
+    k = road.max_slots
+    if name == "straight":  # the lanes stay; only the speed limit, then a permission changes
+        road = copy.copy(road)
+        road._floats = road._floats.copy()
+        road._floats[len(grid) // 3 :, 2 * k + 2] += 5.0
+        road._ints = road._ints.copy()
+        road._ints[2 * len(grid) // 3 :, k] = 0
+    rng = np.random.default_rng(len(name))
+    queries = [
+        grid,
+        0.5 * (grid[1:] + grid[:-1]),
+        np.array([-0.0, 0.0, -5.0, road.length_m, road.length_m + 3.0, 1e-300]),
+        rng.uniform(-10.0, road.length_m + 10.0, 500),
+        rng.uniform(0.0, road.length_m, 1),
+        np.zeros(0),
+    ]
+    start = rng.uniform(0.0, road.length_m, 40)  # route_view's rows, 2 m apart
+    queries += [s0 + np.arange(0.0, 120.0, route_road.CORRIDOR_STEP_M) for s0 in start]
+    fields = [f.name for f in dataclasses.fields(route_road.CrossSection)]
+    for s in queries:
+        spy = _Spy(kernels.compiled)
+        monkeypatch.setattr(kernels, "compiled", spy)
+        got, got_same = road._cross_section(s)
+        got_cols = road._float_columns(s, [2 * k + 1, 0, 2 * k + 2])
+        assert spy.calls["road_rows"] == 2
+        monkeypatch.setattr(kernels, "compiled", None)
+        want, want_same = road._cross_section(s)
+        want_cols = road._float_columns(s, [2 * k + 1, 0, 2 * k + 2])
+        monkeypatch.undo()
+        for f in fields:
+            a, b = getattr(got, f), getattr(want, f)
+            assert a.dtype == b.dtype and a.shape == b.shape, f
+            if a.dtype.kind == "f":
+                np.testing.assert_array_equal(_bits(a), _bits(b), err_msg=f)
+            else:
+                np.testing.assert_array_equal(a, b, err_msg=f)
+        np.testing.assert_array_equal(got_same, want_same)
+        np.testing.assert_array_equal(_bits(got_cols), _bits(want_cols))
+    changes = [np.count_nonzero(~road._cross_section(s)[1]) for s in queries[-40:]]
+    assert max(changes) > 1  # some corridors cross a change of the lanes
+
+    def outcome(s: np.ndarray):
+        try:
+            with np.errstate(invalid="ignore"):
+                cs, same = road._cross_section(s)
+        except IndexError as e:
+            return type(e)
+        return [same.tolist()] + [getattr(cs, f).tobytes() for f in fields]
+
+    for bad in (np.nan, np.inf, -np.inf):  # the reference's answer, an error or not
+        s = np.array([10.0, bad])
+        spy = _Spy(kernels.compiled)
+        monkeypatch.setattr(kernels, "compiled", spy)
+        got = outcome(s)
+        assert spy.calls["road_rows"] == 1
+        monkeypatch.setattr(kernels, "compiled", None)
+        assert got == outcome(s)
+        monkeypatch.undo()
+
+
+@needs_kernels
+def test_road_rows_rejects_inconsistent_arrays() -> None:
+    s = np.zeros(2)
+    floats, ints, blend, end_s = (
+        np.zeros((4, 11)),
+        np.zeros((4, 9), np.int64),
+        np.zeros(4, bool),
+        np.zeros((4, 3)),
+    )
+    outs = [
+        np.empty(2),
+        np.empty((2, 11)),
+        np.empty((2, 9), np.int64),
+        np.empty((2, 3)),
+        np.empty(2, bool),
+    ]
+    assert kernels.compiled.road_rows(*outs, s, floats, ints, blend, end_s, 3.0, 1.0) is True
+    with pytest.raises(ValueError, match="inconsistent"):
+        kernels.compiled.road_rows(*outs, s, np.zeros((4, 8)), ints, blend, end_s, 3.0, 1.0)
+    with pytest.raises(TypeError):  # int32 lane tables
+        kernels.compiled.road_rows(*outs, s, floats, ints.astype(np.int32), blend, end_s, 3.0, 1.0)

@@ -23,6 +23,8 @@
  *
  * perception_labels: one update of perception.Perception's label state machine.
  *
+ * road_rows: the cross-section of route_road.RouteRoad at positions along the route.
+ *
  * Units: road frame, metres (x along, y left), radians counter-clockwise; forces in field
  * units per metre.
  */
@@ -45,7 +47,9 @@ static int get_buf(PyObject *obj, Buf *b, const char *fmt, Py_ssize_t itemsize, 
     const char *f = b->view.format ? b->view.format : "B";
     if (*f == '<' || *f == '=' || *f == '@')
         f++;
-    if (b->view.itemsize != itemsize || strcmp(f, fmt) != 0) {
+    /* 'l' and 'q' of one size are one type (numpy's int64 is 'l' on Linux, 'q' on Windows) */
+    int wide = (*f == 'l' || *f == 'q') && (*fmt == 'l' || *fmt == 'q') && !f[1] && !fmt[1];
+    if (b->view.itemsize != itemsize || (strcmp(f, fmt) != 0 && !wide)) {
         PyErr_Format(PyExc_TypeError, "%s: a contiguous buffer of '%s' (%zd bytes) expected, got "
                      "'%s' (%zd bytes)", name, fmt, itemsize, f, b->view.itemsize);
         PyBuffer_Release(&b->view);
@@ -1130,6 +1134,103 @@ done:
     return result;
 }
 
+/* ---------------------------------------------------------------- road_rows */
+PyDoc_STRVAR(road_rows_doc,
+"road_rows(s_out, vals, ints, dist, same, s, floats, ints_t, blend, end_s, s_max, ds) -> bool\n\n"
+"The cross-section of route_road.RouteRoad at the positions s (n,) [m], bit for bit its\n"
+"numpy code: s_out the clamped s, vals (n, F) the float columns (interpolated where blend\n"
+"of the cell, the nearest grid row elsewhere), ints (n, I) int64 and dist (n, K) [m] of the\n"
+"nearest grid row (end_s - s); same (n,) bool: row r holds the lanes of row r - 1 (centres,\n"
+"widths, permissions, speed limit: columns 0..2K-1 and 2K+2 of vals, K..2K-1 of ints; NaN\n"
+"equal to NaN). Writes nothing and returns False if an s is not finite.");
+
+static PyObject *road_rows(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o[10];
+    double s_max, ds;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOdd", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5],
+                          &o[6], &o[7], &o[8], &o[9], &s_max, &ds))
+        return NULL;
+    static const char *names[] = {"s_out", "vals", "ints", "dist", "same", "s", "floats",
+                                  "ints_t", "blend", "end_s"};
+    static const char *fmts[] = {"d", "d", "l", "d", "?", "d", "d", "l", "?", "d"};
+    static const Py_ssize_t sizes[] = {8, 8, 8, 8, 1, 8, 8, 8, 1, 8};
+    Buf b[10];
+    Buf *bufs[10];
+    int got = 0;
+    PyObject *result = NULL;
+    for (; got < 10; got++) {
+        bufs[got] = &b[got];
+        if (get_buf(o[got], &b[got], fmts[got], sizes[got], got < 5, names[got]) < 0)
+            goto done;
+    }
+    Py_ssize_t n = b[5].n, G = b[8].n;
+    Py_ssize_t F = G ? b[6].n / G : 0, I = G ? b[7].n / G : 0, K = G ? b[9].n / G : 0;
+    if (G < 2 || F * G != b[6].n || I * G != b[7].n || K * G != b[9].n || F < 3 * K + 2 ||
+        I < 2 * K || b[0].n != n || b[1].n != n * F || b[2].n != n * I ||
+        b[3].n != n * K || b[4].n != n) {
+        PyErr_SetString(PyExc_ValueError, "road_rows: inconsistent array sizes");
+        goto done;
+    }
+    const double *s = (const double *)b[5].view.buf;
+    for (Py_ssize_t r = 0; r < n; r++) {
+        if (!isfinite(s[r])) {
+            result = Py_False;
+            Py_INCREF(result);
+            goto done;
+        }
+    }
+    double *s_out = (double *)b[0].view.buf, *vals = (double *)b[1].view.buf;
+    long long *ints = (long long *)b[2].view.buf;
+    double *dist = (double *)b[3].view.buf;
+    char *same = (char *)b[4].view.buf;
+    const double *floats = (const double *)b[6].view.buf, *end_s = (const double *)b[9].view.buf;
+    const long long *ints_t = (const long long *)b[7].view.buf;
+    const char *blend = (const char *)b[8].view.buf;
+    for (Py_ssize_t r = 0; r < n; r++) {
+        double sc = s[r] < 0.0 ? 0.0 : s[r]; /* np.clip(s, 0, s_max): -0.0 stays */
+        sc = sc > s_max ? s_max : sc;
+        double u = sc / ds;
+        Py_ssize_t i0 = (Py_ssize_t)u;
+        if (i0 > G - 2)
+            i0 = G - 2;
+        double f = u - (double)i0;
+        Py_ssize_t near = f < 0.5 ? i0 : i0 + 1;
+        s_out[r] = sc;
+        const double *a = floats + i0 * F, *bb = a + F, *nr = floats + near * F;
+        double *v = vals + r * F;
+        if (blend[i0]) {
+            for (Py_ssize_t c = 0; c < F; c++)
+                v[c] = a[c] + f * (bb[c] - a[c]);
+        } else {
+            for (Py_ssize_t c = 0; c < F; c++)
+                v[c] = nr[c];
+        }
+        memcpy(ints + r * I, ints_t + near * I, (size_t)I * sizeof(long long));
+        for (Py_ssize_t j = 0; j < K; j++)
+            dist[r * K + j] = end_s[near * K + j] - sc;
+        if (r == 0) {
+            same[0] = 0;
+            continue;
+        }
+        const double *pv = v - F;
+        const long long *pi = ints + (r - 1) * I, *ci = ints + r * I;
+        int eq = 1;
+        for (Py_ssize_t c = 0; c < 2 * K && eq; c++)
+            eq = v[c] == pv[c] || (isnan(v[c]) && isnan(pv[c]));
+        for (Py_ssize_t j = K; j < 2 * K && eq; j++)
+            eq = (ci[j] != 0) == (pi[j] != 0);
+        Py_ssize_t sp = 2 * K + 2;
+        eq = eq && (v[sp] == pv[sp] || (isnan(v[sp]) && isnan(pv[sp])));
+        same[r] = (char)eq;
+    }
+    result = Py_True;
+    Py_INCREF(result);
+done:
+    release(bufs, got);
+    return result;
+}
+
 PyDoc_STRVAR(pairwise_doc,
 "numpy_sum(a) -> float\n\nfloat(np.sum(a)) of a float64 array, by numpy's pairwise summation "
 "(for tests).");
@@ -1152,6 +1253,7 @@ static PyMethodDef methods[] = {
     {"bicycle_step", bicycle_step, METH_VARARGS, bicycle_step_doc},
     {"occlusion_union", occlusion_union, METH_VARARGS, occlusion_union_doc},
     {"perception_labels", perception_labels, METH_VARARGS, perception_labels_doc},
+    {"road_rows", road_rows, METH_VARARGS, road_rows_doc},
     {"numpy_sum", numpy_sum_py, METH_O, pairwise_doc},
     {NULL, NULL, 0, NULL},
 };

@@ -9,7 +9,9 @@ kernel gives bit for bit the result of its reference (``tests/test_kernels.py``)
 * ``occlusion_union``: the pairs, depth test and union of ``occlusion.compute_occlusion``;
 * ``bicycle_step``: ``dynamics.step``;
 * ``rss_state``: ``rss.rss_state`` of one ego against arrays of obstacles;
-* ``boxes_overlap``: ``geometry.boxes_overlap``.
+* ``boxes_overlap``: ``geometry.boxes_overlap``;
+* ``perception_labels``: the label state machine of ``perception.Perception.update``;
+* ``road_rows``: ``route_road.RouteRoad``'s cross-sections (and which rows change).
 
 ``OAPP_SUMO_KERNELS=python`` runs the references even where the kernels were built
 (``compiled``, the default, uses them). A module built from other source (an editable
@@ -39,6 +41,7 @@ FUNCTIONS = (
     "rss_state",
     "boxes_overlap",
     "perception_labels",
+    "road_rows",
 )
 
 

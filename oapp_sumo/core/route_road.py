@@ -61,6 +61,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from oapp_sumo.core import kernels
 from oapp_sumo.core.frames import Centerline
 from oapp_sumo.core.potential import RoadCorridor, RoadGeometry
 
@@ -330,10 +331,11 @@ class RouteRoad:
         self._ds = float(grid_s_m[1] - grid_s_m[0])
         self._s_max = float(grid_s_m[-1])
         self._n = int(grid_s_m.shape[0])
-        self._floats = floats
-        self._end_s = end_s_m
-        self._ints = ints
-        self._blend = blend_next
+        # the tables as the kernel takes them (C order; float64, int64 and bool)
+        self._floats = np.ascontiguousarray(floats, dtype=float)
+        self._end_s = np.ascontiguousarray(end_s_m, dtype=float)
+        self._ints = np.ascontiguousarray(ints, dtype=np.int64)
+        self._blend = np.ascontiguousarray(blend_next, dtype=bool)
         self._k = n_slots
         #: contiguous copies of float columns, made when first asked for (_float_columns)
         self._columns: dict[int, FloatArray] = {}
@@ -357,7 +359,38 @@ class RouteRoad:
     # ------------------------------------------------------------------ queries
     def cross_section(self, s_m: FloatArray) -> CrossSection:
         """Cross-section at the positions ``s_m`` [m] (flattened to 1-D; clamped to [0, length])."""
-        s = np.clip(np.asarray(s_m, dtype=float).reshape(-1), 0.0, self._grid[-1])
+        return self._cross_section(np.asarray(s_m, dtype=float).reshape(-1))[0]
+
+    def _cross_section(self, s_m: FloatArray) -> tuple[CrossSection, np.ndarray]:
+        """:meth:`cross_section` at 1-D ``s_m`` [m] and :func:`_same_as_previous` of it, by
+        ``_kernels.road_rows`` where it is built (bit for bit the numpy code)."""
+        rows = self._rows(s_m)
+        if rows is None:
+            cs = self._cross_section_reference(s_m)
+            return cs, _same_as_previous(cs)
+        s, vals, ints, dist, same = rows
+        return self._assemble(s, vals, ints, dist), same
+
+    def _rows(self, s_m: FloatArray) -> tuple[FloatArray, ...] | None:
+        """(s clamped, float columns, int columns, distances to the lane ends, same as the
+        previous row) of 1-D ``s_m`` by the kernel; None without it or for a non-finite s."""
+        fast = kernels.compiled
+        if fast is None:
+            return None
+        n = s_m.shape[0]
+        s = np.empty(n)
+        vals = np.empty((n, self._floats.shape[1]))
+        ints = np.empty((n, self._ints.shape[1]), np.int64)
+        dist = np.empty((n, self._k))
+        same = np.empty(n, bool)
+        tables = (self._floats, self._ints, self._blend, self._end_s)
+        if not fast.road_rows(s, vals, ints, dist, same, s_m, *tables, self._s_max, self._ds):
+            return None
+        return s, vals, ints, dist, same
+
+    def _cross_section_reference(self, s_m: FloatArray) -> CrossSection:
+        """:meth:`cross_section` in numpy (``s_m`` 1-D)."""
+        s = np.clip(s_m, 0.0, self._grid[-1])
         u = s / self._ds
         i0 = np.minimum(u.astype(np.intp), self._n - 2)
         f = u - i0
@@ -367,7 +400,11 @@ class RouteRoad:
         b = self._floats[i1]
         same = self._blend[i0]
         vals = np.where(same[:, None], a + f[:, None] * (b - a), self._floats[near])
-        ints = self._ints[near]
+        return self._assemble(s, vals, self._ints[near], self._end_s[near] - s[:, None])
+
+    def _assemble(
+        self, s: FloatArray, vals: FloatArray, ints: np.ndarray, dist: FloatArray
+    ) -> CrossSection:
         k = self._k
         return CrossSection(
             s_m=s,
@@ -375,7 +412,7 @@ class RouteRoad:
             width_m=vals[:, k : 2 * k],
             drivable=ints[:, k : 2 * k] != 0,
             on_route=ints[:, 2 * k : 3 * k] != 0,
-            dist_to_end_m=self._end_s[near] - s[:, None],
+            dist_to_end_m=dist,
             lane_index=ints[:, 0:k],
             d_lower_m=vals[:, 2 * k],
             d_upper_m=vals[:, 2 * k + 1],
@@ -386,6 +423,9 @@ class RouteRoad:
     def _float_columns(self, s_m: FloatArray, cols: list[int]) -> FloatArray:
         """(n, len(cols)): the float columns ``cols`` of :meth:`cross_section` at ``s_m`` [m]
         (1-D), computed element for element as it computes them, without the other columns."""
+        rows = self._rows(s_m)
+        if rows is not None:
+            return rows[1][:, cols]
         s = np.clip(s_m, 0.0, self._grid[-1])
         u = s / self._ds
         i0 = np.minimum(u.astype(np.intp), self._n - 2)
@@ -908,7 +948,7 @@ def route_view(
     ``URGENT_S * v + URGENT_M``, and the dividers between the ego and the target open.
     """
     s_rows = s_m + np.arange(0.0, max(ahead_m, 0.0) + CORRIDOR_STEP_M, CORRIDOR_STEP_M)
-    cs = road.cross_section(s_rows)
+    cs, same = road._cross_section(s_rows)
     ego_slot = road.lane_at(s_m, d_m)
     lane_end: float | None = None
     target: float | None = None
@@ -933,7 +973,7 @@ def route_view(
     # the curvature, only the speed reference at the ego does).
     xs, sections = [float(s_rows[0])], [here]
     last = here.boundaries_y_m, here.speed_limit_mps
-    for i in np.flatnonzero(~_same_as_previous(cs)).tolist():
+    for i in np.flatnonzero(~same).tolist():
         if i == 0:
             continue
         sec = _section(cs, i, here.curvature_1pm, target, pull, d_m, cache=last)
