@@ -440,7 +440,8 @@ def _road_scene(rng: np.random.Generator, n: int) -> np.ndarray:
 def test_occlusion_is_the_reference_bit_for_bit(n: int, monkeypatch) -> None:
     """Occluded flags and visible fractions of road scenes, all pairs tested below 96 boxes
     and the sweep's candidates from there on in the reference; with the far boxes first,
-    hidden intervals start at the same angle (ties that the stable sort orders)."""
+    hidden intervals start at the same angle (ties that the stable sort orders). The sensor's
+    range by ``sensor_view`` (sharing the trigonometry) is ``in_sensor_range``'s."""
     from oapp_sumo.core import occlusion
 
     rng = np.random.default_rng(n)
@@ -450,19 +451,68 @@ def test_occlusion_is_the_reference_bit_for_bit(n: int, monkeypatch) -> None:
             boxes = boxes[np.argsort(-np.hypot(boxes[:, 0], boxes[:, 1]), kind="stable")]
         sensor = rng.normal(0.0, 0.5, 2)
         tol = float(rng.choice([0.0, occlusion.DEFAULT_ANGLE_TOL_RAD, 1e-3]))
+        heading = float(rng.uniform(-4.0, 4.0))
+        sensor_params = occlusion.SensorParams(
+            range_m=float(rng.choice([30.0, 200.0, np.inf])),
+            fov_rad=float(rng.choice([occlusion.TWO_PI, 2.0, 0.3])),
+        )
         spy = _Spy(kernels.compiled)
         monkeypatch.setattr(kernels, "compiled", spy)
         got = occlusion.compute_occlusion(sensor, boxes, angle_tol_rad=tol)
-        assert spy.calls["occlusion_union"] == (1 if n else 0)  # no boxes: nothing to test
+        got_range, got_view = occlusion.sensor_view(
+            sensor, heading, boxes, sensor_params, angle_tol_rad=tol
+        )
+        for name in ("occlusion_rays", "occlusion_intervals", "occlusion_union"):
+            assert spy.calls[name] == (2 if n else 0)  # no boxes: nothing to test
         monkeypatch.setattr(kernels, "compiled", None)
         want = occlusion.compute_occlusion(sensor, boxes, angle_tol_rad=tol)
+        want_range = occlusion.in_sensor_range(sensor, heading, boxes, sensor_params)
+        monkeypatch.undo()
+        for res in (got, got_view):
+            np.testing.assert_array_equal(res.occluded, want.occluded)
+            np.testing.assert_array_equal(_bits(res.visible_fraction), _bits(want.visible_fraction))
+            np.testing.assert_array_equal(res.contains_sensor, want.contains_sensor)
+        np.testing.assert_array_equal(got_range, want_range)
+        if n >= 45 and sensor_params.range_m == 30.0:
+            assert 0 < np.count_nonzero(want_range) < n
+        if n >= 45:
+            assert 0 < np.count_nonzero(want.occluded) < n  # some hidden, some seen
+            assert np.any((want.visible_fraction > 0) & (want.visible_fraction < 1))
+
+
+@needs_kernels
+def test_occlusion_at_the_edges_is_the_reference_bit_for_bit(monkeypatch) -> None:
+    """Boxes whose side lies on the sensor's line (a gap of exactly 0), boxes straight
+    behind the sensor (centre directions at +-pi, intervals that wrap either way), a box
+    touching the sensor."""
+    from oapp_sumo.core import occlusion
+
+    rng = np.random.default_rng(11)
+    side = [[10.0, 0.9, 4.5, 1.8, 0.0], [-15.0, -0.9, 4.5, 1.8, 0.0], [2.25, 5.0, 4.5, 1.8, 0.0]]
+    behind = [
+        [
+            -float(rng.uniform(8.0, 60.0)),
+            float(rng.choice([0.0, 1e-13, -1e-13, -0.0])),
+            4.5,
+            1.8,
+            float(rng.uniform(-0.5, 0.5)),
+        ]
+        for _ in range(12)
+    ]
+    touching = [[0.0, 0.9, 4.5, 1.8, 0.0]]
+    boxes = np.array(side + behind + touching)
+    for _ in range(30):
+        sub = boxes[rng.permutation(len(boxes))[: rng.integers(2, len(boxes) + 1)]]
+        spy = _Spy(kernels.compiled)
+        monkeypatch.setattr(kernels, "compiled", spy)
+        got = occlusion.compute_occlusion((0.0, 0.0), sub)
+        assert spy.calls["occlusion_intervals"] == 1
+        monkeypatch.setattr(kernels, "compiled", None)
+        want = occlusion.compute_occlusion((0.0, 0.0), sub)
         monkeypatch.undo()
         np.testing.assert_array_equal(got.occluded, want.occluded)
         np.testing.assert_array_equal(_bits(got.visible_fraction), _bits(want.visible_fraction))
         np.testing.assert_array_equal(got.contains_sensor, want.contains_sensor)
-        if n >= 45:
-            assert 0 < np.count_nonzero(want.occluded) < n  # some hidden, some seen
-            assert np.any((want.visible_fraction > 0) & (want.visible_fraction < 1))
 
 
 @needs_kernels
@@ -687,8 +737,7 @@ def test_perception_labels_are_the_reference_bit_for_bit(seed: int, monkeypatch)
     in_range = dict.fromkeys(pool, True)
     occluded = dict.fromkeys(pool, False)
     draws: dict[str, object] = {}
-    monkeypatch.setattr(per, "in_sensor_range", lambda *a: draws["in_range"])
-    monkeypatch.setattr(per, "compute_occlusion", lambda *a, **k: draws["geo"])
+    monkeypatch.setattr(per, "sensor_view", lambda *a, **k: (draws["in_range"], draws["geo"]))
     trackers = {True: per.Perception(params=params), False: per.Perception(params=params)}
     t, ids, seen = 0.0, tuple(pool[:20]), collections.Counter()
     for _step in range(400):

@@ -12,8 +12,9 @@
  * frenet: the projection of arrays of points onto a road's reference line,
  * oapp_sumo.core.frames.Centerline._frenet_pruned / _frenet_chunk, up to numpy's arctan2.
  *
- * occlusion_union: the pairs, depth test and union of hidden angular intervals of
- * oapp_sumo.core.occlusion.compute_occlusion (after its numpy trigonometry).
+ * occlusion_rays, occlusion_intervals, occlusion_union: oapp_sumo.core.occlusion's
+ * compute_occlusion between its numpy trigonometry (the corners' angles, the intervals and
+ * depth-test coefficients; the pairs, depth test and union of hidden angular intervals).
  *
  * bicycle_step: the dynamic bicycle model's RK4 step, oapp_sumo.core.dynamics.step_reference.
  *
@@ -552,8 +553,139 @@ done:
  * on one ray inside each common interval, and the union of the hidden intervals per target
  * (a stable sort by key, a running maximum, contributions summed in that order). */
 
-/* Rows of the per-box table (occlusion._hidden_kernel). */
-enum { B_MID, B_HALF, B_LOX, B_LOY, B_HIX, B_HIY, B_VALID, B_C0, B_C1, B_C2, B_C3, B_COUNT };
+/* Rows of the per-box table (occlusion._occlusion_kernels). */
+enum { B_MID, B_HALF, B_LOX, B_HIX, B_LOY, B_HIY, B_VALID, B_C0, B_C1, B_C2, B_C3, B_COUNT };
+
+/* numpy's np.minimum / np.maximum of two doubles without NaNs: the second where equal (the
+ * zero it returns for -0.0 and 0.0) */
+static inline double npx_min(double a, double b) { return a < b ? a : b; }
+static inline double npx_max(double a, double b) { return a > b ? a : b; }
+
+PyDoc_STRVAR(occlusion_rays_doc,
+"occlusion_rays(num, den, scratch, boxes, cx, cy, cos2, sin2, signs) -> None\n\n"
+"The first half of occlusion.compute_occlusion after its numpy trigonometry: for boxes\n"
+"(n, 5) with centres (cx, cy) [m] relative to the sensor, cos2 and sin2 (2, n) of their\n"
+"headings (row 0) and of the headings relative to the centre directions (row 1), signs\n"
+"(4, 2) the corner offsets: num and den (4, n), the arguments of the corners' arctan2;\n"
+"scratch (4, n) the sensor in each box frame (ox, oy) and its gaps beyond the sides\n"
+"(gx, gy) [m].");
+
+static PyObject *occlusion_rays(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o[9];
+    if (!PyArg_ParseTuple(args, "OOOOOOOOO", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                          &o[7], &o[8]))
+        return NULL;
+    static const char *names[] = {"num", "den", "scratch", "boxes", "cx", "cy", "cos2", "sin2",
+                                  "signs"};
+    Buf b[9];
+    Buf *bufs[9];
+    int got = 0;
+    PyObject *result = NULL;
+    for (; got < 9; got++) {
+        bufs[got] = &b[got];
+        if (get_buf(o[got], &b[got], "d", 8, got < 3, names[got]) < 0)
+            goto done;
+    }
+    Py_ssize_t n = b[4].n;
+    if (b[0].n != 4 * n || b[1].n != 4 * n || b[2].n != 4 * n || b[3].n != 5 * n ||
+        b[5].n != n || b[6].n != 2 * n || b[7].n != 2 * n || b[8].n != 8) {
+        PyErr_SetString(PyExc_ValueError, "occlusion_rays: inconsistent array sizes");
+        goto done;
+    }
+    double *num = (double *)b[0].view.buf, *den = (double *)b[1].view.buf;
+    double *sc = (double *)b[2].view.buf;
+    const double *bx = (const double *)b[3].view.buf;
+    const double *cx = (const double *)b[4].view.buf, *cy = (const double *)b[5].view.buf;
+    const double *c2 = (const double *)b[6].view.buf, *s2 = (const double *)b[7].view.buf;
+    const double *sg = (const double *)b[8].view.buf;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double len = bx[5 * i + 2], wid = bx[5 * i + 3];
+        double ch = c2[i], sh = s2[i], cr = c2[n + i], sr = s2[n + i];
+        double ox = -(ch * cx[i] + sh * cy[i]);
+        double oy = sh * cx[i] - ch * cy[i];
+        sc[i] = ox;
+        sc[n + i] = oy;
+        sc[2 * n + i] = fabs(ox) - 0.5 * len;
+        sc[3 * n + i] = fabs(oy) - 0.5 * wid;
+        double hyp = hypot(cx[i], cy[i]);
+        for (int c = 0; c < 4; c++) {
+            double lx = sg[2 * c] * len, ly = sg[2 * c + 1] * wid;
+            num[c * n + i] = sr * lx + cr * ly;
+            den[c * n + i] = hyp + cr * lx - sr * ly;
+        }
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    release(bufs, got);
+    return result;
+}
+
+PyDoc_STRVAR(occlusion_intervals_doc,
+"occlusion_intervals(boxes, angles, rel, phi, scratch, cos2, sin2, contain_tol, pi, two_pi)\n"
+"    -> None\n\n"
+"The second half: from the corners' angles rel (4, n) [rad] relative to the centre\n"
+"directions phi (n,), scratch and cos2, sin2 of occlusion_rays, the per-box table boxes\n"
+"(11, n) of occlusion_union but its silhouette directions (rows 2-5, numpy's cos and sin\n"
+"of angles), and angles (2, n): the directions of the two silhouette rays [rad].");
+
+static PyObject *occlusion_intervals(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o[7];
+    double tol, pi, two_pi;
+    if (!PyArg_ParseTuple(args, "OOOOOOOddd", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                          &tol, &pi, &two_pi))
+        return NULL;
+    static const char *names[] = {"boxes", "angles", "rel", "phi", "scratch", "cos2", "sin2"};
+    Buf b[7];
+    Buf *bufs[7];
+    int got = 0;
+    PyObject *result = NULL;
+    for (; got < 7; got++) {
+        bufs[got] = &b[got];
+        if (get_buf(o[got], &b[got], "d", 8, got < 2, names[got]) < 0)
+            goto done;
+    }
+    Py_ssize_t n = b[3].n;
+    if (b[0].n != B_COUNT * n || b[1].n != 2 * n || b[2].n != 4 * n || b[4].n != 4 * n ||
+        b[5].n != 2 * n || b[6].n != 2 * n) {
+        PyErr_SetString(PyExc_ValueError, "occlusion_intervals: inconsistent array sizes");
+        goto done;
+    }
+    double *B = (double *)b[0].view.buf, *ang = (double *)b[1].view.buf;
+    const double *rel = (const double *)b[2].view.buf, *phi = (const double *)b[3].view.buf;
+    const double *sc = (const double *)b[4].view.buf;
+    const double *c2 = (const double *)b[5].view.buf, *s2 = (const double *)b[6].view.buf;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double ox = sc[i], oy = sc[n + i], gx = sc[2 * n + i], gy = sc[3 * n + i];
+        double ch = c2[i], sh = s2[i];
+        int valid = gx > tol || gy > tol;
+        double r0 = rel[i], r1 = rel[n + i], r2 = rel[2 * n + i], r3 = rel[3 * n + i];
+        double lo = npx_min(npx_min(r0, r1), npx_min(r2, r3));
+        double hi = npx_max(npx_max(r0, r1), npx_max(r2, r3));
+        double mid = phi[i] + 0.5 * (hi + lo);
+        mid = mid > pi ? mid - two_pi : (mid <= -pi ? mid + two_pi : mid);
+        B[B_MID * n + i] = mid;
+        B[B_HALF * n + i] = valid ? 0.5 * (hi - lo) : -4.0;
+        B[B_VALID * n + i] = valid ? 1.0 : 0.0;
+        ang[i] = phi[i] + lo;
+        ang[n + i] = phi[i] + hi;
+        double kx = -copysign(1.0, ox) / (gx > 0.0 ? gx : 1.0);
+        double ky = -copysign(1.0, oy) / (gy > 0.0 ? gy : 1.0);
+        double ax_x = kx * ch, ax_y = kx * sh, ay_x = -ky * sh, ay_y = ky * ch;
+        int fx = gx > 0.0, fy = gy > 0.0;
+        B[B_C0 * n + i] = fx ? ax_x : ay_x;
+        B[B_C1 * n + i] = fx ? ax_y : ay_y;
+        B[B_C2 * n + i] = fy ? ay_x : ax_x;
+        B[B_C3 * n + i] = fy ? ay_y : ax_y;
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    release(bufs, got);
+    return result;
+}
 
 /* Stable merge sort of idx[0..n) by key[idx] (ties keep their order), tmp of n. */
 static void merge_sort(Py_ssize_t *idx, Py_ssize_t *tmp, Py_ssize_t n, const double *key)
@@ -576,7 +708,7 @@ static void merge_sort(Py_ssize_t *idx, Py_ssize_t *tmp, Py_ssize_t n, const dou
 PyDoc_STRVAR(occlusion_union_doc,
 "occlusion_union(out, boxes, two_pi, pi, tol) -> None\n\n"
 "Occluded (1.0/0.0) and visible fraction of each box into out (2, n) float64 from the\n"
-"per-box table boxes (11, n) (occlusion._hidden_kernel).");
+"per-box table boxes (11, n) (occlusion._occlusion_kernels).");
 
 static PyObject *occlusion_union(PyObject *Py_UNUSED(self), PyObject *args)
 {
@@ -1252,6 +1384,8 @@ static PyMethodDef methods[] = {
     {"rss_state", rss_state_py, METH_VARARGS, rss_state_doc},
     {"bicycle_step", bicycle_step, METH_VARARGS, bicycle_step_doc},
     {"occlusion_union", occlusion_union, METH_VARARGS, occlusion_union_doc},
+    {"occlusion_rays", occlusion_rays, METH_VARARGS, occlusion_rays_doc},
+    {"occlusion_intervals", occlusion_intervals, METH_VARARGS, occlusion_intervals_doc},
     {"perception_labels", perception_labels, METH_VARARGS, perception_labels_doc},
     {"road_rows", road_rows, METH_VARARGS, road_rows_doc},
     {"numpy_sum", numpy_sum_py, METH_O, pairwise_doc},

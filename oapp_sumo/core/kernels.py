@@ -6,7 +6,8 @@ kernel gives bit for bit the result of its reference (``tests/test_kernels.py``)
 
 * ``follow``: the local path (``potential.PathField.follow``);
 * ``frenet``: arrays of points onto a road line (``frames.Centerline.to_frenet``);
-* ``occlusion_union``: the pairs, depth test and union of ``occlusion.compute_occlusion``;
+* ``occlusion_rays``, ``occlusion_intervals``, ``occlusion_union``: ``occlusion.compute_occlusion``
+  between its numpy trigonometry;
 * ``bicycle_step``: ``dynamics.step``;
 * ``rss_state``: ``rss.rss_state`` of one ego against arrays of obstacles;
 * ``boxes_overlap``: ``geometry.boxes_overlap``;
@@ -37,6 +38,8 @@ FUNCTIONS = (
     "follow",
     "frenet",
     "occlusion_union",
+    "occlusion_rays",
+    "occlusion_intervals",
     "bicycle_step",
     "rss_state",
     "boxes_overlap",

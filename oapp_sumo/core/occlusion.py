@@ -67,6 +67,7 @@ __all__ = [
     "contains_point",
     "in_sensor_range",
     "occluded",
+    "sensor_view",
     "two_line_occluded",
     "visible_fraction",
 ]
@@ -264,10 +265,56 @@ def compute_occlusion(
     sx, sy = _as_point(sensor_xy)
     b = _as_boxes(boxes)
     tol = nonnegative("angle_tol_rad", angle_tol_rad)
+    return _occlusion(sx, sy, b, tol)[0]
+
+
+def _occlusion(
+    sx: float, sy: float, b: np.ndarray, tol: float
+) -> tuple[OcclusionResult, tuple[np.ndarray, ...] | None]:
+    """:func:`compute_occlusion` of validated boxes, and (cos, sin) of their headings and
+    their centres relative to the sensor (cx, cy) [m], which :func:`_in_range` takes too
+    (None where the kernels are not used)."""
     n = b.shape[0]
     if n == 0:
-        return OcclusionResult(np.zeros(0, bool), np.zeros(0), np.zeros(0, bool))
+        return OcclusionResult(np.zeros(0, bool), np.zeros(0), np.zeros(0, bool)), None
+    fast = kernels.compiled
+    if fast is not None:
+        return _occlusion_kernels(fast, sx, sy, np.ascontiguousarray(b), tol)
+    return _occlusion_reference(sx, sy, b, tol), None
 
+
+def _occlusion_kernels(
+    fast, sx: float, sy: float, b: np.ndarray, tol: float
+) -> tuple[OcclusionResult, tuple[np.ndarray, ...]]:
+    """:func:`_occlusion_reference` by ``_kernels.occlusion_rays``, ``occlusion_intervals``
+    and ``occlusion_union`` between numpy's trigonometry (each numpy function called once,
+    on stacked rows), bit for bit."""
+    n = b.shape[0]
+    bt = b.T
+    cx = bt[0] - sx
+    cy = bt[1] - sy
+    phi = np.arctan2(cy, cx)
+    ang = np.empty((2, n))  # the headings, and the headings relative to the centre directions
+    ang[0] = bt[4]
+    np.subtract(bt[4], phi, out=ang[1])
+    cos2, sin2 = np.cos(ang), np.sin(ang)
+    num, den, scratch = np.empty((4, n)), np.empty((4, n)), np.empty((4, n))
+    fast.occlusion_rays(num, den, scratch, b, cx, cy, cos2, sin2, _CORNER_SIGNS)
+    rel = np.arctan2(num, den)
+    per_box, rays = np.empty((11, n)), np.empty((2, n))
+    fast.occlusion_intervals(
+        per_box, rays, rel, phi, scratch, cos2, sin2, CONTAIN_TOL_M, math.pi, TWO_PI
+    )
+    np.cos(rays, out=per_box[2:4])
+    np.sin(rays, out=per_box[4:6])
+    out = np.empty((2, n))
+    fast.occlusion_union(out, per_box, TWO_PI, math.pi, tol)
+    result = OcclusionResult(out[0] != 0.0, out[1], per_box[6] == 0.0)
+    return result, (cos2[0], sin2[0], cx, cy)
+
+
+def _occlusion_reference(sx: float, sy: float, b: np.ndarray, tol: float) -> OcclusionResult:
+    """:func:`compute_occlusion` in numpy (validated boxes, at least one)."""
     # --- per box: pose relative to the sensor and the sensor in the box frame
     bt = b.T
     cx = bt[0] - sx
@@ -323,26 +370,8 @@ def compute_occlusion(
         ]
     )
 
-    fast = kernels.compiled
-    if fast is None:
-        occ, frac = _hidden_reference(mid, half, lo_x, lo_y, hi_x, hi_y, coef, valid, tol)
-    else:
-        occ, frac = _hidden_kernel(fast, mid, half, lo_x, lo_y, hi_x, hi_y, coef, valid, tol)
+    occ, frac = _hidden_reference(mid, half, lo_x, lo_y, hi_x, hi_y, coef, valid, tol)
     return OcclusionResult(occluded=occ, visible_fraction=frac, contains_sensor=~valid)
-
-
-def _hidden_kernel(
-    fast, mid, half, lo_x, lo_y, hi_x, hi_y, coef, valid, tol
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`_hidden_reference` by the compiled kernel (``_kernels.occlusion_union``), bit
-    for bit."""
-    n = mid.shape[0]
-    per_box = np.concatenate(
-        [np.stack([mid, half, lo_x, lo_y, hi_x, hi_y, valid.astype(float)]), coef]
-    )
-    out = np.empty((2, n))
-    fast.occlusion_union(out, per_box, TWO_PI, math.pi, tol)
-    return out[0] != 0.0, out[1]
 
 
 def _hidden_reference(
@@ -507,15 +536,50 @@ def in_sensor_range(
     heading = finite("sensor_heading_rad", sensor_heading_rad)
     if not isinstance(params, SensorParams):
         raise ValueError("params must be a SensorParams")
+    return _in_range(sx, sy, heading, _as_boxes(boxes), params)
+
+
+def sensor_view(
+    sensor_xy: np.ndarray,
+    sensor_heading_rad: float,
+    boxes: np.ndarray,
+    params: SensorParams,
+    *,
+    angle_tol_rad: float = DEFAULT_ANGLE_TOL_RAD,
+) -> tuple[np.ndarray, OcclusionResult]:
+    """:func:`in_sensor_range` and :func:`compute_occlusion` of the same boxes, bit for bit
+    the two calls: the arguments checked once, the headings' cosines and sines computed once."""
+    sx, sy = _as_point(sensor_xy)
+    heading = finite("sensor_heading_rad", sensor_heading_rad)
+    if not isinstance(params, SensorParams):
+        raise ValueError("params must be a SensorParams")
     b = _as_boxes(boxes)
+    tol = nonnegative("angle_tol_rad", angle_tol_rad)
+    geo, shared = _occlusion(sx, sy, b, tol)
+    return _in_range(sx, sy, heading, b, params, shared), geo
+
+
+def _in_range(
+    sx: float,
+    sy: float,
+    heading: float,
+    b: np.ndarray,
+    params: SensorParams,
+    shared: tuple[np.ndarray, ...] | None = None,
+) -> np.ndarray:
+    """:func:`in_sensor_range` of validated boxes; ``shared``: (cos, sin) of their headings
+    and (cx, cy) as :func:`_occlusion` gives them."""
     if b.shape[0] == 0:
         return np.zeros(0, bool)
-    ch = np.cos(b[:, 4])
-    sh = np.sin(b[:, 4])
+    if shared is None:
+        ch = np.cos(b[:, 4])
+        sh = np.sin(b[:, 4])
+        cx = b[:, 0] - sx
+        cy = b[:, 1] - sy
+    else:
+        ch, sh, cx, cy = shared
     hl = 0.5 * b[:, 2]
     hw = 0.5 * b[:, 3]
-    cx = b[:, 0] - sx
-    cy = b[:, 1] - sy
     ox = -(ch * cx + sh * cy)  # sensor in the box frame
     oy = ch * -cy + sh * cx
     # Nearest box point relative to the sensor, in the box frame.

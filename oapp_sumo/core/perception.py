@@ -66,8 +66,7 @@ from oapp_sumo.core.checks import check_fields, finite, nonnegative
 from oapp_sumo.core.occlusion import (
     DEFAULT_ANGLE_TOL_RAD,
     SensorParams,
-    compute_occlusion,
-    in_sensor_range,
+    sensor_view,
 )
 
 __all__ = [
@@ -349,8 +348,10 @@ class Perception:
             safe = safe & ~near  # rule 5: quiet = RSS-safe and not closing on the ego
 
         p = self._params
-        in_range = in_sensor_range(sensor_xy, sensor_heading_rad, boxes, self._sensor)
-        geo = compute_occlusion(sensor_xy, boxes, angle_tol_rad=p.occlusion_angle_tol_rad)
+        tol_rad = p.occlusion_angle_tol_rad
+        in_range, geo = sensor_view(
+            sensor_xy, sensor_heading_rad, boxes, self._sensor, angle_tol_rad=tol_rad
+        )
 
         # Previous state per vehicle. The state arrays end with a sentinel entry (row -1)
         # for vehicles seen for the first time: label _NEW, no periods.
