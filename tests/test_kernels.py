@@ -811,6 +811,30 @@ _ROAD_CASES = {
 }
 
 
+def _test_road(name: str):
+    """The RouteRoad of ``name`` (:data:`_ROAD_CASES`, :data:`_BENT_ROADS`); on "straight"
+    the centres stay and only the speed limit (from a third of the way), a permission (from
+    two thirds) and a width (the last sixth) change."""
+    from oapp_sumo.sim.road_model import RouteRoad
+
+    route = {**_ROAD_CASES, **_BENT_ROADS}[name]
+    net = ROOT / "tests/data/road_nets" / f"{name}.net.xml"
+    road = RouteRoad.from_net(net, route, cache_dir=None)
+    if name == "straight":
+        n, k = len(road.grid_s_m), road.max_slots
+        road = copy.copy(road)
+        road._floats = road._floats.copy()
+        road._floats[n // 3 :, 2 * k + 2] += 5.0
+        road._floats[5 * n // 6 :, k] -= 0.25
+        road._ints = road._ints.copy()
+        road._ints[2 * n // 3 :, k + 1] = 0
+    return road
+
+
+#: and roads whose reference line bends (the sections' curvature changes every step)
+_BENT_ROADS = {"bend": ["R"], "node_kinks": ["K0", "K1", "K2", "K3", "K4"]}
+
+
 @needs_kernels
 @pytest.mark.parametrize("name", sorted(_ROAD_CASES))
 def test_road_rows_are_the_reference_bit_for_bit(name: str, monkeypatch, tmp_path) -> None:
@@ -818,19 +842,10 @@ def test_road_rows_are_the_reference_bit_for_bit(name: str, monkeypatch, tmp_pat
     the float columns alone, at random s, grid points, half-way points, both zeros and
     beyond either end; a non-finite s leaves the query to the reference (its error)."""
     from oapp_sumo.core import route_road
-    from oapp_sumo.sim.road_model import RouteRoad
 
-    road = RouteRoad.from_net(
-        ROOT / "tests/data/road_nets" / f"{name}.net.xml", _ROAD_CASES[name], cache_dir=None
-    )
+    road = _test_road(name)
     grid = road.grid_s_m
     k = road.max_slots
-    if name == "straight":  # the lanes stay; only the speed limit, then a permission changes
-        road = copy.copy(road)
-        road._floats = road._floats.copy()
-        road._floats[len(grid) // 3 :, 2 * k + 2] += 5.0
-        road._ints = road._ints.copy()
-        road._ints[2 * len(grid) // 3 :, k] = 0
     rng = np.random.default_rng(len(name))
     queries = [
         grid,
@@ -905,3 +920,28 @@ def test_road_rows_rejects_inconsistent_arrays() -> None:
         kernels.compiled.road_rows(*outs, s, np.zeros((4, 8)), ints, blend, end_s, 3.0, 1.0)
     with pytest.raises(TypeError):  # int32 lane tables
         kernels.compiled.road_rows(*outs, s, floats, ints.astype(np.int32), blend, end_s, 3.0, 1.0)
+
+
+@pytest.mark.parametrize("name", sorted({**_ROAD_CASES, **_BENT_ROADS}))
+def test_route_view_from_the_memo_is_a_fresh_one(name: str, monkeypatch) -> None:
+    """route_view along a route, step after step (lane ends, pulls, bends): the sections
+    its memo hands back are those computed afresh, every float to the bit (repr)."""
+    from oapp_sumo.core import route_road
+
+    road = _test_road(name)
+    rng = np.random.default_rng(3)
+    route_road._LANES_MEMO.clear()
+    route_road._GEOMETRY_MEMO.clear()
+    s, views = 0.0, []
+    while s < road.length_m:
+        d = float(rng.choice([-1.6, 0.0, 1.6, 3.5, 5.0])) + float(rng.normal(0.0, 0.3))
+        views.append((s, d, float(rng.uniform(0.0, 35.0))))
+        s += float(rng.uniform(0.5, 2.5))
+    got = [repr(route_road.route_view(road, *v, 80.0)) for v in views]
+    assert route_road._GEOMETRY_MEMO  # the memo was used
+    for v, g in zip(views, got, strict=True):
+        route_road._LANES_MEMO.clear()
+        route_road._GEOMETRY_MEMO.clear()
+        with monkeypatch.context() as m:
+            m.setattr(kernels, "compiled", None)
+            assert repr(route_road.route_view(road, *v, 80.0)) == g

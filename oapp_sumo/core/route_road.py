@@ -56,6 +56,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import struct
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -878,17 +879,22 @@ class RouteView:
     target_d_m: float | None
 
 
-def _section(
-    cs: CrossSection,
-    i: int,
-    curvature_1pm: float,
-    target: float | None,
-    pull: float,
-    d_e: float,
-    cache: tuple[tuple[float, ...] | None, float] | None = None,
-) -> RoadGeometry | None:
-    """Row ``i`` of a cross-section as the potential field's :class:`RoadGeometry`; None if
-    its lane boundaries and speed limit equal ``cache`` (the previous row's)."""
+#: what :func:`_section` found before: the lanes of a row by its bytes (centres, widths,
+#: permissions, speed limit), and the geometry by the row and the other arguments; each
+#: emptied at :data:`_MEMO_MAX` entries. The same inputs give the same (frozen) objects.
+_LANES_MEMO: dict[bytes, tuple[tuple[float, ...], np.ndarray, float, float]] = {}
+_GEOMETRY_MEMO: dict[tuple, RoadGeometry] = {}
+_MEMO_MAX = 4096
+
+
+def _float_key(x: float | None) -> bytes | None:
+    """A float's bits (-0.0 is not 0.0), or None."""
+    return None if x is None else struct.pack("<d", x)
+
+
+def _lanes(cs: CrossSection, i: int) -> tuple[tuple[float, ...], np.ndarray, float, float]:
+    """Row ``i``'s lane boundaries (rounded to 0.1 mm, edges included) [m], interior
+    boundaries [m] (unrounded), narrowest lane width [m] and speed limit [m/s]."""
     ok = cs.drivable[i] & np.isfinite(cs.center_d_m[i])
     c, w = cs.center_d_m[i][ok], cs.width_m[i][ok]
     order = np.argsort(c)
@@ -902,23 +908,55 @@ def _section(
     bounds = tuple(
         round(float(b), 4) for b in (c[0] - 0.5 * w[0], *inner.tolist(), c[-1] + 0.5 * w[-1])
     )
-    if cache is not None and cache == (bounds, float(cs.speed_limit_mps[i])):
+    return bounds, inner, float(np.min(w)), float(cs.speed_limit_mps[i])
+
+
+def _section(
+    cs: CrossSection,
+    i: int,
+    curvature_1pm: float,
+    target: float | None,
+    pull: float,
+    d_e: float,
+    cache: tuple[tuple[float, ...] | None, float] | None = None,
+) -> RoadGeometry | None:
+    """Row ``i`` of a cross-section as the potential field's :class:`RoadGeometry`; None if
+    its lane boundaries and speed limit equal ``cache`` (the previous row's)."""
+    row = (
+        cs.center_d_m[i].tobytes()
+        + cs.width_m[i].tobytes()
+        + cs.drivable[i].tobytes()
+        + cs.speed_limit_mps[i : i + 1].tobytes()
+    )
+    lanes = _LANES_MEMO.get(row)
+    if lanes is None:
+        if len(_LANES_MEMO) >= _MEMO_MAX:
+            _LANES_MEMO.clear()
+        lanes = _LANES_MEMO[row] = _lanes(cs, i)
+    bounds, inner, lane_width, speed_limit = lanes
+    if cache is not None and cache == (bounds, speed_limit):
         return None
     opened: tuple[int, ...] = ()
     if target is not None and pull > 0.0:
         lo, hi = min(d_e, target), max(d_e, target)
         opened = tuple(int(j) for j in np.flatnonzero((inner > lo) & (inner < hi)))
-    return RoadGeometry(
-        y_lower_m=float(bounds[0]),
-        y_upper_m=float(bounds[-1]),
-        lane_width_m=float(np.min(w)),
-        speed_limit_mps=float(cs.speed_limit_mps[i]),
-        curvature_1pm=curvature_1pm,
-        boundaries_y_m=bounds,
-        open_boundaries=opened,
-        target_y_m=target if pull > 0.0 else None,
-        route_pull=pull,
-    )
+    key = (row, _float_key(curvature_1pm), _float_key(target), _float_key(pull), opened)
+    geometry = _GEOMETRY_MEMO.get(key)
+    if geometry is None:
+        if len(_GEOMETRY_MEMO) >= _MEMO_MAX:
+            _GEOMETRY_MEMO.clear()
+        geometry = _GEOMETRY_MEMO[key] = RoadGeometry(
+            y_lower_m=float(bounds[0]),
+            y_upper_m=float(bounds[-1]),
+            lane_width_m=lane_width,
+            speed_limit_mps=speed_limit,
+            curvature_1pm=curvature_1pm,
+            boundaries_y_m=bounds,
+            open_boundaries=opened,
+            target_y_m=target if pull > 0.0 else None,
+            route_pull=pull,
+        )
+    return geometry
 
 
 def _same_as_previous(cs: CrossSection) -> np.ndarray:
