@@ -366,3 +366,31 @@ def test_speed_command_of_floats_at_the_bounds_is_the_array_path(fx, v):
         scalar = speed_command(fx, v, kappa, p)
         array = speed_command(np.array([fx]), np.array([v]), np.array([kappa]), p)
         assert [_bits(x) for x in scalar] == [_bits(float(a[0])) for a in array]
+
+
+def _alpha2_filter_in_numpy(state: dict, ids: list, raw: np.ndarray, step: float) -> np.ndarray:
+    """The rate limiter as array code (the filter's form before it looped over floats)."""
+    prev = np.array([state.get(i, np.nan) for i in ids], dtype=float)
+    new = np.isnan(prev)
+    delta = np.where(new, 0.0, raw - prev)
+    limited = np.where(np.abs(delta) <= step, raw, prev + np.copysign(step, delta))
+    return np.where(new, raw, limited)
+
+
+def test_alpha2_filter_is_its_array_form_bit_for_bit():
+    """Obstacles coming and going, steps of 0 s, raw values that jump, cross and repeat."""
+    rng = np.random.default_rng(5)
+    f = Alpha2Filter(max_rate_per_s=2.0)
+    state: dict = {}
+    pool = [f"v{i}" for i in range(12)]
+    for _ in range(3000):
+        ids = list(rng.choice(pool, size=int(rng.integers(0, 6)), replace=False))
+        raw = rng.choice([0.0, 1.0, -0.0, 0.5]) + rng.random(len(ids)) * rng.choice(
+            [0.0, 1e-9, 1.0]
+        )
+        dt = float(rng.choice([0.0, 0.05, 0.1, 0.3]))
+        want = _alpha2_filter_in_numpy(state, ids, raw, 2.0 * dt)
+        got = f.update(ids, raw, dt)
+        assert got.dtype == want.dtype and got.shape == want.shape
+        np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
+        state = dict(zip(ids, want.tolist(), strict=True))

@@ -29,6 +29,7 @@ __all__ = [
     "in_range",
     "nonnegative",
     "positive",
+    "shaped_like",
 ]
 
 
@@ -38,8 +39,10 @@ class NotANumberError(ValueError, TypeError):
 
 def _number(name: str, value: object, array: bool) -> float | np.ndarray:
     """``value`` as a float (scalar) or a float array (``array=True``); NaN and inf kept."""
-    if type(value) is float:  # the common case, without the ABC check below
+    if type(value) is float:  # the common cases, without the ABC check below
         return value
+    if array and type(value) is np.ndarray and value.dtype.kind in "iuf":
+        return value.astype(float, copy=False)  # as the array branch below returns it
     if isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_):
         try:
             return float(value)
@@ -133,3 +136,21 @@ def check_fields(
         if passes is not None and type(value) is float and passes(value):
             continue
         check(f"{owner}.{name}", value, **options)
+
+
+def shaped_like(arrays: tuple[np.ndarray, ...], inputs: tuple) -> tuple:
+    """Results ``arrays`` as their inputs ask: floats (``item()``) for all-scalar inputs, else
+    arrays of the inputs' broadcast shape (a fresh result of that shape as it is)."""
+    first = inputs[0] if inputs else None
+    if (
+        type(first) is np.ndarray
+        and first.ndim
+        and all(type(x) is np.ndarray and x.shape == first.shape for x in inputs)
+    ):  # the common case: arrays of one shape (the broadcast below gives that shape)
+        shape = first.shape
+    else:
+        shapes = [np.shape(x) for x in inputs]
+        if not any(shapes):
+            return tuple(a.item() for a in arrays)
+        shape = np.broadcast_shapes(*shapes)
+    return tuple(a if a.shape == shape else np.broadcast_to(a, shape).copy() for a in arrays)

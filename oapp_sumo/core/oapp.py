@@ -52,7 +52,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from oapp_sumo.core.checks import check_fields, finite, nonnegative, positive
+from oapp_sumo.core.checks import check_fields, finite, nonnegative, positive, shaped_like
 
 __all__ = [
     "Alpha2Filter",
@@ -71,11 +71,7 @@ _TWO_OVER_PI = 2.0 / math.pi
 def _out(arr: np.ndarray, *inputs):
     """Float for all-scalar inputs, else an ndarray of the inputs' broadcast shape (a fresh
     result of that shape is returned as it is, not copied)."""
-    shapes = [np.shape(x) for x in inputs]
-    if not any(shapes):
-        return arr.item()
-    shape = np.broadcast_shapes(*shapes)
-    return arr if arr.shape == shape else np.broadcast_to(arr, shape).copy()
+    return shaped_like((arr,), inputs)[0]
 
 
 def _ratios(gap_m, sigma_m, sigma_min_m: float, gap_name: str, sigma_name: str) -> np.ndarray:
@@ -149,14 +145,18 @@ class Alpha2Filter:
         if len(set(ids)) != len(ids):
             raise ValueError("ids must be unique")
         nonnegative("dt_s", dt_s)
-        prev = np.array([self._state.get(i, np.nan) for i in ids], dtype=float)
         step = self.max_rate_per_s * dt_s
-        new = np.isnan(prev)
-        delta = np.where(new, 0.0, raw - prev)
-        limited = np.where(np.abs(delta) <= step, raw, prev + np.copysign(step, delta))
-        out = np.where(new, raw, limited)
-        self._state = dict(zip(ids, out.tolist(), strict=True))
-        return out
+        # Python floats: a handful of obstacles, the same IEEE operations as array code.
+        state, out = self._state, []
+        for i, r in zip(ids, raw.tolist(), strict=True):
+            prev = state.get(i)
+            if prev is None:  # seen for the first time
+                out.append(r)
+            else:
+                delta = r - prev
+                out.append(r if abs(delta) <= step else prev + math.copysign(step, delta))
+        self._state = dict(zip(ids, out, strict=True))
+        return np.array(out, dtype=float)
 
     def reset(self) -> None:
         """Forget all obstacles."""

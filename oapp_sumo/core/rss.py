@@ -46,7 +46,7 @@ from typing import NamedTuple
 import numpy as np
 
 from oapp_sumo.core import kernels
-from oapp_sumo.core.checks import check_fields, finite, nonnegative, positive
+from oapp_sumo.core.checks import check_fields, finite, nonnegative, positive, shaped_like
 
 __all__ = [
     "DEFAULT_RSS_PARAMS",
@@ -115,11 +115,7 @@ def _out(arr: np.ndarray, *inputs):
 def _outs(arrays: tuple[np.ndarray, ...], inputs: tuple) -> tuple:
     """:func:`_out` of each of ``arrays`` (fresh results: one of the right shape is returned
     as it is, not copied)."""
-    shapes = [np.shape(x) for x in inputs]
-    if not any(shapes):
-        return tuple(a.item() for a in arrays)
-    shape = np.broadcast_shapes(*shapes)
-    return tuple(a if a.shape == shape else np.broadcast_to(a, shape).copy() for a in arrays)
+    return shaped_like(arrays, inputs)
 
 
 def _lon(v_rear: np.ndarray, v_front: np.ndarray, p: RSSParams) -> np.ndarray:
