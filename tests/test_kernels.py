@@ -945,3 +945,114 @@ def test_route_view_from_the_memo_is_a_fresh_one(name: str, monkeypatch) -> None
         with monkeypatch.context() as m:
             m.setattr(kernels, "compiled", None)
             assert repr(route_road.route_view(road, *v, 80.0)) == g
+
+
+@needs_kernels
+@pytest.mark.parametrize("name", sorted({**_ROAD_CASES, **_BENT_ROADS}))
+def test_speed_ahead_is_the_reference_bit_for_bit(name: str, monkeypatch) -> None:
+    """The speed from which the road ahead can be met, before the start, along the route,
+    at the reference line's vertices (np.interp's exact hits), beyond the end."""
+    from oapp_sumo.core import route_road
+
+    road = _test_road(name)
+    xp, _ = road.reference.curvature_vertices
+    rng = np.random.default_rng(len(name) + 1)
+    starts = [-30.0, -0.0, 0.0, road.length_m, road.length_m + 50.0, *xp[:: max(len(xp) // 20, 1)]]
+    starts += rng.uniform(0.0, road.length_m, 60).tolist()
+
+    def outcome(*args):
+        try:
+            with np.errstate(invalid="ignore"):
+                return _bits(np.array([route_road.speed_ahead_mps(road, *args)])).tolist()
+        except (IndexError, ValueError) as e:
+            return type(e)
+
+    for s0 in [*starts, math.nan]:
+        args = (
+            float(s0),
+            float(rng.choice([1.0, 0.9, 1.2])),
+            float(rng.choice([2.0, 3.0, 0.5])),
+            float(rng.choice([2.0, 4.0])),
+            float(rng.choice([0.0, 3.0, 150.0, 400.0])),
+            float(rng.choice([5.0, 5.0, 2.5, float(xp[1] - xp[0]) if len(xp) > 1 else 5.0])),
+        )
+        spy = _Spy(kernels.compiled)
+        monkeypatch.setattr(kernels, "compiled", spy)
+        got = outcome(*args)
+        assert spy.calls["speed_ahead"] == (0 if math.isnan(s0) else 1)
+        monkeypatch.setattr(kernels, "compiled", None)
+        assert got == outcome(*args), args
+        monkeypatch.undo()
+
+
+@needs_kernels
+def test_speed_ahead_kernel_on_nan_and_short_tables() -> None:
+    """The NaN rules of np.interp, np.maximum, np.minimum and np.min, and a one-point table."""
+    f = kernels.compiled.speed_ahead
+    xp, fp = np.array([0.0, 10.0, 20.0]), np.array([0.0, 0.01, np.nan])
+
+    def numpy_form(s, limit, xp, fp, length, a_lat, b, s0):
+        kappa = np.abs(np.interp(np.clip(s, 0.0, length), xp, fp))
+        curve = np.sqrt(a_lat / np.maximum(kappa, 1e-9))
+        allowed = np.minimum(limit, curve)
+        return float(np.min(np.sqrt(allowed**2 + 2.0 * b * (s - s0))))
+
+    cases = [
+        (np.array([0.0, 5.0, 15.0]), np.array([30.0, 30.0, 30.0]), xp, fp),
+        (
+            np.array([0.0, 5.0, 10.0]),
+            np.array([30.0, np.nan, 30.0]),
+            xp,
+            np.array([0.0, 0.01, 0.02]),
+        ),
+        (np.array([5.0, np.nan]), np.array([30.0, 30.0]), xp[:2].copy(), fp[:2].copy()),
+        (np.array([3.0, 25.0]), np.array([30.0, 20.0]), xp[:1].copy(), np.array([0.02])),
+        # exact hits of the vertices; an infinite next value; two infinite neighbours
+        (
+            np.array([3.0, 7.0, 5.0]),
+            np.full(3, 30.0),
+            np.array([0.0, 3.0, 7.0]),
+            np.array([0.094, 0.028, 0.3]),
+        ),
+        (np.array([10.0, 12.0]), np.full(2, 30.0), xp, np.array([0.01, 0.02, np.inf])),
+        (np.array([5.0, 25.0]), np.full(2, 30.0), xp, np.array([np.inf, np.inf, 0.0])),
+        (
+            np.array([3.0, 25.0]),
+            np.array([30.0, 20.0]),
+            np.array([5.0, 5.0, 9.0]),
+            np.array([0.1, 0.2, 0.3]),
+        ),
+    ]
+    for s_all, limit_all, x_tab, f_tab in cases:
+        for s, limit in [(s_all, limit_all)] + [
+            (s_all[i : i + 1], limit_all[i : i + 1]) for i in range(len(s_all))
+        ]:  # the whole min and each point
+            with np.errstate(invalid="ignore"):
+                want = numpy_form(s, limit, x_tab, f_tab, 30.0, 2.0, 0.5, 1.0)
+            got = f(s, limit, x_tab, f_tab, 30.0, 2.0, 0.5, 1.0)
+            assert _bits(np.array([got])).tolist() == _bits(np.array([want])).tolist(), (s, limit)
+    with pytest.raises(ValueError, match="inconsistent"):
+        f(np.zeros(3), np.zeros(2), xp, fp, 30.0, 2.0, 3.0, 1.0)
+
+
+@needs_kernels
+def test_numpy_interp_is_numpys_interp() -> None:
+    """speed_ahead's interpolation: random tables, their vertices exactly, between and beyond,
+    repeated abscissae, infinite and NaN values, one-point tables."""
+    f = kernels.compiled.numpy_interp
+    rng = np.random.default_rng(2)
+    for trial in range(300):
+        m = int(rng.choice([1, 2, 3, 5, 40]))
+        xp = np.sort(np.round(rng.uniform(-5.0, 50.0, m), int(rng.choice([0, 3, 12]))))
+        fp = np.round(rng.normal(0.0, 0.01, m), 3)
+        if trial % 10 == 0 and m > 2:
+            fp[rng.integers(m)] = rng.choice([np.inf, -np.inf, np.nan])
+        xs = np.concatenate([xp, rng.uniform(-10.0, 60.0, 20), 0.5 * (xp[1:] + xp[:-1])])
+        for x in [*xs.tolist(), math.nan, -math.inf, math.inf]:
+            with np.errstate(invalid="ignore"):
+                want = float(np.interp(x, xp, fp))
+            assert _bits(np.array([f(x, xp, fp)])).tolist() == _bits(np.array([want])).tolist(), (
+                x,
+                xp,
+                fp,
+            )

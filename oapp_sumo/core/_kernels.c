@@ -26,6 +26,9 @@
  *
  * road_rows: the cross-section of route_road.RouteRoad at positions along the route.
  *
+ * speed_ahead: the speed from which the ego can slow to what the road ahead allows,
+ * route_road.speed_ahead_mps.
+ *
  * Units: road frame, metres (x along, y left), radians counter-clockwise; forces in field
  * units per metre.
  */
@@ -1363,6 +1366,119 @@ done:
     return result;
 }
 
+/* ---------------------------------------------------------------- speed_ahead */
+/* np.interp(x, xp, fp) of one x (numpy's arr_interp, fp[0] and fp[-1] beyond the ends):
+ * j the last point with xp[j] <= x (xp sorted, no NaN). */
+static double np_interp(double x, const double *xp, const double *fp, Py_ssize_t m)
+{
+    if (m == 1)
+        return fp[0]; /* numpy compares only: a NaN x too */
+    if (isnan(x))
+        return x;
+    if (x < xp[0])
+        return fp[0];
+    if (x > xp[m - 1])
+        return fp[m - 1];
+    Py_ssize_t lo = 0, hi = m; /* the first point above x, by bisection */
+    while (lo < hi) {
+        Py_ssize_t mid = lo + ((hi - lo) >> 1);
+        if (x >= xp[mid])
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    Py_ssize_t j = lo - 1;
+    if (j == m - 1 || xp[j] == x)
+        return fp[j];
+    double slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]);
+    double r = slope * (x - xp[j]) + fp[j];
+    if (isnan(r)) {
+        r = slope * (x - xp[j + 1]) + fp[j + 1];
+        if (isnan(r) && fp[j] == fp[j + 1])
+            r = fp[j];
+    }
+    return r;
+}
+
+PyDoc_STRVAR(speed_ahead_doc,
+"speed_ahead(s, limit, xp, fp, length, lat_accel, decel, s0) -> float\n\n"
+"route_road.speed_ahead_mps after its speed limits: min over the points s (n,) [m] of\n"
+"sqrt(allowed^2 + 2 decel (s - s0)), allowed the smaller of limit (n,) [m/s] and the curve\n"
+"speed sqrt(lat_accel / max(|kappa|, 1e-9)), kappa = np.interp(clip(s, 0, length), xp, fp)\n"
+"(the reference line's curvature at its vertices).");
+
+static PyObject *speed_ahead(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o[4];
+    double length, lat_accel, decel, s0;
+    if (!PyArg_ParseTuple(args, "OOOOdddd", &o[0], &o[1], &o[2], &o[3], &length, &lat_accel,
+                          &decel, &s0))
+        return NULL;
+    static const char *names[] = {"s", "limit", "xp", "fp"};
+    Buf b[4];
+    Buf *bufs[4];
+    int got = 0;
+    PyObject *result = NULL;
+    for (; got < 4; got++) {
+        bufs[got] = &b[got];
+        if (get_buf(o[got], &b[got], "d", 8, 0, names[got]) < 0)
+            goto done;
+    }
+    Py_ssize_t n = b[0].n, m = b[2].n;
+    if (n < 1 || b[1].n != n || m < 1 || b[3].n != m) {
+        PyErr_SetString(PyExc_ValueError, "speed_ahead: inconsistent array sizes");
+        goto done;
+    }
+    const double *sv = (const double *)b[0].view.buf, *limit = (const double *)b[1].view.buf;
+    const double *xp = (const double *)b[2].view.buf, *fp = (const double *)b[3].view.buf;
+    double two_b = 2.0 * decel, best = 0.0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double sc = sv[i] < 0.0 ? 0.0 : sv[i]; /* np.clip(s, 0, length) */
+        sc = sc > length ? length : sc;
+        double kappa = fabs(np_interp(sc, xp, fp, m));
+        /* np.maximum and np.minimum: NaN wins */
+        double curve = sqrt(lat_accel / (isnan(kappa) || kappa > 1e-9 ? kappa : 1e-9));
+        double allowed = isnan(limit[i]) || limit[i] < curve ? limit[i] : curve;
+        double v = sqrt(allowed * allowed + two_b * (sv[i] - s0));
+        if (i == 0 || isnan(v) || v < best)
+            best = v;
+        if (isnan(v))
+            break;
+    }
+    result = PyFloat_FromDouble(best);
+done:
+    release(bufs, got);
+    return result;
+}
+
+PyDoc_STRVAR(numpy_interp_doc,
+"numpy_interp(x, xp, fp) -> float\n\nfloat(np.interp(x, xp, fp)) of a float x and float64 tables, as\n"
+"speed_ahead computes it (for tests).");
+
+static PyObject *numpy_interp_py(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o_xp, *o_fp;
+    double x;
+    if (!PyArg_ParseTuple(args, "dOO", &x, &o_xp, &o_fp))
+        return NULL;
+    Buf xp, fp;
+    if (get_buf(o_xp, &xp, "d", 8, 0, "xp") < 0)
+        return NULL;
+    if (get_buf(o_fp, &fp, "d", 8, 0, "fp") < 0) {
+        PyBuffer_Release(&xp.view);
+        return NULL;
+    }
+    PyObject *r = NULL;
+    if (xp.n < 1 || fp.n != xp.n)
+        PyErr_SetString(PyExc_ValueError, "numpy_interp: inconsistent array sizes");
+    else
+        r = PyFloat_FromDouble(np_interp(x, (const double *)xp.view.buf,
+                                         (const double *)fp.view.buf, xp.n));
+    PyBuffer_Release(&xp.view);
+    PyBuffer_Release(&fp.view);
+    return r;
+}
+
 PyDoc_STRVAR(pairwise_doc,
 "numpy_sum(a) -> float\n\nfloat(np.sum(a)) of a float64 array, by numpy's pairwise summation "
 "(for tests).");
@@ -1388,7 +1504,9 @@ static PyMethodDef methods[] = {
     {"occlusion_intervals", occlusion_intervals, METH_VARARGS, occlusion_intervals_doc},
     {"perception_labels", perception_labels, METH_VARARGS, perception_labels_doc},
     {"road_rows", road_rows, METH_VARARGS, road_rows_doc},
+    {"speed_ahead", speed_ahead, METH_VARARGS, speed_ahead_doc},
     {"numpy_sum", numpy_sum_py, METH_O, pairwise_doc},
+    {"numpy_interp", numpy_interp_py, METH_VARARGS, numpy_interp_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -730,6 +730,11 @@ class Centerline:
         """Road heading [rad, CCW from +x] at arc length s [m]."""
         return self.to_world(s_m, 0.0)[2]
 
+    @property
+    def curvature_vertices(self) -> tuple[np.ndarray, np.ndarray]:
+        """(s [m], curvature [1/m]) at the vertices: what :meth:`curvature_at` interpolates."""
+        return self._s_vtx, self._curv
+
     def curvature_at(self, s_m):
         """Signed curvature [1/m] at arc length s [m] (positive: turning left)."""
         value = np.interp(s_m, self._s_vtx, self._curv)

@@ -6,13 +6,14 @@ kernel gives bit for bit the result of its reference (``tests/test_kernels.py``)
 
 * ``follow``: the local path (``potential.PathField.follow``);
 * ``frenet``: arrays of points onto a road line (``frames.Centerline.to_frenet``);
-* ``occlusion_rays``, ``occlusion_intervals``, ``occlusion_union``: ``occlusion.compute_occlusion``
-  between its numpy trigonometry;
+* ``occlusion_rays``, ``occlusion_intervals``, ``occlusion_union``:
+  ``occlusion.compute_occlusion`` between its numpy trigonometry;
 * ``bicycle_step``: ``dynamics.step``;
 * ``rss_state``: ``rss.rss_state`` of one ego against arrays of obstacles;
 * ``boxes_overlap``: ``geometry.boxes_overlap``;
 * ``perception_labels``: the label state machine of ``perception.Perception.update``;
-* ``road_rows``: ``route_road.RouteRoad``'s cross-sections (and which rows change).
+* ``road_rows``: ``route_road.RouteRoad``'s cross-sections (and which rows change);
+* ``speed_ahead``: ``route_road.speed_ahead_mps``.
 
 ``OAPP_SUMO_KERNELS=python`` runs the references even where the kernels were built
 (``compiled``, the default, uses them). A module built from other source (an editable
@@ -44,6 +45,7 @@ FUNCTIONS = (
     "rss_state",
     "boxes_overlap",
     "perception_labels",
+    "speed_ahead",
     "road_rows",
 )
 

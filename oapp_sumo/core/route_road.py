@@ -1045,6 +1045,11 @@ def speed_ahead_mps(
     """
     s = s_m + np.arange(0.0, max(ahead_m, step_m) + step_m, step_m)
     limit = road.speed_limit_mps(s) * speed_factor
+    fast = kernels.compiled
+    if fast is not None:  # the rest by _kernels.speed_ahead, bit for bit
+        xp, fp = road.reference.curvature_vertices
+        args = (road.length_m, lat_accel_mps2, decel_mps2, s_m)
+        return fast.speed_ahead(s, np.ascontiguousarray(limit), xp, fp, *args)
     kappa = np.abs(np.asarray(road.reference.curvature_at(np.clip(s, 0.0, road.length_m))))
     curve = np.sqrt(lat_accel_mps2 / np.maximum(kappa, 1e-9))
     allowed = np.minimum(limit, curve)
