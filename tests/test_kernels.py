@@ -1056,3 +1056,96 @@ def test_numpy_interp_is_numpys_interp() -> None:
                 xp,
                 fp,
             )
+
+
+def _tuple_bits(t) -> list:
+    return [v if isinstance(v, int) else _bits(np.array([v])).tolist()[0] for v in t]
+
+
+@needs_kernels
+def test_path_projection_is_the_reference_bit_for_bit() -> None:
+    """Random local paths (straight, turning, two points), the CoG before, beside, on and
+    after them (on a vertex exactly), previews from 0 to past the end; coinciding points
+    and non-finite values give None on both sides."""
+    from oapp_sumo.core import control
+
+    rng = np.random.default_rng(12)
+    f = kernels.compiled.path_projection
+    for trial in range(3000):
+        m = int(rng.choice([2, 3, 21, 21]))
+        heading = rng.normal(0.0, 0.5) + np.cumsum(rng.normal(0.0, rng.choice([0.0, 0.05, 0.3]), m))
+        step = rng.uniform(0.05, 2.0)
+        x = rng.normal(0.0, 100.0) + np.concatenate([[0.0], np.cumsum(step * np.cos(heading[:-1]))])
+        y = rng.normal(0.0, 100.0) + np.concatenate([[0.0], np.cumsum(step * np.sin(heading[:-1]))])
+        pts = np.column_stack([x, y])
+        yaws = heading.copy()
+        kind = trial % 10
+        if kind == 0:  # on a vertex
+            px, py = float(x[rng.integers(m)]), float(y[rng.integers(m)])
+        elif kind == 1:  # coinciding points
+            pts[1] = pts[0]
+        elif kind == 2:
+            (pts if rng.random() < 0.5 else yaws).flat[rng.integers(m)] = rng.choice(
+                [np.nan, np.inf]
+            )
+        px = float(x[0] + rng.normal(0.0, 3.0) + rng.uniform(-5.0, 1.2) * step * m)
+        py = float(y[0] + rng.normal(0.0, 3.0))
+        if kind == 0:
+            k = int(rng.integers(m))
+            px, py = float(pts[k, 0]), float(pts[k, 1])
+        preview = float(rng.choice([0.0, 5.0, rng.uniform(0.0, 60.0)]))
+        if kind == 3:  # unit steps along an axis either way, on a vertex: exact sums, -0.0
+            sign = float(rng.choice([1.0, -1.0]))
+            pts = np.column_stack([sign * np.arange(m, dtype=float), np.zeros(m)])
+            if rng.random() < 0.5:
+                pts = pts[:, ::-1].copy()
+            elif rng.random() < 0.5:  # diagonal: both products of a vertex's offset are 0
+                pts[:, 1] = pts[:, 0]
+            yaws = np.full(m, 0.0 if sign > 0 else math.pi)
+            k = int(rng.integers(m))
+            px, py = float(pts[k, 0]), float(pts[k, 1])
+            preview = float(rng.integers(0, m + 2))
+        with np.errstate(invalid="ignore", over="ignore"):
+            want = control._project_reference(pts, yaws, px, py, preview)
+        got = f(pts, yaws, px, py, preview)
+        if want is None:
+            assert got is None
+        else:
+            assert _tuple_bits(got) == _tuple_bits(want), trial
+    with pytest.raises(ValueError, match="inconsistent"):
+        f(np.zeros((3, 2)), np.zeros(2), 0.0, 0.0, 1.0)
+
+
+@needs_kernels
+def test_tracking_controller_with_the_kernel_is_the_reference(monkeypatch) -> None:
+    """Two controllers (one on the kernel) steering along the same random paths: the same
+    commands and diagnostics, to the bit, step after step (the integral and steer states)."""
+    from oapp_sumo.core import control, dynamics
+
+    rng = np.random.default_rng(13)
+    params, vehicle = control.ControllerParams(), dynamics.BicycleParams()
+    ctrls = {c: control.TrackingController(params, vehicle) for c in (True, False)}
+    state = dynamics.BicycleState(0.0, 0.0, 0.0, 20.0, 0.0, 0.0)
+    for _ in range(500):
+        heading = state.yaw_rad + np.cumsum(rng.normal(0.0, 0.05, 21))
+        x = (
+            state.x_m
+            + rng.normal(0.0, 0.5)
+            + np.concatenate([[0.0], np.cumsum(1.5 * np.cos(heading[:-1]))])
+        )
+        y = (
+            state.y_m
+            + rng.normal(0.0, 0.5)
+            + np.concatenate([[0.0], np.cumsum(1.5 * np.sin(heading[:-1]))])
+        )
+        path, yaws, v_ref = np.column_stack([x, y]), heading, float(rng.uniform(0.0, 35.0))
+        out = {}
+        for compiled, ctrl in ctrls.items():
+            with monkeypatch.context() as m:
+                spy = _Spy(kernels.compiled)
+                m.setattr(kernels, "compiled", spy if compiled else None)
+                u = ctrl.command(state, path, yaws, v_ref, 0.05)
+                assert spy.calls["path_projection"] == (1 if compiled else 0)
+            out[compiled] = (dataclasses.astuple(u), dataclasses.astuple(ctrl.diagnostics))
+        assert repr(out[True]) == repr(out[False])
+        state = dynamics.step(state, u, 0.05, vehicle)

@@ -29,6 +29,9 @@
  * speed_ahead: the speed from which the ego can slow to what the road ahead allows,
  * route_road.speed_ahead_mps.
  *
+ * path_projection: the tracking controller's projection onto its path,
+ * control.TrackingController.command.
+ *
  * Units: road frame, metres (x along, y left), radians counter-clockwise; forces in field
  * units per metre.
  */
@@ -1451,6 +1454,109 @@ done:
     return result;
 }
 
+/* ---------------------------------------------------------------- path_projection */
+PyDoc_STRVAR(path_projection_doc,
+"path_projection(xy, yaw, px, py, preview) -> tuple | None\n\n"
+"The projection of control.TrackingController.command, bit for bit: the point (px, py) [m]\n"
+"onto the polyline xy (m, 2) (its first and last segments extended), and the segment a\n"
+"preview distance [m] ahead. Returns (i, t, seg_len, sx, sy, rx, ry, j, len_j): segment i,\n"
+"the point's parameter t on it, its length [m], its vector (sx, sy) and the offset (rx, ry)\n"
+"[m] of the point from its nearest point; j the segment ahead (-1: none), len_j its length\n"
+"[m]. None when a value is not finite or two consecutive points coincide.");
+
+static PyObject *path_projection(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o_xy, *o_yaw;
+    double px, py, preview;
+    if (!PyArg_ParseTuple(args, "OOddd", &o_xy, &o_yaw, &px, &py, &preview))
+        return NULL;
+    Buf bxy, byaw;
+    Buf *bufs[] = {&bxy, &byaw};
+    int got = 0;
+    PyObject *result = NULL;
+    double *work = NULL;
+    if (get_buf(o_xy, &bxy, "d", 8, 0, "xy") < 0)
+        goto done;
+    got = 1;
+    if (get_buf(o_yaw, &byaw, "d", 8, 0, "yaw") < 0)
+        goto done;
+    got = 2;
+    Py_ssize_t m = byaw.n, ns = m - 1;
+    if (m < 2 || bxy.n != 2 * m) {
+        PyErr_SetString(PyExc_ValueError, "path_projection: inconsistent array sizes");
+        goto done;
+    }
+    const double *xy = (const double *)bxy.view.buf, *yaw = (const double *)byaw.view.buf;
+    work = PyMem_Malloc((size_t)(2 * ns) * sizeof(double));
+    if (work == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    double *len2 = work, *lens = work + ns;
+    double len2_min = 0.0; /* np.min: NaN wins */
+    for (Py_ssize_t k = 0; k < ns; k++) {
+        double sx = xy[2 * k + 2] - xy[2 * k], sy = xy[2 * k + 3] - xy[2 * k + 1];
+        len2[k] = sx * sx + sy * sy;
+        if (k == 0 || (!isnan(len2_min) && (isnan(len2[k]) || len2[k] < len2_min)))
+            len2_min = len2[k];
+    }
+    double total = numpy_sum(len2, ns) + numpy_sum(yaw, m);
+    if (!isfinite(total) || !(len2_min > 0.0)) {
+        result = Py_None;
+        Py_INCREF(result);
+        goto done;
+    }
+    Py_ssize_t best = 0;
+    double best_d2 = 0.0, best_t = 0.0, best_rx = 0.0, best_ry = 0.0;
+    for (Py_ssize_t k = 0; k < ns; k++) {
+        double sx = xy[2 * k + 2] - xy[2 * k], sy = xy[2 * k + 3] - xy[2 * k + 1];
+        double wx = px - xy[2 * k], wy = py - xy[2 * k + 1];
+        double t = (wx * sx + wy * sy) / len2[k];
+        double tc = isnan(t) ? t : npx_min(npx_max(t, 0.0), 1.0); /* np.minimum(np.maximum) */
+        if (k == 0)
+            tc = ns > 1 ? py_min(t, 1.0) : t;
+        if (k == ns - 1 && ns > 1)
+            tc = py_max(t, 0.0);
+        double rx = wx - tc * sx, ry = wy - tc * sy;
+        double d2 = rx * rx + ry * ry;
+        if (k == 0 || (!isnan(best_d2) && (isnan(d2) || d2 < best_d2))) {
+            best = k;
+            best_d2 = d2;
+            best_t = tc;
+            best_rx = rx;
+            best_ry = ry;
+        }
+    }
+    Py_ssize_t i = best;
+    double seg_len = sqrt(len2[i]);
+    double remaining = preview - (1.0 - best_t) * seg_len;
+    Py_ssize_t j = -1;
+    double len_j = 0.0;
+    if (remaining > 0.0 && i + 1 < ns) {
+        Py_ssize_t n_ahead = ns - (i + 1), k = 0;
+        double run = 0.0;
+        for (Py_ssize_t q = 0; q < n_ahead; q++)
+            lens[q] = sqrt(len2[i + 1 + q]);
+        /* np.searchsorted(np.cumsum(lengths), remaining): the first running sum >= it */
+        for (k = 0; k < n_ahead; k++) {
+            run = k == 0 ? lens[0] : run + lens[k];
+            if (!(run < remaining))
+                break;
+        }
+        if (k > n_ahead - 1)
+            k = n_ahead - 1;
+        j = i + 1 + k;
+        len_j = lens[k];
+    }
+    double sxi = xy[2 * i + 2] - xy[2 * i], syi = xy[2 * i + 3] - xy[2 * i + 1];
+    result = Py_BuildValue("(nddddddnd)", i, best_t, seg_len, sxi, syi, best_rx, best_ry, j,
+                           len_j);
+done:
+    PyMem_Free(work);
+    release(bufs, got);
+    return result;
+}
+
 PyDoc_STRVAR(numpy_interp_doc,
 "numpy_interp(x, xp, fp) -> float\n\nfloat(np.interp(x, xp, fp)) of a float x and float64 tables, as\n"
 "speed_ahead computes it (for tests).");
@@ -1505,6 +1611,7 @@ static PyMethodDef methods[] = {
     {"perception_labels", perception_labels, METH_VARARGS, perception_labels_doc},
     {"road_rows", road_rows, METH_VARARGS, road_rows_doc},
     {"speed_ahead", speed_ahead, METH_VARARGS, speed_ahead_doc},
+    {"path_projection", path_projection, METH_VARARGS, path_projection_doc},
     {"numpy_sum", numpy_sum_py, METH_O, pairwise_doc},
     {"numpy_interp", numpy_interp_py, METH_VARARGS, numpy_interp_doc},
     {NULL, NULL, 0, NULL},

@@ -63,6 +63,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from . import kernels
 from .checks import check_fields, finite, in_range, nonnegative, positive
 from .dynamics import BicycleInput, BicycleParams, BicycleState
 from .frames import wrap_angle_rad as _wrap
@@ -370,47 +371,29 @@ class TrackingController:
         vy = state.vy_mps
         yaw = state.yaw_rad
 
-        # --- projection of the CoG onto the path polyline
-        xs = pts[:, 0]
-        ys = pts[:, 1]
-        sx = xs[1:] - xs[:-1]
-        sy = ys[1:] - ys[:-1]
-        seg_len2 = sx * sx + sy * sy
-        total = float(seg_len2.sum()) + float(yaws.sum())
-        if not math.isfinite(total) or not float(seg_len2.min()) > 0.0:
+        # --- projection of the CoG onto the path polyline, and the segment a preview ahead
+        preview = vx * p.preview_time_s
+        fast = kernels.compiled
+        if fast is None:
+            proj = _project_reference(pts, yaws, px, py, preview)
+        else:
+            proj = fast.path_projection(
+                np.ascontiguousarray(pts), np.ascontiguousarray(yaws), px, py, preview
+            )
+        if proj is None:
             raise ValueError(
                 "path_xy and path_yaw_rad must be finite, with distinct consecutive waypoints"
             )
-        wx = px - xs[:-1]
-        wy = py - ys[:-1]
-        t = (wx * sx + wy * sy) / seg_len2
-        # Clip to the segments, except beyond the path's two ends.
-        t_clip = np.minimum(np.maximum(t, 0.0), 1.0)
-        n_seg = t.shape[0]
-        t_clip[0] = min(float(t[0]), 1.0) if n_seg > 1 else float(t[0])
-        if n_seg > 1:
-            t_clip[-1] = max(float(t[-1]), 0.0)
-        rx = wx - t_clip * sx
-        ry = wy - t_clip * sy
-        i = int(np.argmin(rx * rx + ry * ry))
-        ti = float(t_clip[i])
-        seg_len = math.sqrt(float(seg_len2[i]))
-        e1 = (float(sx[i]) * float(ry[i]) - float(sy[i]) * float(rx[i])) / seg_len
+        i, ti, seg_len, sxi, syi, rxi, ryi, j, len_j = proj
+        e1 = (sxi * ryi - syi * rxi) / seg_len
         y0 = float(yaws[i])
         dyaw = _wrap(float(yaws[i + 1]) - y0)
         path_heading = y0 + min(max(ti, 0.0), 1.0) * dyaw
         e2 = _wrap(yaw - path_heading)
-
-        # --- curvature a preview distance ahead (piecewise constant per segment)
+        # curvature a preview distance ahead (piecewise constant per segment)
         curvature = dyaw / seg_len
-        preview = vx * p.preview_time_s
-        remaining = preview - (1.0 - ti) * seg_len
-        if remaining > 0.0 and i + 1 < n_seg:
-            lengths = np.sqrt(seg_len2[i + 1 :])
-            k = int(np.searchsorted(np.cumsum(lengths), remaining))
-            k = min(k, lengths.shape[0] - 1)
-            j = i + 1 + k
-            curvature = _wrap(float(yaws[j + 1]) - float(yaws[j])) / float(lengths[k])
+        if j >= 0:
+            curvature = _wrap(float(yaws[j + 1]) - float(yaws[j])) / len_j
 
         # --- lateral control law
         c2 = math.cos(e2)
@@ -461,3 +444,42 @@ class TrackingController:
             accel_saturated=accel_sat,
         )
         return BicycleInput(steer, accel)
+
+
+def _project_reference(
+    pts: np.ndarray, yaws: np.ndarray, px: float, py: float, preview: float
+) -> tuple | None:
+    """The CoG (px, py) [m] onto the polyline ``pts`` (M, 2) (its first and last segments
+    extended) and the segment ``preview`` [m] ahead: (i, t, seg_len, sx, sy, rx, ry, j,
+    len_j) as ``_kernels.path_projection`` gives it (j = -1: none); None if a value is not
+    finite or two consecutive points coincide."""
+    xs = pts[:, 0]
+    ys = pts[:, 1]
+    sx = xs[1:] - xs[:-1]
+    sy = ys[1:] - ys[:-1]
+    seg_len2 = sx * sx + sy * sy
+    total = float(seg_len2.sum()) + float(yaws.sum())
+    if not math.isfinite(total) or not float(seg_len2.min()) > 0.0:
+        return None
+    wx = px - xs[:-1]
+    wy = py - ys[:-1]
+    t = (wx * sx + wy * sy) / seg_len2
+    # Clip to the segments, except beyond the path's two ends.
+    t_clip = np.minimum(np.maximum(t, 0.0), 1.0)
+    n_seg = t.shape[0]
+    t_clip[0] = min(float(t[0]), 1.0) if n_seg > 1 else float(t[0])
+    if n_seg > 1:
+        t_clip[-1] = max(float(t[-1]), 0.0)
+    rx = wx - t_clip * sx
+    ry = wy - t_clip * sy
+    i = int(np.argmin(rx * rx + ry * ry))
+    ti = float(t_clip[i])
+    seg_len = math.sqrt(float(seg_len2[i]))
+    remaining = preview - (1.0 - ti) * seg_len
+    j, len_j = -1, 0.0
+    if remaining > 0.0 and i + 1 < n_seg:
+        lengths = np.sqrt(seg_len2[i + 1 :])
+        k = int(np.searchsorted(np.cumsum(lengths), remaining))
+        k = min(k, lengths.shape[0] - 1)
+        j, len_j = i + 1 + k, float(lengths[k])
+    return i, ti, seg_len, float(sx[i]), float(sy[i]), float(rx[i]), float(ry[i]), j, len_j

@@ -13,7 +13,8 @@ kernel gives bit for bit the result of its reference (``tests/test_kernels.py``)
 * ``boxes_overlap``: ``geometry.boxes_overlap``;
 * ``perception_labels``: the label state machine of ``perception.Perception.update``;
 * ``road_rows``: ``route_road.RouteRoad``'s cross-sections (and which rows change);
-* ``speed_ahead``: ``route_road.speed_ahead_mps``.
+* ``speed_ahead``: ``route_road.speed_ahead_mps``;
+* ``path_projection``: the projection of ``control.TrackingController.command``.
 
 ``OAPP_SUMO_KERNELS=python`` runs the references even where the kernels were built
 (``compiled``, the default, uses them). A module built from other source (an editable
@@ -46,6 +47,7 @@ FUNCTIONS = (
     "boxes_overlap",
     "perception_labels",
     "speed_ahead",
+    "path_projection",
     "road_rows",
 )
 
