@@ -1149,3 +1149,36 @@ def test_tracking_controller_with_the_kernel_is_the_reference(monkeypatch) -> No
             out[compiled] = (dataclasses.astuple(u), dataclasses.astuple(ctrl.diagnostics))
         assert repr(out[True]) == repr(out[False])
         state = dynamics.step(state, u, 0.05, vehicle)
+
+
+@needs_kernels
+@pytest.mark.parametrize("name", ["winding", "kinked-bend", "straight", "s-uneven"])
+def test_to_world_is_the_reference_bit_for_bit(name: str, monkeypatch) -> None:
+    """Road-frame points along, before and beyond the line, on its vertices exactly, at
+    -0.0 and NaN, as flat arrays and broadcast grids (the recording's markings): x, y and
+    the heading are the reference's floats."""
+    line = _lines()[name]
+    rng = np.random.default_rng(len(name) + 7)
+    s_vtx, _ = line.curvature_vertices
+    s = np.concatenate(
+        [
+            rng.uniform(-80.0, line.length_m + 80.0, 2000),
+            s_vtx[:: max(len(s_vtx) // 50, 1)],
+            [-0.0, 0.0, line.length_m, -1e-300, math.nan],
+        ]
+    )
+    d = np.concatenate([rng.normal(0.0, 8.0, len(s) - 3), [-0.0, 0.0, math.nan]])
+    cases = [(s, d), (s[None, :40], d[:5, None]), (s[:30], 1.75), (s[:1].reshape(()), d[:7])]
+    for s_in, d_in in cases:
+        spy = _Spy(kernels.compiled)
+        monkeypatch.setattr(kernels, "compiled", spy)
+        with np.errstate(invalid="ignore"):
+            got = line.to_world(s_in, d_in)
+        assert spy.calls["to_world"] == 1
+        monkeypatch.setattr(kernels, "compiled", None)
+        with np.errstate(invalid="ignore"):
+            want = line.to_world(s_in, d_in)
+        monkeypatch.undo()
+        for g, w in zip(got, want, strict=True):
+            assert g.shape == w.shape
+            np.testing.assert_array_equal(_bits(g), _bits(w))

@@ -32,6 +32,8 @@
  * path_projection: the tracking controller's projection onto its path,
  * control.TrackingController.command.
  *
+ * to_world: road-frame points to the world frame, frames.Centerline.to_world.
+ *
  * Units: road frame, metres (x along, y left), radians counter-clockwise; forces in field
  * units per metre.
  */
@@ -1557,6 +1559,79 @@ done:
     return result;
 }
 
+/* ---------------------------------------------------------------- to_world */
+PyDoc_STRVAR(to_world_doc,
+"to_world(out, s, d, s_vtx, seg_len, nrm0, dnrm, pts, seg, length) -> None\n\n"
+"frames.Centerline.to_world of arrays up to its numpy arctan2, bit for bit: out (4, n) the\n"
+"world x, y [m] of the road-frame points (s, d) (n,) [m] and the arguments -nx, ny of the\n"
+"heading's arctan2 (the unit normal at s); the line's tables as Centerline holds them.");
+
+static PyObject *to_world(PyObject *Py_UNUSED(self), PyObject *args)
+{
+    PyObject *o[9];
+    double length;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOd", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6],
+                          &o[7], &o[8], &length))
+        return NULL;
+    static const char *names[] = {"out", "s", "d", "s_vtx", "seg_len", "nrm0", "dnrm", "pts",
+                                  "seg"};
+    Buf b[9];
+    Buf *bufs[9];
+    int got = 0;
+    PyObject *result = NULL;
+    for (; got < 9; got++) {
+        bufs[got] = &b[got];
+        if (get_buf(o[got], &b[got], "d", 8, got == 0, names[got]) < 0)
+            goto done;
+    }
+    Py_ssize_t n = b[1].n, ns = b[4].n;
+    if (ns < 1 || b[0].n != 4 * n || b[2].n != n || b[3].n != ns + 1 || b[5].n != 2 * ns ||
+        b[6].n != 2 * ns || b[7].n != 2 * (ns + 1) || b[8].n != 2 * ns) {
+        PyErr_SetString(PyExc_ValueError, "to_world: inconsistent array sizes");
+        goto done;
+    }
+    double *out = (double *)b[0].view.buf;
+    const double *sv = (const double *)b[1].view.buf, *dv = (const double *)b[2].view.buf;
+    const double *s_vtx = (const double *)b[3].view.buf, *seg_len = (const double *)b[4].view.buf;
+    const double *nrm0 = (const double *)b[5].view.buf, *dnrm = (const double *)b[6].view.buf;
+    const double *pts = (const double *)b[7].view.buf, *seg = (const double *)b[8].view.buf;
+    Py_ssize_t nv = ns + 1;
+    for (Py_ssize_t r = 0; r < n; r++) {
+        double s = sv[r], d = dv[r];
+        /* np.searchsorted(s_vtx, s, side="right"): how many vertices lie at or before s
+         * (numpy sorts a NaN last, here it finds segment 0: either way all is NaN) */
+        Py_ssize_t lo = 0, hi = nv;
+        while (lo < hi) {
+            Py_ssize_t mid = lo + ((hi - lo) >> 1);
+            if (s_vtx[mid] <= s)
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        Py_ssize_t i = lo - 1;
+        i = i < 0 ? 0 : (i > ns - 1 ? ns - 1 : i);
+        int before = s < 0.0, after = s > length;
+        double t = before ? 0.0 : (after ? 1.0 : (s - s_vtx[i]) / seg_len[i]);
+        double ext = before ? s : (after ? s - length : 0.0);
+        double nx = nrm0[2 * i] + t * dnrm[2 * i];
+        double ny = nrm0[2 * i + 1] + t * dnrm[2 * i + 1];
+        double nlen = hypot(nx, ny);
+        nx = nx / nlen;
+        ny = ny / nlen;
+        double bx = pts[2 * i] + t * seg[2 * i] + ext * ny;
+        double by = pts[2 * i + 1] + t * seg[2 * i + 1] - ext * nx;
+        out[r] = bx + d * nx;
+        out[n + r] = by + d * ny;
+        out[2 * n + r] = -nx;
+        out[3 * n + r] = ny;
+    }
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    release(bufs, got);
+    return result;
+}
+
 PyDoc_STRVAR(numpy_interp_doc,
 "numpy_interp(x, xp, fp) -> float\n\nfloat(np.interp(x, xp, fp)) of a float x and float64 tables, as\n"
 "speed_ahead computes it (for tests).");
@@ -1612,6 +1687,7 @@ static PyMethodDef methods[] = {
     {"road_rows", road_rows, METH_VARARGS, road_rows_doc},
     {"speed_ahead", speed_ahead, METH_VARARGS, speed_ahead_doc},
     {"path_projection", path_projection, METH_VARARGS, path_projection_doc},
+    {"to_world", to_world, METH_VARARGS, to_world_doc},
     {"numpy_sum", numpy_sum_py, METH_O, pairwise_doc},
     {"numpy_interp", numpy_interp_py, METH_VARARGS, numpy_interp_doc},
     {NULL, NULL, 0, NULL},

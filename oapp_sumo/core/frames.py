@@ -710,6 +710,14 @@ class Centerline:
         if _is_scalar(s_m) and _is_scalar(d_m):
             return self._world_scalar(float(s_m), float(d_m))
         s, d = np.broadcast_arrays(np.asarray(s_m, dtype=float), np.asarray(d_m, dtype=float))
+        fast = kernels.compiled
+        if fast is not None:  # up to the heading's arctan2 by _kernels.to_world, bit for bit
+            out = np.empty((4, s.size))
+            tables = (self._s_vtx, self._seg_len, self._nrm0, self._dnrm, self._pts, self._seg)
+            flat = (np.ascontiguousarray(a).reshape(-1) for a in (s, d))
+            fast.to_world(out, *flat, *map(np.ascontiguousarray, tables), self._length)
+            heading = np.arctan2(out[2], out[3]).reshape(s.shape)
+            return out[0].reshape(s.shape), out[1].reshape(s.shape), heading
         n_seg = self._seg_len.shape[0]
         # integers: np.minimum(np.maximum()) is np.clip, without its Python-level overhead
         i = np.minimum(np.maximum(np.searchsorted(self._s_vtx, s, side="right") - 1, 0), n_seg - 1)

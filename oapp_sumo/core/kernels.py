@@ -14,7 +14,8 @@ kernel gives bit for bit the result of its reference (``tests/test_kernels.py``)
 * ``perception_labels``: the label state machine of ``perception.Perception.update``;
 * ``road_rows``: ``route_road.RouteRoad``'s cross-sections (and which rows change);
 * ``speed_ahead``: ``route_road.speed_ahead_mps``;
-* ``path_projection``: the projection of ``control.TrackingController.command``.
+* ``path_projection``: the projection of ``control.TrackingController.command``;
+* ``to_world``: ``frames.Centerline.to_world`` of arrays (up to numpy's arctan2).
 
 ``OAPP_SUMO_KERNELS=python`` runs the references even where the kernels were built
 (``compiled``, the default, uses them). A module built from other source (an editable
@@ -48,6 +49,7 @@ FUNCTIONS = (
     "perception_labels",
     "speed_ahead",
     "path_projection",
+    "to_world",
     "road_rows",
 )
 
