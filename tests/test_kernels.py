@@ -30,7 +30,7 @@ needs_kernels = pytest.mark.skipif(
 
 def test_the_kernels_were_built() -> None:
     """The install command of the README compiles them (a C compiler is on every machine
-    the project supports); without them a step costs about 1.4x the CPU time."""
+    the project supports); without them a step costs about 1.5x the CPU time."""
     if os.environ.get(kernels.KERNELS_ENV, "").strip().lower() == "python":
         pytest.skip("OAPP_SUMO_KERNELS=python: the references are asked for")
     assert kernels.compiled is not None, (
