@@ -190,8 +190,11 @@ class CollisionMonitor:
 
         around, ego = record.around, self.ego_id
         mine = [c for c in sumo_collisions if ego in (c.collider, c.victim)]
-        overlap = boxes_overlap(record.ego_box, around.boxes()) if len(around) else []
-        boxed = {vid for vid, o in zip(around.ids, overlap, strict=True) if o}
+        if len(around):
+            overlap = boxes_overlap(record.ego_box, around.boxes())
+            boxed = {around.ids[i] for i in np.flatnonzero(overlap).tolist()}
+        else:
+            boxed = set()
         now = boxed | {c.victim if c.collider == ego else c.collider for c in mine}
         last = self._last
         current = self._track(record)

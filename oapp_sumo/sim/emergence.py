@@ -105,8 +105,9 @@ class EmergenceAnalysis(RunCallback):
             ev = self._event(r, ids.index(vid))
             self.events.append(ev)
             self._open.append((ev, r.d_m))
-        occ = r.perception.labels == Label.OCCLUDED
-        self._occ_since = {v: self._occ_since.get(v, t) for v, o in zip(ids, occ, strict=True) if o}
+        since = self._occ_since
+        hidden = np.flatnonzero(r.perception.labels == Label.OCCLUDED).tolist()
+        self._occ_since = {ids[i]: since.get(ids[i], t) for i in hidden}
         self._prev = r
 
     def _accelerations(self, r: StepRecord) -> tuple[float, float] | None:

@@ -73,8 +73,14 @@ class VehicleBatch:
         return len(self.ids)
 
     def boxes(self) -> FloatArray:
-        """(N, 5) ``[x_center_m, y_center_m, length_m, width_m, heading_rad]``."""
-        return np.stack([self.x_m, self.y_m, self.length_m, self.width_m, self.yaw_rad], -1)
+        """(N, 5) ``[x_center_m, y_center_m, length_m, width_m, heading_rad]`` (read-only;
+        built once, then shared by perception, the collision check and the recorders)."""
+        b = self.__dict__.get("_boxes")
+        if b is None:
+            b = np.stack([self.x_m, self.y_m, self.length_m, self.width_m, self.yaw_rad], -1)
+            b.setflags(write=False)
+            object.__setattr__(self, "_boxes", b)
+        return b
 
     def velocity_xy(self) -> tuple[FloatArray, FloatArray]:
         """World-frame velocity [m/s].
