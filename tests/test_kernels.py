@@ -89,7 +89,11 @@ def test_a_bad_kernels_setting_is_a_one_line_error(monkeypatch, capsys) -> None:
 
 
 def _bits(a: np.ndarray) -> np.ndarray:
-    return np.asarray(a, dtype=float).view(np.int64)
+    """The floats' bits, every NaN as numpy's NaN: which NaN an operation on two NaNs gives
+    (its sign, its payload) is the compiler's choice and not part of the promise."""
+    a = np.array(a, dtype=float)
+    a[np.isnan(a)] = np.nan
+    return a.view(np.int64)
 
 
 class _Spy:
@@ -855,6 +859,7 @@ def test_road_rows_are_the_reference_bit_for_bit(name: str, monkeypatch, tmp_pat
         rng.uniform(0.0, road.length_m, 1),
         np.zeros(0),
     ]
+    queries += [queries[3][::3], queries[3][::-1]]  # strided and reversed views
     start = rng.uniform(0.0, road.length_m, 40)  # route_view's rows, 2 m apart
     queries += [s0 + np.arange(0.0, 120.0, route_road.CORRIDOR_STEP_M) for s0 in start]
     fields = [f.name for f in dataclasses.fields(route_road.CrossSection)]
@@ -920,6 +925,27 @@ def test_road_rows_rejects_inconsistent_arrays() -> None:
         kernels.compiled.road_rows(*outs, s, np.zeros((4, 8)), ints, blend, end_s, 3.0, 1.0)
     with pytest.raises(TypeError):  # int32 lane tables
         kernels.compiled.road_rows(*outs, s, floats, ints.astype(np.int32), blend, end_s, 3.0, 1.0)
+    no_slots = [
+        np.empty(2),
+        np.empty((2, 2)),
+        np.empty((2, 0), np.int64),
+        np.empty((2, 0)),
+        np.empty(2, bool),
+    ]
+    with pytest.raises(ValueError, match="inconsistent"):  # no lane slots
+        kernels.compiled.road_rows(
+            *no_slots,
+            s,
+            np.zeros((4, 2)),
+            np.zeros((4, 0), np.int64),
+            blend,
+            np.zeros((4, 0)),
+            3.0,
+            1.0,
+        )
+    for s_max, ds in ((3.0, 0.0), (3.0, -1e-300), (math.nan, 1.0), (3.0, math.inf)):
+        with pytest.raises(ValueError, match="ds must be"):
+            kernels.compiled.road_rows(*outs, s, floats, ints, blend, end_s, s_max, ds)
 
 
 @pytest.mark.parametrize("name", sorted({**_ROAD_CASES, **_BENT_ROADS}))
@@ -1168,7 +1194,14 @@ def test_to_world_is_the_reference_bit_for_bit(name: str, monkeypatch) -> None:
         ]
     )
     d = np.concatenate([rng.normal(0.0, 8.0, len(s) - 3), [-0.0, 0.0, math.nan]])
-    cases = [(s, d), (s[None, :40], d[:5, None]), (s[:30], 1.75), (s[:1].reshape(()), d[:7])]
+    cases = [
+        (s, d),
+        (s[None, :40], d[:5, None]),
+        (s[:30], 1.75),
+        (s[:1].reshape(()), d[:7]),
+        (s[:1].reshape(()), np.array(1.75)),  # 0-d: numpy scalars out
+        (s[::-3], d[::-3]),  # strided views
+    ]
     for s_in, d_in in cases:
         spy = _Spy(kernels.compiled)
         monkeypatch.setattr(kernels, "compiled", spy)
@@ -1180,5 +1213,40 @@ def test_to_world_is_the_reference_bit_for_bit(name: str, monkeypatch) -> None:
             want = line.to_world(s_in, d_in)
         monkeypatch.undo()
         for g, w in zip(got, want, strict=True):
-            assert g.shape == w.shape
+            assert g.shape == w.shape and type(g) is type(w)
             np.testing.assert_array_equal(_bits(g), _bits(w))
+
+
+@needs_kernels
+def test_perception_takes_strided_masks(monkeypatch) -> None:
+    """rss_safe and closing as strided views, closing absent: the kernel's answer is the
+    reference's (the masks are made contiguous for it)."""
+    from oapp_sumo.core import perception as per
+
+    boxes = np.array(
+        [[20.0, 0.0, 4.5, 1.8, 0.0], [40.0, 0.2, 4.5, 1.8, 0.0], [30.0, 3.5, 4.5, 1.8, 0.0]]
+    )
+    safe = np.array([True, False, True, True, False, False])[::2]
+    closing = np.array([False, True, True, False, False, True])[::2]
+    for kw in ({}, {"closing": closing}):
+        frames = {}
+        for compiled in (True, False):
+            tracker = per.Perception()
+            with monkeypatch.context() as m:
+                m.setattr(kernels, "compiled", kernels.compiled if compiled else None)
+                for t in (0.0, 0.1, 0.2):
+                    frames[compiled] = tracker.update(
+                        t, (0.0, 0.0), 0.0, ["a", "b", "c"], boxes, safe, **kw
+                    )
+        np.testing.assert_array_equal(frames[True].labels, frames[False].labels)
+        np.testing.assert_array_equal(
+            _bits(frames[True].visible_fraction), _bits(frames[False].visible_fraction)
+        )
+
+
+def test_a_road_geometry_hands_out_read_only_boundaries() -> None:
+    """One RoadGeometry serves many steps (route_view's memo): nobody may write into it."""
+    g = RoadGeometry(boundaries_y_m=(-1.75, 1.75, 5.25, 8.75), y_lower_m=-1.75, y_upper_m=8.75)
+    inner = g.marking_y_m(include_edges=False)
+    with pytest.raises(ValueError, match="read-only"):
+        inner[0] = 0.0

@@ -1306,10 +1306,14 @@ static PyObject *road_rows(PyObject *Py_UNUSED(self), PyObject *args)
     }
     Py_ssize_t n = b[5].n, G = b[8].n;
     Py_ssize_t F = G ? b[6].n / G : 0, I = G ? b[7].n / G : 0, K = G ? b[9].n / G : 0;
-    if (G < 2 || F * G != b[6].n || I * G != b[7].n || K * G != b[9].n || F < 3 * K + 2 ||
-        I < 2 * K || b[0].n != n || b[1].n != n * F || b[2].n != n * I ||
+    if (G < 2 || K < 1 || F * G != b[6].n || I * G != b[7].n || K * G != b[9].n ||
+        F < 3 * K + 2 || I < 2 * K || b[0].n != n || b[1].n != n * F || b[2].n != n * I ||
         b[3].n != n * K || b[4].n != n) {
         PyErr_SetString(PyExc_ValueError, "road_rows: inconsistent array sizes");
+        goto done;
+    }
+    if (!(ds > 0.0) || !isfinite(ds) || !(s_max >= 0.0) || !isfinite(s_max)) {
+        PyErr_SetString(PyExc_ValueError, "road_rows: ds must be > 0 and s_max >= 0, finite");
         goto done;
     }
     const double *s = (const double *)b[5].view.buf;
@@ -1331,9 +1335,7 @@ static PyObject *road_rows(PyObject *Py_UNUSED(self), PyObject *args)
         double sc = s[r] < 0.0 ? 0.0 : s[r]; /* np.clip(s, 0, s_max): -0.0 stays */
         sc = sc > s_max ? s_max : sc;
         double u = sc / ds;
-        Py_ssize_t i0 = (Py_ssize_t)u;
-        if (i0 > G - 2)
-            i0 = G - 2;
+        Py_ssize_t i0 = u < (double)(G - 2) ? (Py_ssize_t)u : G - 2; /* no cast out of range */
         double f = u - (double)i0;
         Py_ssize_t near = f < 0.5 ? i0 : i0 + 1;
         s_out[r] = sc;

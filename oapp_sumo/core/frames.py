@@ -717,7 +717,10 @@ class Centerline:
             flat = (np.ascontiguousarray(a).reshape(-1) for a in (s, d))
             fast.to_world(out, *flat, *map(np.ascontiguousarray, tables), self._length)
             heading = np.arctan2(out[2], out[3]).reshape(s.shape)
-            return out[0].reshape(s.shape), out[1].reshape(s.shape), heading
+            x, y = out[0].reshape(s.shape), out[1].reshape(s.shape)
+            if s.ndim == 0:  # numpy scalars, as the reference's arithmetic on 0-d arrays
+                return x[()], y[()], heading[()]
+            return x, y, heading
         n_seg = self._seg_len.shape[0]
         # integers: np.minimum(np.maximum()) is np.clip, without its Python-level overhead
         i = np.minimum(np.maximum(np.searchsorted(self._s_vtx, s, side="right") - 1, 0), n_seg - 1)

@@ -2,7 +2,8 @@
 
 ``pip install`` compiles them with the machine's C compiler and Python's headers; where there
 is none, the install goes on without them and every caller runs its Python reference. Each
-kernel gives bit for bit the result of its reference (``tests/test_kernels.py``):
+kernel gives bit for bit the result of its reference (``tests/test_kernels.py``; a NaN is a
+NaN where the reference's is, its sign and payload not promised):
 
 * ``follow``: the local path (``potential.PathField.follow``);
 * ``frenet``: arrays of points onto a road line (``frames.Centerline.to_frenet``);

@@ -385,7 +385,7 @@ class Perception:
                 self._occ_since,
                 self._safe_since,
                 self._held,
-                safe,
+                np.ascontiguousarray(safe),
                 t,
                 int(bool(p.hidden_until_detected)),
                 p.min_occluded_s - TIME_TOL_S,

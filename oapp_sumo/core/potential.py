@@ -172,10 +172,14 @@ class RoadGeometry:
 
     @functools.cached_property
     def _bounds(self) -> FloatArray:
+        # read-only: views of it are handed out, and one geometry serves many steps
         if self.boundaries_y_m is not None:
-            return np.asarray(self.boundaries_y_m, float)
-        n = round((self.y_upper_m - self.y_lower_m) / self.lane_width_m)
-        return self.y_lower_m + self.lane_width_m * np.arange(n + 1)
+            b = np.asarray(self.boundaries_y_m, float)
+        else:
+            n = round((self.y_upper_m - self.y_lower_m) / self.lane_width_m)
+            b = self.y_lower_m + self.lane_width_m * np.arange(n + 1)
+        b.setflags(write=False)
+        return b
 
     @property
     def lane_count(self) -> int:

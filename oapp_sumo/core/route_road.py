@@ -385,7 +385,8 @@ class RouteRoad:
         dist = np.empty((n, self._k))
         same = np.empty(n, bool)
         tables = (self._floats, self._ints, self._blend, self._end_s)
-        if not fast.road_rows(s, vals, ints, dist, same, s_m, *tables, self._s_max, self._ds):
+        s_in = np.ascontiguousarray(s_m, dtype=float)  # a strided view is copied
+        if not fast.road_rows(s, vals, ints, dist, same, s_in, *tables, self._s_max, self._ds):
             return None
         return s, vals, ints, dist, same
 
