@@ -493,8 +493,7 @@ class ForcedLaneChanges(Actor):
         movers = in_zone & steady & fresh
         if not movers.any():
             return
-        clear = self._clear_targets(s, lane, a.length_m, r, n_lanes)  # (N, lanes)
-        clear &= movers[:, None]
+        clear = self._clear_targets(s, lane, a.length_m, r, n_lanes, np.flatnonzero(movers))
         candidates = np.flatnonzero(clear.any(axis=1))
         if not len(candidates):
             return
@@ -538,26 +537,34 @@ class ForcedLaneChanges(Actor):
         )
 
     def _clear_targets(
-        self, s: np.ndarray, lane: np.ndarray, length_m: np.ndarray, r: StepRecord, n_lanes: int
+        self,
+        s: np.ndarray,
+        lane: np.ndarray,
+        length_m: np.ndarray,
+        r: StepRecord,
+        n_lanes: int,
+        rows: np.ndarray,
     ) -> np.ndarray:
-        """(N, lanes) bool: a two-lane change of vehicle i to that lane finds every lane it
-        enters free for ``clearance_m`` around it (bumper to bumper, the ego included)."""
+        """(N, lanes) bool: a two-lane change of vehicle i (one of ``rows``, the others are
+        False) to that lane finds every lane it enters free for ``clearance_m`` around it
+        (bumper to bumper, the ego included)."""
         n = len(s)
-        gap = np.abs(s[:, None] - s[None, :]) - 0.5 * (length_m[:, None] + length_m[None, :])
+        s_r, len_r, lane_r = s[rows], length_m[rows], lane[rows]
+        gap = np.abs(s_r[:, None] - s[None, :]) - 0.5 * (len_r[:, None] + length_m[None, :])
         near = gap < self.cfg.clearance_m
-        np.fill_diagonal(near, False)
-        blocked = np.zeros((n, n_lanes), bool)
+        mine = np.arange(len(rows))
+        near[mine, rows] = False  # a vehicle does not block itself
+        blocked = np.zeros((len(rows), n_lanes), bool)
         for ln in range(n_lanes):
             blocked[:, ln] = np.any(near & (lane[None, :] == ln), axis=1)
-        ego_gap = np.abs(s - r.s_m) - 0.5 * (length_m + r.ego_box[2])
+        ego_gap = np.abs(s_r - r.s_m) - 0.5 * (len_r + r.ego_box[2])
         blocked[:, r.lane_index] |= ego_gap < self.cfg.clearance_m
         clear = np.zeros((n, n_lanes), bool)
-        rows = np.arange(n)
         for step in (-2, 2):
-            target = lane + step
+            target = lane_r + step
             ok = (target >= 0) & (target < n_lanes)
-            mid = np.minimum(np.maximum(lane + step // 2, 0), n_lanes - 1)
+            mid = np.minimum(np.maximum(lane_r + step // 2, 0), n_lanes - 1)
             tgt = np.minimum(np.maximum(target, 0), n_lanes - 1)
-            ok &= ~blocked[rows, mid] & ~blocked[rows, tgt]
+            ok &= ~blocked[mine, mid] & ~blocked[mine, tgt]
             clear[rows[ok], tgt[ok]] = True
         return clear
