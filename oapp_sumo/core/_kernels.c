@@ -81,6 +81,22 @@ static int get_table(PyObject *obj, Buf *b, Py_ssize_t rows, const char *name)
     return 0;
 }
 
+/* get_buf of objs[0..count) into b[] (bufs[i] = &b[i], for release()): the first n_out
+ * writable; fmts and sizes per buffer, or NULL for doubles. *got counts the buffers taken. */
+static int get_bufs(PyObject **objs, Buf *b, Buf **bufs, int count, int n_out,
+                    const char *const *names, const char *const *fmts,
+                    const Py_ssize_t *sizes, int *got)
+{
+    for (*got = 0; *got < count; (*got)++) {
+        int i = *got;
+        bufs[i] = &b[i];
+        if (get_buf(objs[i], &b[i], fmts ? fmts[i] : "d", fmts ? sizes[i] : 8, i < n_out,
+                    names[i]) < 0)
+            return -1;
+    }
+    return 0;
+}
+
 /* Release the first ``got`` of ``bufs`` (those a function has taken so far). */
 static void release(Buf **bufs, int got)
 {
@@ -590,11 +606,8 @@ static PyObject *occlusion_rays(PyObject *Py_UNUSED(self), PyObject *args)
     Buf *bufs[9];
     int got = 0;
     PyObject *result = NULL;
-    for (; got < 9; got++) {
-        bufs[got] = &b[got];
-        if (get_buf(o[got], &b[got], "d", 8, got < 3, names[got]) < 0)
-            goto done;
-    }
+    if (get_bufs(o, b, bufs, 9, 3, names, NULL, NULL, &got) < 0)
+        goto done;
     Py_ssize_t n = b[4].n;
     if (b[0].n != 4 * n || b[1].n != 4 * n || b[2].n != 4 * n || b[3].n != 5 * n ||
         b[5].n != n || b[6].n != 2 * n || b[7].n != 2 * n || b[8].n != 8) {
@@ -650,11 +663,8 @@ static PyObject *occlusion_intervals(PyObject *Py_UNUSED(self), PyObject *args)
     Buf *bufs[7];
     int got = 0;
     PyObject *result = NULL;
-    for (; got < 7; got++) {
-        bufs[got] = &b[got];
-        if (get_buf(o[got], &b[got], "d", 8, got < 2, names[got]) < 0)
-            goto done;
-    }
+    if (get_bufs(o, b, bufs, 7, 2, names, NULL, NULL, &got) < 0)
+        goto done;
     Py_ssize_t n = b[3].n;
     if (b[0].n != B_COUNT * n || b[1].n != 2 * n || b[2].n != 4 * n || b[4].n != 4 * n ||
         b[5].n != 2 * n || b[6].n != 2 * n) {
@@ -1198,11 +1208,8 @@ static PyObject *perception_labels(PyObject *Py_UNUSED(self), PyObject *args)
     Buf *bufs[15];
     int got = 0;
     PyObject *result = NULL;
-    for (; got < 15; got++) {
-        bufs[got] = &b[got];
-        if (get_buf(o[got], &b[got], fmts[got], sizes[got], got < 6, names[got]) < 0)
-            goto done;
-    }
+    if (get_bufs(o, b, bufs, 15, 6, names, fmts, sizes, &got) < 0)
+        goto done;
     Py_ssize_t n = b[4].n, m = b[10].n;
     if (b[0].n != n + 1 || b[1].n != n + 1 || b[2].n != n + 1 || b[3].n != n + 1 ||
         b[5].n != n || b[6].n != n || b[7].n != n || b[8].n != n || b[9].n != n ||
@@ -1299,11 +1306,8 @@ static PyObject *road_rows(PyObject *Py_UNUSED(self), PyObject *args)
     Buf *bufs[10];
     int got = 0;
     PyObject *result = NULL;
-    for (; got < 10; got++) {
-        bufs[got] = &b[got];
-        if (get_buf(o[got], &b[got], fmts[got], sizes[got], got < 5, names[got]) < 0)
-            goto done;
-    }
+    if (get_bufs(o, b, bufs, 10, 5, names, fmts, sizes, &got) < 0)
+        goto done;
     Py_ssize_t n = b[5].n, G = b[8].n;
     Py_ssize_t F = G ? b[6].n / G : 0, I = G ? b[7].n / G : 0, K = G ? b[9].n / G : 0;
     if (G < 2 || K < 1 || F * G != b[6].n || I * G != b[7].n || K * G != b[9].n ||
@@ -1426,11 +1430,8 @@ static PyObject *speed_ahead(PyObject *Py_UNUSED(self), PyObject *args)
     Buf *bufs[4];
     int got = 0;
     PyObject *result = NULL;
-    for (; got < 4; got++) {
-        bufs[got] = &b[got];
-        if (get_buf(o[got], &b[got], "d", 8, 0, names[got]) < 0)
-            goto done;
-    }
+    if (get_bufs(o, b, bufs, 4, 0, names, NULL, NULL, &got) < 0)
+        goto done;
     Py_ssize_t n = b[0].n, m = b[2].n;
     if (n < 1 || b[1].n != n || m < 1 || b[3].n != m) {
         PyErr_SetString(PyExc_ValueError, "speed_ahead: inconsistent array sizes");
@@ -1470,21 +1471,19 @@ PyDoc_STRVAR(path_projection_doc,
 
 static PyObject *path_projection(PyObject *Py_UNUSED(self), PyObject *args)
 {
-    PyObject *o_xy, *o_yaw;
+    PyObject *o[2];
     double px, py, preview;
-    if (!PyArg_ParseTuple(args, "OOddd", &o_xy, &o_yaw, &px, &py, &preview))
+    if (!PyArg_ParseTuple(args, "OOddd", &o[0], &o[1], &px, &py, &preview))
         return NULL;
-    Buf bxy, byaw;
-    Buf *bufs[] = {&bxy, &byaw};
+    static const char *names[] = {"xy", "yaw"};
+    Buf b[2];
+    Buf *bufs[2];
     int got = 0;
     PyObject *result = NULL;
     double *work = NULL;
-    if (get_buf(o_xy, &bxy, "d", 8, 0, "xy") < 0)
+    if (get_bufs(o, b, bufs, 2, 0, names, NULL, NULL, &got) < 0)
         goto done;
-    got = 1;
-    if (get_buf(o_yaw, &byaw, "d", 8, 0, "yaw") < 0)
-        goto done;
-    got = 2;
+    const Buf bxy = b[0], byaw = b[1];
     Py_ssize_t m = byaw.n, ns = m - 1;
     if (m < 2 || bxy.n != 2 * m) {
         PyErr_SetString(PyExc_ValueError, "path_projection: inconsistent array sizes");
@@ -1581,11 +1580,8 @@ static PyObject *to_world(PyObject *Py_UNUSED(self), PyObject *args)
     Buf *bufs[9];
     int got = 0;
     PyObject *result = NULL;
-    for (; got < 9; got++) {
-        bufs[got] = &b[got];
-        if (get_buf(o[got], &b[got], "d", 8, got == 0, names[got]) < 0)
-            goto done;
-    }
+    if (get_bufs(o, b, bufs, 9, 1, names, NULL, NULL, &got) < 0)
+        goto done;
     Py_ssize_t n = b[1].n, ns = b[4].n;
     if (ns < 1 || b[0].n != 4 * n || b[2].n != n || b[3].n != ns + 1 || b[5].n != 2 * ns ||
         b[6].n != 2 * ns || b[7].n != 2 * (ns + 1) || b[8].n != 2 * ns) {
