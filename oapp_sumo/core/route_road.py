@@ -360,17 +360,20 @@ class RouteRoad:
     # ------------------------------------------------------------------ queries
     def cross_section(self, s_m: FloatArray) -> CrossSection:
         """Cross-section at the positions ``s_m`` [m] (flattened to 1-D; clamped to [0, length])."""
-        return self._cross_section(np.asarray(s_m, dtype=float).reshape(-1))[0]
+        s = np.asarray(s_m, dtype=float).reshape(-1)
+        rows = self._rows(s)
+        if rows is None:
+            return self._cross_section_reference(s)
+        return self._assemble(*rows[:4])
 
     def _cross_section(self, s_m: FloatArray) -> tuple[CrossSection, np.ndarray]:
-        """:meth:`cross_section` at 1-D ``s_m`` [m] and :func:`_same_as_previous` of it, by
-        ``_kernels.road_rows`` where it is built (bit for bit the numpy code)."""
+        """:meth:`cross_section` at 1-D ``s_m`` [m] and :func:`_same_as_previous` of it (which
+        route_view needs; the kernel gives it at no cost, the reference computes it)."""
         rows = self._rows(s_m)
         if rows is None:
             cs = self._cross_section_reference(s_m)
             return cs, _same_as_previous(cs)
-        s, vals, ints, dist, same = rows
-        return self._assemble(s, vals, ints, dist), same
+        return self._assemble(*rows[:4]), rows[4]
 
     def _rows(self, s_m: FloatArray) -> tuple[FloatArray, ...] | None:
         """(s clamped, float columns, int columns, distances to the lane ends, same as the
